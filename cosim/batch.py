@@ -1,0 +1,140 @@
+"""Runs: one scenario x controller into its folder, and batches of them in worker processes.
+
+libsumo holds one simulation per process, so a batch uses a pool of worker processes, each with its own
+:class:`~cosim.sumo_bridge.SumoBridge` that starts libsumo once and reloads it for every later run. A run
+that fails becomes a summary row whose ``status`` holds the error; the other runs go on.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from cosim import metrics, report, scenario, simulate
+from cosim.errors import InputError
+from cosim.sumo_bridge import SumoBridge, SumoError
+
+
+@dataclass(frozen=True)
+class Task:
+    path: str  # scenario file
+    name: str  # scenario name (for the summary row of a failed run)
+    controller: str
+
+
+def prepare(path: str | Path, log=sys.stderr) -> scenario.Scenario:
+    """Load a scenario, rebuilding its network first when the network's sources changed."""
+    sc = scenario.load(path)
+    if sc.network.is_stale():
+        print(f"cosim: network {sc.network.name}: sources changed, rebuilding {sc.network.net_file}", file=log)
+        sc.network.build()
+        sc = scenario.load(path)
+    return sc
+
+
+def run_folder(out: Path, scenario_name: str, controller: str) -> Path:
+    return out / scenario_name / controller
+
+
+def execute(sc: scenario.Scenario, controller: str, out: Path, bridge: SumoBridge) -> dict:
+    """Run one scenario with one controller and write its files; returns its summary row, never raises."""
+    folder = run_folder(out, sc.name, controller)
+    fcd, log = folder / "fcd.xml", folder / "sumo.log"
+    fcd_tmp, log_tmp = report.part_name(fcd), report.part_name(log)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        rec = simulate.run(sc, controller, bridge, str(fcd_tmp), str(log_tmp))
+        ts, ac = metrics.tables(rec)
+        row = metrics.summarize(rec, ts, ac)
+        os.replace(fcd_tmp, fcd)
+        os.replace(log_tmp, log)
+        report.write_run(folder, rec, ts, ac, row)
+        return row
+    except (InputError, SumoError, ValueError, OSError) as e:
+        error = str(e)
+    except Exception as e:  # a bug must not take the rest of a batch with it
+        error = f"{type(e).__name__}: {e}"
+    bridge.close()
+    for name in report.RUN_FILES:  # no stale results next to an error row
+        (folder / name).unlink(missing_ok=True)
+    fcd_tmp.unlink(missing_ok=True)
+    log_tmp.unlink(missing_ok=True)
+    return metrics.failed_row(sc.name, controller, error.splitlines()[0] if error else "unknown error")
+
+
+# --- worker processes -----------------------------------------------------------------------------
+
+_bridge: SumoBridge | None = None
+
+
+def _worker_run(task: Task, out: str) -> dict:
+    global _bridge
+    if _bridge is None:
+        _bridge = SumoBridge()
+    try:
+        sc = scenario.load(task.path)
+    except InputError as e:
+        return metrics.failed_row(task.name, task.controller, str(e))
+    return execute(sc, task.controller, Path(out), _bridge)
+
+
+def scenario_files(paths: list[str]) -> list[Path]:
+    """Scenario files named by ``paths``: files as given, folders by their ``*.toml`` in name order."""
+    files: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            files.extend(sorted(p.glob("*.toml")))
+        elif p.exists():
+            files.append(p)
+        else:
+            raise InputError(f"{p}: no such scenario file or folder")
+    return files
+
+
+def plan(files: list[Path], only: str | None = None, log=sys.stderr) -> tuple[list[Task], list[dict | None]]:
+    """Tasks in a stable order and, in the same order, the failed rows of scenarios that did not load."""
+    tasks: list[Task] = []
+    rows: list[dict | None] = []
+    for f in files:
+        try:
+            sc = prepare(f, log)
+        except InputError as e:
+            tasks.append(Task(str(f), f.stem, only or "-"))
+            rows.append(metrics.failed_row(f.stem, only or "-", str(e)))
+            continue
+        for c in (only,) if only else sc.controllers:
+            tasks.append(Task(str(f), sc.name, c))
+            rows.append(None)
+    return tasks, rows
+
+
+def run_batch(files: list[Path], out: Path, jobs: int, only: str | None = None, progress: bool = True) -> list[dict]:
+    """Every scenario x controller of ``files`` into ``out``; returns the summary rows in task order."""
+    tasks, rows = plan(files, only)
+    todo = [i for i, r in enumerate(rows) if r is None]
+    bar = tqdm(total=len(todo), desc="runs", unit="run", disable=not progress, file=sys.stderr)
+    if jobs <= 1 or len(todo) <= 1:
+        for i in todo:
+            rows[i] = _worker_run(tasks[i], str(out))
+            bar.update()
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with cf.ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
+            futures = {pool.submit(_worker_run, tasks[i], str(out)): i for i in todo}
+            for fut in cf.as_completed(futures):
+                i = futures[fut]
+                try:
+                    rows[i] = fut.result()
+                except Exception as e:  # the worker died (e.g. SUMO crashed the process)
+                    rows[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"worker failed: {e!r}")
+                bar.update()
+    bar.close()
+    done = [r for r in rows if r is not None]
+    report.write_csv(out / "summary.csv", report.summary_frame(done))
+    return done

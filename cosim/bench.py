@@ -1,0 +1,55 @@
+"""``cosim bench``: time the co-simulation tick loop of one scenario and controller.
+
+Medians over every tick of ``repeat`` runs (the first run warms caches and is included):
+- ``controller_us_median``: tracking HOCLF + barrier terms + QP assembly + PIQP, per tick;
+- ``step_us_median``: a whole co-simulation tick (read actors, control, integrate, moveToXY, SUMO step);
+- ``sumo_step_us_median``: ``libsumo.simulationStep`` alone, measured in the same ticks;
+- ``realtime_factor``: simulated seconds per wall-clock second of the tick loops.
+"""
+
+from __future__ import annotations
+
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cosim import batch, simulate
+from cosim.sumo_bridge import SumoBridge
+
+
+def bench(scenario_path: str, controller: str, repeat: int = 3) -> dict:
+    sc = batch.prepare(scenario_path)
+    bridge = SumoBridge()
+    ctl, step, sumo, solve = [], [], [], []
+    sim_s = wall_s = 0.0
+    with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
+        for i in range(max(repeat, 1)):
+            t0 = time.perf_counter()
+            rec = simulate.run(sc, controller, bridge, str(Path(tmp) / f"fcd{i}.xml"), str(Path(tmp) / f"log{i}.txt"))
+            wall = time.perf_counter() - t0
+            cols = list(zip(*rec.ticks, strict=True))
+            idx = {n: j for j, n in enumerate(simulate.TIMESERIES_COLUMNS)}
+            ctl += cols[idx["controller_us"]]
+            step += cols[idx["step_us"]]
+            sumo += cols[idx["sumo_step_us"]]
+            solve += cols[idx["solve_us"]]
+            loop_s = sum(cols[idx["step_us"]]) * 1e-6
+            sim_s += len(rec.ticks) * sc.dt_s
+            wall_s += loop_s
+            del wall  # start-up and file writing are not part of the tick loop
+    return {
+        "scenario": sc.name,
+        "controller": controller,
+        "dt_s": sc.dt_s,
+        "runs": max(repeat, 1),
+        "ticks": len(step),
+        "controller_us_median": round(float(np.median(ctl)), 2),
+        "piqp_us_median": round(float(np.median(solve)), 2),
+        "step_us_median": round(float(np.median(step)), 2),
+        "sumo_step_us_median": round(float(np.median(sumo)), 2),
+        "realtime_factor": round(sim_s / wall_s, 1),
+        "python": platform.python_version(),
+    }

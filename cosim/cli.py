@@ -1,0 +1,121 @@
+"""Command line: ``cosim run | batch | networks | bench``.
+
+Exit status: 0 when every run finished, 1 when a run failed (its summary row says why), 2 for bad
+input (one line on stderr naming the file and the field; nothing is written for that run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from cosim.errors import InputError
+
+SUMMARY_VIEW = ["scenario", "controller", "collided", "min_gap_m", "min_center_distance_m", "t_min_s",
+                "max_lateral_error_m", "final_goal_distance_m", "qp_failed_ticks", "status"]
+
+
+def _print_rows(rows: list[dict]) -> None:
+    import pandas as pd
+
+    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.max_colwidth", 60):
+        print(pd.DataFrame(rows)[SUMMARY_VIEW].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from cosim import batch
+    from cosim.sumo_bridge import SumoBridge
+
+    from cosim.controller import CONTROLLERS
+
+    if args.controller is not None and args.controller not in CONTROLLERS:
+        raise InputError(f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}")
+    sc = batch.prepare(args.scenario)
+    controllers = [args.controller] if args.controller else list(sc.controllers)
+    bridge = SumoBridge()
+    rows = [batch.execute(sc, c, Path(args.out), bridge) for c in controllers]
+    _print_rows(rows)
+    print(f"wrote {Path(args.out) / sc.name}/")
+    return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    from cosim import batch
+
+    files = batch.scenario_files(args.paths or ["scenarios"])
+    if not files:
+        raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
+    jobs = args.jobs or os.cpu_count() or 1
+    rows = batch.run_batch(files, Path(args.out), jobs, progress=not args.quiet)
+    _print_rows(rows)
+    print(f"wrote {Path(args.out) / 'summary.csv'}")
+    return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def cmd_networks(args: argparse.Namespace) -> int:
+    from cosim.network import Network, all_networks
+
+    base = Path(args.dir)
+    nets = [Network(args.name, base / args.name)] if args.name else all_networks(base)
+    for n in nets:
+        if not n.folder.is_dir():
+            raise InputError(f"{n.folder}: no such network folder")
+        if args.action == "build":
+            n.build()
+            print(f"built {n.net_file}")
+        else:
+            print(f"{n.name}: {'stale' if n.is_stale() else 'up to date'} ({n.net_file})")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from cosim.bench import bench
+
+    print(json.dumps(bench(args.scenario, args.controller, args.repeat), indent=None))
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="cosim", description="SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run one scenario (every controller it lists, or --controller)")
+    r.add_argument("scenario")
+    r.add_argument("--controller", default=None)
+    r.add_argument("--out", default="results")
+    r.set_defaults(func=cmd_run)
+    b = sub.add_parser("batch", help="run scenarios x controllers in worker processes")
+    b.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
+    b.add_argument("--out", default="results")
+    b.add_argument("--jobs", type=int, default=0, help="worker processes (default: number of cores)")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.set_defaults(func=cmd_batch)
+    n = sub.add_parser("networks", help="list networks, or rebuild them with netconvert")
+    n.add_argument("action", choices=["build", "list"])
+    n.add_argument("name", nargs="?")
+    n.add_argument("--dir", default="networks")
+    n.set_defaults(func=cmd_networks)
+    m = sub.add_parser("bench", help="time the tick loop; prints one JSON object")
+    m.add_argument("--scenario", default="scenarios/dynamic_obstacle.toml")
+    m.add_argument("--controller", default="hoclf-hocbf")
+    m.add_argument("--repeat", type=int, default=3, help="runs; the medians are over all their ticks")
+    m.set_defaults(func=cmd_bench)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as e:
+        print(f"cosim: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("cosim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

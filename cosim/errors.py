@@ -1,0 +1,7 @@
+"""The project's error for a user's mistake: printed as one line by the CLI, exit status 2."""
+
+from __future__ import annotations
+
+
+class InputError(Exception):
+    """Bad user input: the message names the file and the field, what was got and what was expected."""

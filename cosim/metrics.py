@@ -1,0 +1,105 @@
+"""Run metrics: footprint gaps, centre distances, collisions, tracking error and solver statistics.
+
+``gap_m`` is the Euclidean distance between the ego's footprint rectangle and the actor's footprint
+(rectangle for road users, the polygon for static obstacles), 0 when they touch or overlap; shapely
+computes it for all ticks at once. ``center_distance_m`` is between the two footprint centres.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import shapely
+
+from cosim.simulate import ACTOR_COLUMNS, TIMESERIES_COLUMNS, Record
+
+SUMMARY_COLUMNS = (
+    "scenario", "controller", "collided", "min_center_distance_m", "min_gap_m", "t_min_s", "closest_actor",
+    "max_lateral_error_m", "rms_lateral_error_m", "final_lateral_error_m", "final_goal_distance_m",
+    "qp_failed_ticks", "min_h_solved", "median_solve_us", "median_controller_us", "ticks", "end_reason",
+    "ego_length_m", "ego_width_m", "status",
+)
+
+
+def rectangles(cx: np.ndarray, cy: np.ndarray, yaw: np.ndarray, length: np.ndarray, width: np.ndarray) -> np.ndarray:
+    """Shapely polygons of oriented rectangles, one per row (all inputs of shape (N,))."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    hl, hw = 0.5 * np.asarray(length, float), 0.5 * np.asarray(width, float)
+    corners = np.empty((len(cx), 5, 2))
+    for j, (a, b) in enumerate(((1, 1), (-1, 1), (-1, -1), (1, -1), (1, 1))):
+        corners[:, j, 0] = cx + a * hl * c - b * hw * s
+        corners[:, j, 1] = cy + a * hl * s + b * hw * c
+    return shapely.polygons(corners)
+
+
+def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(timeseries, actors) data frames of a run, actors with centre distance and footprint gap."""
+    ts = pd.DataFrame.from_records(rec.ticks, columns=list(TIMESERIES_COLUMNS))
+    ac = pd.DataFrame.from_records(rec.actors, columns=list(ACTOR_COLUMNS))
+    if len(ac):
+        ego = ts.set_index("t_s").loc[ac["t_s"]]
+        p = rec.params
+        ego_poly = rectangles(ego["ego_cx_m"].to_numpy(), ego["ego_cy_m"].to_numpy(), ego["ego_psi_rad"].to_numpy(),
+                              np.full(len(ac), p.length_m), np.full(len(ac), p.width_m))
+        act_poly = rectangles(ac["x_m"].to_numpy(), ac["y_m"].to_numpy(), ac["heading_rad"].to_numpy(),
+                              ac["length_m"].to_numpy(), ac["width_m"].to_numpy())
+        static = ac["kind"].to_numpy() == "static"
+        for sid, shape in rec.static_shapes.items():
+            act_poly[static & (ac["actor"].to_numpy() == sid)] = shapely.Polygon(shape)
+        ac.insert(9, "center_distance_m", np.hypot(ac["x_m"].to_numpy() - ego["ego_cx_m"].to_numpy(),
+                                                   ac["y_m"].to_numpy() - ego["ego_cy_m"].to_numpy()))
+        ac.insert(10, "gap_m", shapely.distance(ego_poly, act_poly))
+    else:
+        ac.insert(9, "center_distance_m", pd.Series(dtype=float))
+        ac.insert(10, "gap_m", pd.Series(dtype=float))
+    return ts, ac
+
+
+def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
+    """One summary row (SUMMARY_COLUMNS) of a run."""
+    e = ts["lateral_error_m"].to_numpy()
+    solved = ts["qp_status"].to_numpy() == "solved"
+    row = {
+        "scenario": rec.scenario.name,
+        "controller": rec.controller,
+        "collided": False,
+        "min_center_distance_m": math.nan,
+        "min_gap_m": math.nan,
+        "t_min_s": math.nan,
+        "closest_actor": "",
+        "max_lateral_error_m": float(np.max(np.abs(e))),
+        "rms_lateral_error_m": float(np.sqrt(np.mean(e * e))),
+        "final_lateral_error_m": float(abs(e[-1])),
+        "final_goal_distance_m": float(ts["goal_distance_m"].iloc[-1]),
+        "qp_failed_ticks": int((~solved).sum()),
+        "min_h_solved": math.nan,
+        "median_solve_us": float(ts["solve_us"].median()),
+        "median_controller_us": float(ts["controller_us"].median()),
+        "ticks": len(ts),
+        "end_reason": rec.end_reason,
+        "ego_length_m": rec.params.length_m,
+        "ego_width_m": rec.params.width_m,
+        "status": "ok",
+    }
+    if len(ac):
+        i = ac["gap_m"].to_numpy().argmin()
+        row["collided"] = bool(ac["gap_m"].min() <= 0.0)
+        row["min_gap_m"] = float(ac["gap_m"].iloc[i])
+        row["t_min_s"] = float(ac["t_s"].iloc[i])
+        row["closest_actor"] = str(ac["actor"].iloc[i])
+        row["min_center_distance_m"] = float(ac["center_distance_m"].min())
+        ok_t = ts.loc[solved, "t_s"]
+        h_ok = ac.loc[ac["t_s"].isin(ok_t), "h"]
+        if len(h_ok):
+            row["min_h_solved"] = float(h_ok.min())
+    return row
+
+
+def failed_row(scenario: str, controller: str, error: str) -> dict:
+    """The summary row of a run that could not run: every metric empty, the error in ``status``."""
+    row = dict.fromkeys(SUMMARY_COLUMNS, math.nan)
+    row.update(scenario=scenario, controller=controller, collided="", closest_actor="", end_reason="",
+               status=f"error: {error}")
+    return row

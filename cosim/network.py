@@ -1,0 +1,155 @@
+"""SUMO networks: build them with netconvert when their sources change, read them with sumolib.
+
+A network lives in ``networks/<name>/``: plain-XML sources (``<name>.nod.xml``, ``<name>.edg.xml``, and
+optionally ``<name>.con.xml``, ``<name>.typ.xml``, ``<name>.tll.xml``) and the built ``<name>.net.xml``.
+``<name>.net.sha256`` holds the SHA-256 of the sources the net was built from; a mismatch means the net
+is stale. Editing the net itself in netedit is fine too: save it, then keep the sources in step (netedit
+can save plain XML: File > Save plain XML) or delete the sources to make the net the only truth.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import os
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import sumolib
+
+from cosim.errors import InputError
+
+SOURCE_SUFFIXES = (".nod.xml", ".edg.xml", ".con.xml", ".typ.xml", ".tll.xml")
+
+
+def sumo_binary(name: str) -> str:
+    """Path of a SUMO program (``netconvert``, ``sumo``, ``sumo-gui``) from the eclipse-sumo package."""
+    import sumo  # the eclipse-sumo package; imported here so that sumolib users need not have it
+
+    path = os.path.join(sumo.SUMO_HOME, "bin", name)
+    return path if os.path.exists(path) else name
+
+
+@dataclass(frozen=True)
+class Network:
+    name: str
+    folder: Path
+
+    @property
+    def net_file(self) -> Path:
+        return self.folder / f"{self.name}.net.xml"
+
+    @property
+    def hash_file(self) -> Path:
+        return self.folder / f"{self.name}.net.sha256"
+
+    def sources(self) -> list[Path]:
+        return [p for suf in SOURCE_SUFFIXES if (p := self.folder / f"{self.name}{suf}").exists()]
+
+    def source_hash(self) -> str:
+        h = hashlib.sha256()
+        for p in self.sources():
+            h.update(p.name.encode())
+            h.update(p.read_bytes())
+        return h.hexdigest()
+
+    def is_stale(self) -> bool:
+        """True when the net is missing or was built from other sources than those on disk."""
+        if not self.sources():
+            return not self.net_file.exists()
+        if not self.net_file.exists() or not self.hash_file.exists():
+            return True
+        return self.hash_file.read_text().strip() != self.source_hash()
+
+    def build(self) -> None:
+        """Run netconvert on the sources; the net and its hash are replaced only when it succeeds."""
+        src = {p.name[len(self.name) :]: p for p in self.sources()}
+        if ".nod.xml" not in src or ".edg.xml" not in src:
+            raise InputError(f"{self.folder}: network sources need {self.name}.nod.xml and {self.name}.edg.xml")
+        opt = {".nod.xml": "--node-files", ".edg.xml": "--edge-files", ".con.xml": "--connection-files",
+               ".typ.xml": "--type-files", ".tll.xml": "--tllogic-files"}
+        tmp = self.net_file.with_suffix(".xml.part")
+        cmd = [sumo_binary("netconvert")]
+        for suf, p in src.items():
+            cmd += [opt[suf], str(p)]
+        cmd += ["--output-file", str(tmp), "--no-warnings", "--output.street-names", "true"]
+        cfg = self.folder / f"{self.name}.netccfg"
+        if cfg.exists():
+            cmd += ["--configuration-file", str(cfg)]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            tmp.unlink(missing_ok=True)
+            lines = (proc.stderr + proc.stdout).strip().splitlines()
+            errors = [ln for ln in lines if ln.startswith("Error")] or lines or [f"exit {proc.returncode}"]
+            raise InputError(f"{self.folder}: netconvert failed: {errors[0]}")
+        os.replace(tmp, self.net_file)
+        self.hash_file.write_text(self.source_hash() + "\n")
+        read_net.cache_clear()
+
+
+def find_network(name: str, search: list[Path]) -> Network | None:
+    """The network ``name`` in the first folder of ``search`` that has ``<name>/``."""
+    for base in search:
+        folder = base / name
+        if folder.is_dir():
+            return Network(name, folder)
+    return None
+
+
+def all_networks(base: Path) -> list[Network]:
+    return [Network(p.name, p) for p in sorted(base.iterdir()) if p.is_dir() and not p.name.startswith(".")]
+
+
+@functools.lru_cache(maxsize=16)
+def read_net(net_file: str) -> sumolib.net.Net:
+    """The sumolib network with internal (junction) lanes, cached per file."""
+    return sumolib.net.readNet(net_file, withInternal=True)
+
+
+def lane_position(net: sumolib.net.Net, edge: str, lane: int, pos_m: float, lat_m: float = 0.0) -> tuple[float, float, float]:
+    """Network coordinates (x, y) [m] and lane heading [rad] at ``pos_m`` along a lane, ``lat_m`` to its left."""
+    shape = net.getEdge(edge).getLane(lane).getShape()
+    x, y = sumolib.geomhelper.positionAtShapeOffset(shape, pos_m)
+    ang = lane_heading(shape, pos_m)
+    return x - lat_m * math.sin(ang), y + lat_m * math.cos(ang), ang
+
+
+def lane_heading(shape: list[tuple[float, float]], pos_m: float) -> float:
+    """Heading [rad] of the shape segment at offset ``pos_m``."""
+    s = 0.0
+    for (x0, y0), (x1, y1) in zip(shape[:-1], shape[1:], strict=True):
+        seg = math.hypot(x1 - x0, y1 - y0)
+        if s + seg >= pos_m or (x1, y1) == shape[-1]:
+            return math.atan2(y1 - y0, x1 - x0)
+        s += seg
+    raise ValueError("empty shape")
+
+
+def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int) -> np.ndarray:
+    """Centre line (N, 2) [m] of a route: the lanes of ``edges`` and the junction lanes between them.
+
+    The first edge uses lane index ``lane``; each next edge the lane that the current one connects to
+    (preferring the same index), with the connection's internal lane(s) in between.
+    """
+    pts: list[tuple[float, float]] = []
+    cur = net.getEdge(edges[0]).getLane(lane)
+    for i, eid in enumerate(edges):
+        pts.extend(cur.getShape())
+        if i + 1 == len(edges):
+            break
+        nxt = net.getEdge(edges[i + 1])
+        conns = [c for c in cur.getOutgoing() if c.getToLane().getEdge() is nxt]
+        if not conns:
+            raise ValueError(f"lane {cur.getID()} has no connection to edge {nxt.getID()}")
+        conn = min(conns, key=lambda c: abs(c.getToLane().getIndex() - cur.getIndex()))
+        via = conn.getViaLaneID()
+        while via:
+            vl = net.getLane(via)
+            pts.extend(vl.getShape())
+            nxt_via = [c for c in vl.getOutgoing() if c.getToLane().getID().startswith(":")]
+            via = nxt_via[0].getToLane().getID() if nxt_via else ""
+        cur = conn.getToLane()
+    return np.asarray(pts, dtype=float)

@@ -1,0 +1,132 @@
+"""Reference path: a polyline with arc length, heading and curvature, and the ego's projection onto it.
+
+The path is built from SUMO lane shapes (see :func:`cosim.network.route_polyline`), resampled at a fixed
+spacing so that heading and curvature are smooth enough for the cross-track HOCLF. Heading is
+interpolated linearly between vertices; curvature is constant on a segment:
+``kappa_i = wrap(psi_{i+1} - psi_i) / L_i``. Lateral error ``e_y`` is positive left of the path.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Projection(NamedTuple):
+    s_m: float  # arc length of the foot point
+    e_y_m: float  # signed lateral offset, left positive
+    psi_rad: float  # path heading at the foot point
+    kappa_per_m: float  # path curvature at the foot point
+    index: int  # segment index, a hint for the next query
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def resample(points: np.ndarray, step_m: float) -> np.ndarray:
+    """Points every ``step_m`` [m] of arc length along a polyline ``points`` of shape (N, 2)."""
+    pts = np.asarray(points, dtype=float)
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    keep = np.concatenate([[True], seg > 1e-6])
+    pts = pts[keep]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    n = max(int(math.ceil(s[-1] / step_m)), 1)
+    si = np.linspace(0.0, s[-1], n + 1)
+    return np.column_stack([np.interp(si, s, pts[:, 0]), np.interp(si, s, pts[:, 1])])
+
+
+def smoothstep5(t: np.ndarray) -> np.ndarray:
+    """Quintic blend 0 -> 1 on t in [0, 1] with zero first and second derivatives at both ends."""
+    t = np.clip(t, 0.0, 1.0)
+    return t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+
+
+def blend(a: np.ndarray, b: np.ndarray, start_m: float, length_m: float, step_m: float = 0.5) -> np.ndarray:
+    """A lane change from polyline ``a`` to the parallel polyline ``b`` over ``[start_m, start_m + length_m]``.
+
+    Both are resampled by arc length of ``a``; the blend weight is :func:`smoothstep5`.
+    """
+    ra = resample(a, step_m)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ra, axis=0).T))])
+    rb_full = resample(b, step_m)
+    sb = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(rb_full, axis=0).T))])
+    # the same arc length on b, scaled in case the two lanes differ slightly in length
+    sb_at = s * (sb[-1] / s[-1])
+    rb = np.column_stack([np.interp(sb_at, sb, rb_full[:, 0]), np.interp(sb_at, sb, rb_full[:, 1])])
+    w = smoothstep5((s - start_m) / length_m)[:, None]
+    return ra + w * (rb - ra)
+
+
+class ReferencePath:
+    """A resampled polyline; :meth:`project` finds the foot point of a position near a hint segment."""
+
+    def __init__(self, points: np.ndarray, step_m: float = 0.5):
+        pts = resample(points, step_m)
+        if len(pts) < 2:
+            raise ValueError("a reference path needs at least two distinct points")
+        d = np.diff(pts, axis=0)
+        seg_len = np.hypot(d[:, 0], d[:, 1])
+        seg_psi = np.arctan2(d[:, 1], d[:, 0])
+        # vertex headings: circular mean of the adjacent segments
+        vpsi = np.empty(len(pts))
+        vpsi[0], vpsi[-1] = seg_psi[0], seg_psi[-1]
+        mid = seg_psi[:-1] + 0.5 * np.angle(np.exp(1j * (seg_psi[1:] - seg_psi[:-1])))
+        vpsi[1:-1] = mid
+        dpsi = np.angle(np.exp(1j * np.diff(vpsi)))
+        self.points = pts  # (N, 2) [m]
+        self.s = np.concatenate([[0.0], np.cumsum(seg_len)])  # (N,) [m]
+        self.length_m = float(self.s[-1])
+        self.kappa = dpsi / seg_len  # (N-1,) [1/m]
+        # plain lists: the per-tick projection loop is faster on Python floats than on numpy scalars
+        self._x0 = pts[:-1, 0].tolist()
+        self._y0 = pts[:-1, 1].tolist()
+        self._ux = (d[:, 0] / seg_len).tolist()
+        self._uy = (d[:, 1] / seg_len).tolist()
+        self._len = seg_len.tolist()
+        self._s0 = self.s[:-1].tolist()
+        self._vpsi = vpsi.tolist()
+        self._dpsi = dpsi.tolist()
+        self._kappa = self.kappa.tolist()
+        self._n = len(self._len)
+
+    def _d2(self, i: int, x: float, y: float) -> tuple[float, float]:
+        """Squared distance from (x, y) to segment i, and the foot point's offset along it."""
+        px, py = x - self._x0[i], y - self._y0[i]
+        t = px * self._ux[i] + py * self._uy[i]
+        if t < 0.0 and i > 0:
+            t = 0.0
+        elif t > self._len[i] and i < self._n - 1:
+            t = self._len[i]
+        qx, qy = px - t * self._ux[i], py - t * self._uy[i]
+        return qx * qx + qy * qy, t
+
+    def project(self, x: float, y: float, hint: int = -1) -> Projection:
+        """Foot point of (x, y) [m] on the path.
+
+        With ``hint`` < 0 every segment is searched; otherwise the search walks from segment ``hint`` to
+        the neighbour that is closer until none is (the ego moves far less than a segment per tick).
+        """
+        if hint < 0:
+            i = min(range(self._n), key=lambda j: self._d2(j, x, y)[0])
+            d2, t = self._d2(i, x, y)
+        else:
+            i = min(hint, self._n - 1)
+            d2, t = self._d2(i, x, y)
+            for step in (1, -1):
+                while 0 <= i + step < self._n:
+                    d2n, tn = self._d2(i + step, x, y)
+                    if d2n >= d2:
+                        break
+                    i, d2, t = i + step, d2n, tn
+        px, py = x - self._x0[i], y - self._y0[i]
+        e_y = self._ux[i] * py - self._uy[i] * px
+        frac = min(max(t / self._len[i], 0.0), 1.0)
+        return Projection(self._s0[i] + t, e_y, self._vpsi[i] + frac * self._dpsi[i], self._kappa[i], i)
+
+    def point_at(self, s_m: float) -> tuple[float, float]:
+        """Position [m] at arc length ``s_m``, clamped to the path."""
+        s = min(max(s_m, 0.0), self.length_m)
+        return float(np.interp(s, self.s, self.points[:, 0])), float(np.interp(s, self.s, self.points[:, 1]))

@@ -1,0 +1,293 @@
+"""Scenario files: TOML in, frozen dataclasses out, every mistake reported with its file and field.
+
+A scenario (see README.md, "Writing a scenario") has top-level keys and tables::
+
+    name = "dynamic_obstacle"          # optional, defaults to the file name
+    description = "..."                # optional
+    network = "urban_straight"         # a folder of networks/ (next to the scenarios folder, or ./networks)
+    duration_s = 8.0                   # simulated time [s]
+    dt_s = 0.01                        # tick [s], also SUMO's step length
+    controllers = ["hoclf", "hoclf-hocbf"]
+    seed = 42                          # SUMO's random seed (optional)
+    [ego]        route, lane, depart_pos_m, speed_mps, lateral_offset_m, heading_offset_deg
+    [reference]  tracking, lookahead_m, lane_change = {start_m, length_m, to_lane}, goal = {edge, lane, pos_m, lat_m}
+    [gains]      any field of cosim.controller.Gains
+    [[obstacles]] static circular obstacles: id, edge, lane, pos_m, lat_m, radius_m
+    [[actors]]   SUMO road users: id, vclass, route, lane, depart_pos_m, depart_s, speed_mps
+
+Unknown keys are rejected. Lengths are metres, speeds metres per second, times seconds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from cosim.controller import CONTROLLERS, TRACKING, Gains
+from cosim.errors import InputError
+from cosim.network import Network, find_network, read_net, route_polyline
+
+
+@dataclass(frozen=True)
+class EgoSpec:
+    route: tuple[str, ...]  # SUMO edge ids
+    lane: int  # lane index on the first edge
+    depart_pos_m: float  # front bumper's position along that lane
+    speed_mps: float
+    lateral_offset_m: float = 0.0  # start offset to the left of the lane centre
+    heading_offset_deg: float = 0.0  # start heading relative to the lane, counter-clockwise
+
+
+@dataclass(frozen=True)
+class LaneChange:
+    start_m: float  # arc length along the route where the change begins
+    length_m: float  # arc length over which it blends to the other lane
+    to_lane: int  # lane index of the target lane (on every edge of the route)
+
+
+@dataclass(frozen=True)
+class LanePoint:
+    edge: str
+    lane: int
+    pos_m: float  # along the lane
+    lat_m: float = 0.0  # to the left of the lane centre
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    tracking: str = "cross_track"  # cross_track | lookahead | goal
+    lookahead_m: float = 5.0  # for tracking = "lookahead"
+    lane_change: LaneChange | None = None
+    goal: LanePoint | None = None  # for tracking = "goal"; the run ends on reaching it
+    goal_tolerance_m: float = 0.5
+
+
+@dataclass(frozen=True)
+class StaticObstacle:
+    id: str
+    edge: str
+    lane: int
+    pos_m: float
+    radius_m: float
+    lat_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class ActorSpec:
+    id: str
+    route: tuple[str, ...]
+    lane: int
+    depart_pos_m: float  # front bumper
+    speed_mps: float  # the actor's desired (and departure) speed
+    vclass: str = "bicycle"  # bicycle | passenger
+    depart_s: float = 0.0
+
+
+VCLASSES = {"bicycle": "DEFAULT_BIKETYPE", "passenger": "DEFAULT_VEHTYPE"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    path: Path
+    network: Network
+    duration_s: float
+    dt_s: float
+    controllers: tuple[str, ...]
+    ego: EgoSpec
+    reference: ReferenceSpec = field(default_factory=ReferenceSpec)
+    gains: Gains = field(default_factory=Gains)
+    obstacles: tuple[StaticObstacle, ...] = ()
+    actors: tuple[ActorSpec, ...] = ()
+    description: str = ""
+    seed: int = 42
+
+    @property
+    def ticks(self) -> int:
+        return int(round(self.duration_s / self.dt_s))
+
+
+# --- generic TOML table -> frozen dataclass, with errors naming the field -------------------------
+
+
+def _type_name(tp: object) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: object, tp: object, where: str, src: Path) -> object:
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        return _convert(value, args[0], where, src)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise InputError(f"{src}: {where}: expected a table, got {value!r}")
+        return _build(tp, value, where, src)  # type: ignore[arg-type]
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, list):
+            raise InputError(f"{src}: {where}: expected a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{where}[{i}]", src) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise InputError(f"{src}: {where}: expected {len(args)} values, got {len(value)}")
+        return tuple(_convert(v, a, f"{where}[{i}]", src) for i, (v, a) in enumerate(zip(value, args, strict=True)))
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f"{src}: {where}: expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise InputError(f"{src}: {where}: expected a finite number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{src}: {where}: expected an integer, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise InputError(f"{src}: {where}: expected a string, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise InputError(f"{src}: {where}: expected true or false, got {value!r}")
+        return value
+    raise TypeError(f"unsupported field type {_type_name(tp)} at {where}")
+
+
+def _build(cls: type, table: dict, where: str, src: Path, extra: dict | None = None) -> object:
+    """An instance of dataclass ``cls`` from a TOML table; ``extra`` supplies fields not read from TOML."""
+    extra = extra or {}
+    skip = tuple(extra)
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)} - set(skip)
+    prefix = f"{where}." if where else ""
+    for key in table:
+        if key not in names:
+            raise InputError(f"{src}: {prefix}{key}: unknown key (expected one of: {', '.join(sorted(names))})")
+    kwargs = {}
+    for f in dataclasses.fields(cls):
+        if f.name in skip:
+            continue
+        if f.name in table:
+            kwargs[f.name] = _convert(table[f.name], hints[f.name], prefix + f.name, src)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise InputError(f"{src}: {prefix}{f.name}: missing required key")
+    return cls(**kwargs, **extra)
+
+
+# --- semantic checks ------------------------------------------------------------------------------
+
+
+def _positive(src: Path, where: str, value: float, allow_zero: bool = False) -> None:
+    if value < 0 or (value == 0 and not allow_zero):
+        raise InputError(f"{src}: {where}: expected a {'non-negative' if allow_zero else 'positive'} value, got {value}")
+
+
+def _network_search(src: Path) -> list[Path]:
+    return [src.resolve().parent.parent / "networks", Path.cwd() / "networks"]
+
+
+def load(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; raises :class:`InputError` naming the file and the field."""
+    src = Path(path)
+    try:
+        raw = tomllib.loads(src.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{src}: no such scenario file") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{src}: not valid TOML: {e}") from None
+    raw.setdefault("name", src.stem)
+    if "network" in raw and not isinstance(raw["network"], str):
+        raise InputError(f"{src}: network: expected a string, got {raw['network']!r}")
+    net_name = raw.pop("network", None)
+    if net_name is None:
+        raise InputError(f"{src}: network: missing required key")
+    network = find_network(net_name, _network_search(src))
+    if network is None:
+        raise InputError(f"{src}: network: no network folder {net_name!r} in {', '.join(map(str, _network_search(src)))}")
+    sc = _build(Scenario, raw, "", src, extra={"path": src, "network": network})
+    _check(sc)
+    return sc
+
+
+def _check(sc: Scenario) -> None:
+    src = sc.path
+    _positive(src, "dt_s", sc.dt_s)
+    _positive(src, "duration_s", sc.duration_s)
+    if sc.duration_s < sc.dt_s:
+        raise InputError(f"{src}: duration_s: expected at least dt_s = {sc.dt_s}, got {sc.duration_s}")
+    if not sc.controllers:
+        raise InputError(f"{src}: controllers: expected at least one of {', '.join(CONTROLLERS)}")
+    for i, c in enumerate(sc.controllers):
+        if c not in CONTROLLERS:
+            raise InputError(f"{src}: controllers[{i}]: unknown controller {c!r}, expected one of {', '.join(CONTROLLERS)}")
+    _positive(src, "ego.speed_mps", sc.ego.speed_mps)
+    ref = sc.reference
+    if ref.tracking not in TRACKING:
+        raise InputError(f"{src}: reference.tracking: unknown tracking {ref.tracking!r}, expected one of {', '.join(TRACKING)}")
+    if ref.tracking == "goal" and ref.goal is None:
+        raise InputError(f"{src}: reference.goal: missing required key (tracking = \"goal\" needs a goal)")
+    _positive(src, "reference.lookahead_m", ref.lookahead_m)
+    _positive(src, "reference.goal_tolerance_m", ref.goal_tolerance_m)
+    if ref.lane_change is not None:
+        _positive(src, "reference.lane_change.length_m", ref.lane_change.length_m)
+        _positive(src, "reference.lane_change.start_m", ref.lane_change.start_m, allow_zero=True)
+    g = sc.gains
+    for f in dataclasses.fields(Gains):
+        v = getattr(g, f.name)
+        _positive(src, f"gains.{f.name}", v, allow_zero=f.name in ("barrier_margin_m", "barrier_radius_m"))
+    for i, o in enumerate(sc.obstacles):
+        _positive(src, f"obstacles[{i}].radius_m", o.radius_m)
+    ids = [a.id for a in sc.actors] + [o.id for o in sc.obstacles]
+    for i, a in enumerate(sc.actors):
+        if a.vclass not in VCLASSES:
+            raise InputError(f"{src}: actors[{i}].vclass: unknown vclass {a.vclass!r}, expected one of {', '.join(VCLASSES)}")
+        _positive(src, f"actors[{i}].speed_mps", a.speed_mps)
+        _positive(src, f"actors[{i}].depart_s", a.depart_s, allow_zero=True)
+        if a.id == "ego" or ids.count(a.id) > 1:
+            raise InputError(f"{src}: actors[{i}].id: {a.id!r} is used twice (or is the reserved id 'ego')")
+    _check_network(sc)
+
+
+def _check_network(sc: Scenario) -> None:
+    src = sc.path
+    if sc.network.is_stale() and not sc.network.sources():
+        raise InputError(f"{src}: network: {sc.network.folder} has neither sources nor a built net")
+    if sc.network.is_stale():
+        return  # built (and checked again) by the runner; a failed build is reported there
+    net = read_net(str(sc.network.net_file))
+
+    def lane_ok(where: str, edge: str, lane: int) -> None:
+        if not net.hasEdge(edge):
+            raise InputError(f"{src}: {where}: no edge {edge!r} in network {sc.network.name}")
+        n = len(net.getEdge(edge).getLanes())
+        if not 0 <= lane < n:
+            raise InputError(f"{src}: {where}: edge {edge!r} has lanes 0..{n - 1}, got lane {lane}")
+
+    def route_ok(where: str, route: tuple[str, ...], lane: int) -> None:
+        if not route:
+            raise InputError(f"{src}: {where}.route: expected at least one edge")
+        for j, e in enumerate(route):
+            if not net.hasEdge(e):
+                raise InputError(f"{src}: {where}.route[{j}]: no edge {e!r} in network {sc.network.name}")
+        lane_ok(f"{where}.lane", route[0], lane)
+        try:
+            route_polyline(net, list(route), lane)
+        except ValueError as e:
+            raise InputError(f"{src}: {where}.route: {e}") from None
+
+    route_ok("ego", sc.ego.route, sc.ego.lane)
+    if sc.reference.lane_change is not None:
+        route_ok("reference.lane_change.to_lane", sc.ego.route, sc.reference.lane_change.to_lane)
+    if sc.reference.goal is not None:
+        lane_ok("reference.goal", sc.reference.goal.edge, sc.reference.goal.lane)
+    for i, o in enumerate(sc.obstacles):
+        lane_ok(f"obstacles[{i}]", o.edge, o.lane)
+    for i, a in enumerate(sc.actors):
+        route_ok(f"actors[{i}]", a.route, a.lane)

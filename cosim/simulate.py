@@ -1,0 +1,167 @@
+"""The co-simulation tick loop: SUMO actors -> barriers -> QP -> single-track step -> SUMO.
+
+Tick k covers SUMO time ``t_k = (k + 1) dt`` (SUMO's first step inserts the vehicles):
+
+    actors   = bridge.actors()                        # SUMO's state at t_k, ego included at s_k
+    track    = tracker(s_k)                           # HOCLF terms, lateral error
+    hs       = barrier terms per actor                # HOCBF terms (barrier controllers)
+    cmd      = controller.step(s_k, track, hs)        # PIQP
+    s_{k+1}  = rk4_step(s_k, cmd.steer)               # single-track model
+    bridge.place_ego(front bumper of s_{k+1}); bridge.step()   # SUMO advances to t_{k+1}
+
+The loop ends after the scenario's ticks, when a goal is reached, or when the ego runs off the end of
+its reference path.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cosim.controller import Controller, Obstacle, Tracker
+from cosim.network import lane_position, read_net, route_polyline
+from cosim.reference import ReferencePath, blend
+from cosim.scenario import VCLASSES, Scenario
+from cosim.sumo_bridge import SumoBridge
+from cosim.vehicle import State, VehicleParams, coefficients, footprint_center, front_bumper, rk4_step, sumo_angle_deg
+
+TIMESERIES_COLUMNS = (
+    "t_s", "ego_x_m", "ego_y_m", "ego_cx_m", "ego_cy_m", "ego_psi_rad", "ego_beta_rad", "ego_r_radps",
+    "ego_v_mps", "steer_rad", "slack", "lateral_error_m", "goal_distance_m", "qp_status", "fallback",
+    "solve_us", "controller_us", "step_us", "sumo_step_us",
+)
+ACTOR_COLUMNS = (
+    "t_s", "actor", "kind", "x_m", "y_m", "heading_rad", "length_m", "width_m", "speed_mps",
+    "vx_mps", "vy_mps", "barrier_radius_m", "h",
+)
+
+
+@dataclass
+class Record:
+    """What one run produced, as rows of plain tuples (the tick loop appends, metrics reads)."""
+
+    scenario: Scenario
+    controller: str
+    params: VehicleParams
+    reference: np.ndarray  # (N, 2) reference path [m]
+    goal: tuple[float, float]
+    ticks: list[tuple] = field(default_factory=list)  # TIMESERIES_COLUMNS
+    actors: list[tuple] = field(default_factory=list)  # ACTOR_COLUMNS
+    static_shapes: dict[str, tuple] = field(default_factory=dict)  # obstacle id -> polygon
+    actor_paths: dict[str, np.ndarray] = field(default_factory=dict)  # actor id -> route centre line
+    end_reason: str = "duration"
+
+
+def circle_shape(x: float, y: float, r: float, n: int = 16) -> list[tuple[float, float]]:
+    return [(x + r * math.cos(2 * math.pi * i / n), y + r * math.sin(2 * math.pi * i / n)) for i in range(n)]
+
+
+def build_reference(sc: Scenario) -> np.ndarray:
+    """The ego's reference polyline (N, 2) [m]: its route's lanes, with the scenario's lane change."""
+    net = read_net(str(sc.network.net_file))
+    pts = route_polyline(net, list(sc.ego.route), sc.ego.lane)
+    lc = sc.reference.lane_change
+    if lc is not None:
+        pts = blend(pts, route_polyline(net, list(sc.ego.route), lc.to_lane), lc.start_m, lc.length_m)
+    return pts
+
+
+def initial_state(sc: Scenario, p: VehicleParams) -> State:
+    net = read_net(str(sc.network.net_file))
+    xf, yf, yaw = lane_position(net, sc.ego.route[0], sc.ego.lane, sc.ego.depart_pos_m, sc.ego.lateral_offset_m)
+    psi = yaw + math.radians(sc.ego.heading_offset_deg)
+    d = p.cg_to_front_m
+    return State(0.0, 0.0, xf - d * math.cos(psi), yf - d * math.sin(psi), psi)
+
+
+def run(sc: Scenario, kind: str, bridge: SumoBridge, fcd_file: str, log_file: str,
+        params: VehicleParams | None = None) -> Record:
+    """Run scenario ``sc`` with controller ``kind`` through ``bridge``; SUMO writes ``fcd_file``."""
+    p = params or VehicleParams()
+    net = read_net(str(sc.network.net_file))
+    g = sc.gains
+    ref_pts = build_reference(sc)
+    path = ReferencePath(ref_pts)
+    goal = None
+    if sc.reference.goal is not None:
+        gp = sc.reference.goal
+        gx, gy, _ = lane_position(net, gp.edge, gp.lane, gp.pos_m, gp.lat_m)
+        goal = (gx, gy)
+    tracker = Tracker(path, sc.reference.tracking, sc.reference.lookahead_m, goal)
+    v = sc.ego.speed_mps
+    coeffs = coefficients(p, v)
+    ctl = Controller(kind, g, coeffs, v)
+    rec = Record(sc, kind, p, ref_pts, tracker.goal)
+
+    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file)
+    try:
+        bridge.sensing_range_m = g.sensing_range_m
+        bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, v, p.length_m, p.width_m)
+        for a in sc.actors:
+            bridge.add_actor(a.id, VCLASSES[a.vclass], list(a.route), a.lane, a.depart_pos_m, a.depart_s, a.speed_mps)
+            rec.actor_paths[a.id] = route_polyline(net, list(a.route), a.lane)
+        for o in sc.obstacles:
+            ox, oy, _ = lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)
+            bridge.add_obstacle(o.id, circle_shape(ox, oy, o.radius_m))
+        s = initial_state(sc, p)
+        xf, yf = front_bumper(p, s.x, s.y, s.psi)
+        bridge.insert(xf, yf, sumo_angle_deg(s.psi))
+        rec.static_shapes = {o.actor.id: o.shape for o in bridge.static}
+        _loop(sc, bridge, ctl, tracker, p, s, rec, v)
+    finally:
+        bridge.close()
+    return rec
+
+
+def _loop(sc: Scenario, bridge: SumoBridge, ctl: Controller, tracker: Tracker, p: VehicleParams,
+          s: State, rec: Record, v: float) -> None:
+    g = sc.gains
+    dt = sc.dt_s
+    ego_r = p.circumradius_m
+    fixed_r = g.barrier_radius_m
+    margin = g.barrier_margin_m
+    barriers_on = ctl.use_barriers
+    goal_mode = sc.reference.tracking == "goal"
+    goal_tol = sc.reference.goal_tolerance_m
+    end_s = tracker.path.length_m - p.cg_to_front_m - 0.5
+    perf = time.perf_counter_ns
+    ticks, actor_rows = rec.ticks, rec.actors
+    hint = -1
+    k0 = round(bridge.time_s() / dt)  # SUMO steps already taken (the insertion step)
+    for k in range(sc.ticks):
+        t0 = perf()
+        t_s = (k + k0) * dt
+        actors = bridge.actors()
+        c0 = perf()
+        tr = tracker(s, ctl.coeffs, v, hint)
+        hint = tr.hint
+        obstacles = [Obstacle(a.x, a.y, a.vx, a.vy, a.ax, a.ay, fixed_r if fixed_r > 0 else ego_r + a.radius + margin)
+                     for a in actors]
+        hs = ctl.barrier_terms(s, obstacles) if barriers_on else []
+        cmd = ctl.step(s, tr.terms, hs)
+        c1 = perf()
+        cx, cy = footprint_center(p, s.x, s.y, s.psi)
+        for i, a in enumerate(actors):
+            o = obstacles[i]
+            h = hs[i].value if barriers_on else (s.x - o.x) ** 2 + (s.y - o.y) ** 2 - o.radius ** 2
+            actor_rows.append((t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy,
+                               o.radius, h))
+        s_next = rk4_step(s, cmd.steer_rad, ctl.coeffs, v, dt)
+        xf, yf = front_bumper(p, s_next.x, s_next.y, s_next.psi)
+        bridge.place_ego(xf, yf, sumo_angle_deg(s_next.psi))
+        b0 = perf()
+        bridge.step()
+        b1 = perf()
+        ticks.append((t_s, s.x, s.y, cx, cy, s.psi, s.beta, s.r, v, cmd.steer_rad, cmd.slack, tr.lateral_error_m,
+                      tr.goal_distance_m, cmd.status, cmd.fallback, cmd.solve_us, (c1 - c0) * 1e-3,
+                      (b1 - t0) * 1e-3, (b1 - b0) * 1e-3))
+        s = s_next
+        if goal_mode and tr.goal_distance_m <= goal_tol:
+            rec.end_reason = "goal"
+            break
+        if not goal_mode and tr.s_m >= end_s:
+            rec.end_reason = "end_of_path"
+            break

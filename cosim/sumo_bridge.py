@@ -1,0 +1,203 @@
+"""The only module that talks to SUMO: libsumo, in-process, one simulation per process.
+
+Conventions at this boundary (everything else in cosim uses centre positions and mathematical yaw):
+- SUMO places and reports a vehicle by its FRONT BUMPER centre; the footprint centre is
+  ``front - length/2 * (cos yaw, sin yaw)``.
+- SUMO angles are navigational degrees (0 = north, clockwise): ``yaw = radians(90 - angle)``.
+- Positions are network coordinates (after netconvert's offset), the same as sumolib's lane shapes.
+- The ego is a SUMO vehicle moved every step with ``moveToXY(..., keepRoute=3)``: bit 1 keeps it on its
+  route (so others treat it as a vehicle on that route), bit 2 places it exactly, even off its lane.
+- Road users near the ego come from one context subscription around it, read once per step.
+
+A process starts libsumo once; each later run reloads it with ``libsumo.load`` (a few milliseconds).
+Each run ends with ``close()``, which flushes SUMO's output files.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import libsumo
+from libsumo import constants as tc
+
+from cosim.vehicle import yaw_from_sumo
+
+EGO = "ego"
+OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
+_VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION, tc.VAR_LENGTH, tc.VAR_WIDTH,
+         tc.VAR_VEHICLECLASS)
+
+
+class SumoError(RuntimeError):
+    """SUMO refused a command or failed to load a scenario."""
+
+
+class Actor(NamedTuple):
+    """A road user or static obstacle as the controller sees it (footprint centre, SI units)."""
+
+    id: str
+    kind: str  # SUMO vClass ("bicycle", "passenger", ...) or "static"
+    x: float  # footprint centre [m]
+    y: float
+    heading: float  # yaw [rad]
+    length: float  # [m]
+    width: float  # [m]
+    speed: float  # [m/s]
+    vx: float  # velocity [m/s]
+    vy: float
+    ax: float  # acceleration [m/s^2]
+    ay: float
+    radius: float  # circumradius of the footprint about (x, y) [m]
+
+
+class StaticObstacle(NamedTuple):
+    actor: Actor
+    shape: tuple[tuple[float, float], ...]  # polygon outline [m]
+
+
+def _call(what: str, fn, *args, **kwargs):
+    try:
+        return fn(*args, **kwargs)
+    except libsumo.TraCIException as e:
+        raise SumoError(f"SUMO refused {what}: {e}") from None
+
+
+class SumoBridge:
+    """One SUMO simulation at a time in this process."""
+
+    _started_once = False  # libsumo can be started once per process; later runs use load()
+
+    def __init__(self) -> None:
+        self.running = False
+        self.sensing_range_m = 40.0
+        self.static: list[StaticObstacle] = []
+        self._ego_len = 0.0
+
+    # --- lifecycle ---------------------------------------------------------------------------------
+
+    def start(self, net_file: str, dt_s: float, seed: int, fcd_file: str, log_file: str,
+              extra: tuple[str, ...] = ()) -> None:
+        """Load a network into SUMO with this project's options; SUMO's own time starts at 0."""
+        if self.running:
+            self.close()
+        args = [
+            "-n", net_file, "--step-length", repr(dt_s), "--begin", "0", "--seed", str(seed),
+            "--no-step-log", "true", "--duration-log.disable", "true", "--no-warnings", "true", "--log", log_file,
+            "--collision.action", "warn", "--collision.check-junctions", "true",
+            "--collision.mingap-factor", "0", "--default.speeddev", "0",
+            "--fcd-output", fcd_file, "--fcd-output.acceleration", "true",
+            *extra,
+        ]
+        try:
+            if SumoBridge._started_once:
+                libsumo.load(args)
+            else:
+                libsumo.start(["sumo", *args])
+                SumoBridge._started_once = True
+        except libsumo.TraCIException as e:
+            raise SumoError(f"SUMO could not load {net_file}: {e}") from None
+        self.running = True
+        self.static = []
+
+    def close(self) -> None:
+        """End the run; SUMO writes and closes its output files."""
+        if self.running:
+            libsumo.simulation.close()
+            self.running = False
+
+    # --- scene set-up ------------------------------------------------------------------------------
+
+    def add_ego(self, route: list[str], lane: int, depart_pos_m: float, speed_mps: float,
+                length_m: float, width_m: float) -> None:
+        _call("the ego's route", libsumo.route.add, "ego_route", route)
+        _call("the ego's type", libsumo.vehicletype.copy, "DEFAULT_VEHTYPE", "cosim_ego")
+        libsumo.vehicletype.setLength("cosim_ego", length_m)
+        libsumo.vehicletype.setWidth("cosim_ego", width_m)
+        libsumo.vehicletype.setColor("cosim_ego", (220, 30, 30, 255))
+        _call("the ego", libsumo.vehicle.add, EGO, "ego_route", typeID="cosim_ego", depart="0",
+              departLane=str(lane), departPos=repr(depart_pos_m), departSpeed=repr(speed_mps))
+        libsumo.vehicle.setSpeedMode(EGO, 0)
+        libsumo.vehicle.setLaneChangeMode(EGO, 0)
+        self._ego_len = length_m
+        self._due_now: set[str] = set()
+
+    def add_actor(self, actor_id: str, base_type: str, route: list[str], lane: int, depart_pos_m: float,
+                  depart_s: float, speed_mps: float) -> None:
+        """A SUMO road user whose motion SUMO computes; its type is a copy of ``base_type`` at a fixed speed."""
+        tid, rid = f"cosim_{actor_id}", f"route_{actor_id}"
+        _call(f"the route of {actor_id}", libsumo.route.add, rid, route)
+        _call(f"the type of {actor_id}", libsumo.vehicletype.copy, base_type, tid)
+        libsumo.vehicletype.setMaxSpeed(tid, speed_mps)
+        libsumo.vehicletype.setSpeedFactor(tid, 1.0)
+        libsumo.vehicletype.setSpeedDeviation(tid, 0.0)
+        _call(f"actor {actor_id}", libsumo.vehicle.add, actor_id, rid, typeID=tid, depart=repr(depart_s),
+              departLane=str(lane), departPos=repr(depart_pos_m), departSpeed=repr(speed_mps))
+        if depart_s <= 0.0:
+            self._due_now.add(actor_id)
+
+    def add_obstacle(self, obstacle_id: str, shape: list[tuple[float, float]]) -> None:
+        """A static obstacle: a filled SUMO polygon of type ``cosim.obstacle`` (visible in sumo-gui)."""
+        _call(f"obstacle {obstacle_id}", libsumo.polygon.add, obstacle_id, shape, (255, 140, 0, 255), True,
+              OBSTACLE_POLYGON_TYPE, 5)
+
+    def read_static(self) -> None:
+        """Every polygon of type ``cosim.obstacle`` (the scenario's and any from additional files)."""
+        self.static = []
+        for pid in libsumo.polygon.getIDList():
+            if libsumo.polygon.getType(pid) != OBSTACLE_POLYGON_TYPE:
+                continue
+            shape = tuple(libsumo.polygon.getShape(pid))
+            pts = shape[:-1] if len(shape) > 1 and shape[0] == shape[-1] else shape
+            cx = sum(p[0] for p in pts) / len(pts)
+            cy = sum(p[1] for p in pts) / len(pts)
+            rad = max(math.hypot(p[0] - cx, p[1] - cy) for p in pts)
+            act = Actor(pid, "static", cx, cy, 0.0, 2 * rad, 2 * rad, 0.0, 0.0, 0.0, 0.0, 0.0, rad)
+            self.static.append(StaticObstacle(act, shape))
+
+    # --- per tick ----------------------------------------------------------------------------------
+
+    def insert(self, xf: float, yf: float, angle_deg: float) -> None:
+        """Place the ego, run SUMO's first step (which inserts the vehicles), subscribe around the ego."""
+        self.place_ego(xf, yf, angle_deg)
+        self.step()
+        present = set(libsumo.vehicle.getIDList())
+        if EGO not in present:
+            raise SumoError("SUMO did not insert the ego vehicle")
+        for vid in self._due_now - present:  # a scripted scene needs every actor where its file puts it
+            raise SumoError(f"SUMO could not insert {vid} at its departure (blocked lane or position?)")
+        libsumo.vehicle.subscribeContext(EGO, tc.CMD_GET_VEHICLE_VARIABLE, self.sensing_range_m, _VARS)
+        self.read_static()
+
+    def place_ego(self, xf: float, yf: float, angle_deg: float) -> None:
+        """Move the ego's front bumper to (xf, yf) [m] with SUMO angle ``angle_deg``; takes effect next step."""
+        libsumo.vehicle.moveToXY(EGO, "", 0, xf, yf, angle_deg, 3)
+
+    def step(self) -> None:
+        libsumo.simulationStep()
+
+    def time_s(self) -> float:
+        return libsumo.simulation.getTime()
+
+    def actors(self) -> list[Actor]:
+        """SUMO road users within the sensing range of the ego, then every static obstacle."""
+        out = []
+        res = libsumo.vehicle.getContextSubscriptionResults(EGO)
+        for vid, v in res.items():
+            if vid == EGO:
+                continue
+            (fx, fy), ang, spd, acc, ln, wd, vcl = (v[k] for k in _VARS)
+            yaw = yaw_from_sumo(ang)
+            c, s = math.cos(yaw), math.sin(yaw)
+            out.append(Actor(vid, vcl, fx - 0.5 * ln * c, fy - 0.5 * ln * s, yaw, ln, wd, spd,
+                             spd * c, spd * s, acc * c, acc * s, 0.5 * math.hypot(ln, wd)))
+        out.extend(o.actor for o in self.static)
+        return out
+
+    def ego_front(self) -> tuple[float, float]:
+        """SUMO's position of the ego (front bumper) [m], for checks."""
+        return libsumo.vehicle.getPosition(EGO)
+
+    def collisions(self) -> list[tuple[str, str]]:
+        """Pairs (collider, victim) SUMO detected in the last step."""
+        return [(c.collider, c.victim) for c in libsumo.simulation.getCollisions()]

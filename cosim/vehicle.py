@@ -1,0 +1,180 @@
+"""Linear single-track (bicycle) model of the ego vehicle, paper eq. (1) and (4).
+
+State ``s = (beta, r, x, y, psi)``: side-slip angle [rad], yaw rate [rad/s], centre-of-gravity
+position [m] in SUMO network coordinates, yaw angle [rad] (mathematical: 0 = east, counter-clockwise).
+Input: front steer angle ``delta`` [rad]. Speed ``v`` [m/s] is constant along a run (paper section 2).
+
+    beta' = A11 beta + A12 r + B1 delta
+    r'    = A21 beta + A22 r + B2 delta
+    x'    = v cos(beta + psi),  y' = v sin(beta + psi),  psi' = r
+
+    A11 = -(Cf + Cr)/(m v)        A12 = -1 + (Cr lr - Cf lf)/(m v^2)
+    A21 = (Cr lr - Cf lf)/Iz      A22 = -(Cf lf^2 + Cr lr^2)/(Iz v)
+    B1  = Cf/(m v)                B2  = Cf lf/Iz
+
+Cf and Cr are whole-axle cornering stiffnesses. The footprint is a rectangle; SUMO places a vehicle by
+its front bumper and uses navigational angles (0 = north, clockwise), so this module also converts
+between the centre of gravity, the footprint centre and the front bumper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Passenger-car parameters.
+
+    Dynamics: the mid-size passenger car of the MathWorks lane-keeping MPC example
+    (m = 1575 kg, Iz = 2875 kg m^2, lf = 1.2 m, lr = 1.6 m, 19000 / 33000 N/rad per tyre, i.e.
+    38000 / 66000 N/rad per axle). Footprint: CommonRoad vehicle 2 (BMW 320i), 4.508 m x 1.610 m.
+    The front overhang splits the remaining length (4.508 - 2.8 m) evenly between front and rear.
+    """
+
+    mass_kg: float = 1575.0
+    yaw_inertia_kgm2: float = 2875.0
+    lf_m: float = 1.2  # CG to front axle
+    lr_m: float = 1.6  # CG to rear axle
+    cf_n_per_rad: float = 38000.0  # front axle cornering stiffness
+    cr_n_per_rad: float = 66000.0  # rear axle cornering stiffness
+    length_m: float = 4.508
+    width_m: float = 1.610
+    front_overhang_m: float = 0.854  # front axle to front bumper
+
+    @property
+    def cg_to_front_m(self) -> float:
+        """Distance from the centre of gravity forward to the front bumper [m]."""
+        return self.lf_m + self.front_overhang_m
+
+    @property
+    def cg_to_center_m(self) -> float:
+        """Signed distance from the CG forward to the footprint centre [m] (negative: centre behind)."""
+        return self.cg_to_front_m - 0.5 * self.length_m
+
+    @property
+    def circumradius_m(self) -> float:
+        """Radius of the smallest CG-centred circle that holds the footprint [m]."""
+        return math.hypot(0.5 * self.length_m + abs(self.cg_to_center_m), 0.5 * self.width_m)
+
+
+class Coefficients(NamedTuple):
+    """The A and B entries of eq. (4) at one speed."""
+
+    a11: float  # [1/s]
+    a12: float  # [-]
+    a21: float  # [1/s^2]
+    a22: float  # [1/s]
+    b1: float  # [1/s]
+    b2: float  # [1/s^2]
+
+
+def coefficients(p: VehicleParams, v_mps: float) -> Coefficients:
+    """A11..B2 of eq. (4) at speed ``v_mps`` > 0."""
+    if v_mps <= 0.0:
+        raise ValueError(f"single-track coefficients need v > 0, got {v_mps}")
+    m, iz, lf, lr, cf, cr = p.mass_kg, p.yaw_inertia_kgm2, p.lf_m, p.lr_m, p.cf_n_per_rad, p.cr_n_per_rad
+    return Coefficients(
+        a11=-(cf + cr) / (m * v_mps),
+        a12=-1.0 + (cr * lr - cf * lf) / (m * v_mps * v_mps),
+        a21=(cr * lr - cf * lf) / iz,
+        a22=-(cf * lf * lf + cr * lr * lr) / (iz * v_mps),
+        b1=cf / (m * v_mps),
+        b2=cf * lf / iz,
+    )
+
+
+class State(NamedTuple):
+    """Ego state of eq. (4)."""
+
+    beta: float  # side-slip angle [rad]
+    r: float  # yaw rate [rad/s]
+    x: float  # CG east [m]
+    y: float  # CG north [m]
+    psi: float  # yaw [rad]
+
+
+def derivative(s: State, delta: float, c: Coefficients, v: float) -> tuple[float, ...]:
+    """Right-hand side of eq. (4): ``f(s) + g(s) delta``."""
+    th = s.beta + s.psi
+    return (
+        c.a11 * s.beta + c.a12 * s.r + c.b1 * delta,
+        c.a21 * s.beta + c.a22 * s.r + c.b2 * delta,
+        v * math.cos(th),
+        v * math.sin(th),
+        s.r,
+    )
+
+
+def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> State:
+    """One classical Runge-Kutta step of length ``dt`` [s] of eq. (4), steer held over the step.
+
+    Written out by hand (it runs every tick): beta and r are linear and do not depend on position, so
+    each stage evaluates them directly; x, y, psi follow from the stage's beta, r and psi.
+    """
+    a11, a12, a21, a22, b1, b2 = c
+    beta, r, x, y, psi = s
+    h = 0.5 * dt
+    u1, u2 = b1 * delta, b2 * delta
+    # stage 1
+    db1 = a11 * beta + a12 * r + u1
+    dr1 = a21 * beta + a22 * r + u2
+    th = beta + psi
+    dx1, dy1, dp1 = v * math.cos(th), v * math.sin(th), r
+    # stage 2
+    be, re, pe = beta + h * db1, r + h * dr1, psi + h * dp1
+    db2 = a11 * be + a12 * re + u1
+    dr2 = a21 * be + a22 * re + u2
+    th = be + pe
+    dx2, dy2, dp2 = v * math.cos(th), v * math.sin(th), re
+    # stage 3
+    be, re, pe = beta + h * db2, r + h * dr2, psi + h * dp2
+    db3 = a11 * be + a12 * re + u1
+    dr3 = a21 * be + a22 * re + u2
+    th = be + pe
+    dx3, dy3, dp3 = v * math.cos(th), v * math.sin(th), re
+    # stage 4
+    be, re, pe = beta + dt * db3, r + dt * dr3, psi + dt * dp3
+    db4 = a11 * be + a12 * re + u1
+    dr4 = a21 * be + a22 * re + u2
+    th = be + pe
+    dx4, dy4, dp4 = v * math.cos(th), v * math.sin(th), re
+    w = dt / 6.0
+    return State(
+        beta + w * (db1 + 2.0 * db2 + 2.0 * db3 + db4),
+        r + w * (dr1 + 2.0 * dr2 + 2.0 * dr3 + dr4),
+        x + w * (dx1 + 2.0 * dx2 + 2.0 * dx3 + dx4),
+        y + w * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4),
+        psi + w * (dp1 + 2.0 * dp2 + 2.0 * dp3 + dp4),
+    )
+
+
+def front_bumper(p: VehicleParams, x: float, y: float, psi: float) -> tuple[float, float]:
+    """Front-bumper centre [m] of a vehicle whose CG is at (x, y) with yaw ``psi``."""
+    d = p.cg_to_front_m
+    return x + d * math.cos(psi), y + d * math.sin(psi)
+
+
+def footprint_center(p: VehicleParams, x: float, y: float, psi: float) -> tuple[float, float]:
+    """Footprint (rectangle) centre [m] of a vehicle whose CG is at (x, y) with yaw ``psi``."""
+    d = p.cg_to_center_m
+    return x + d * math.cos(psi), y + d * math.sin(psi)
+
+
+def cg_from_front(p: VehicleParams, xf: float, yf: float, psi: float) -> tuple[float, float]:
+    """CG [m] of a vehicle whose front bumper is at (xf, yf) with yaw ``psi``."""
+    d = p.cg_to_front_m
+    return xf - d * math.cos(psi), yf - d * math.sin(psi)
+
+
+def sumo_angle_deg(psi: float) -> float:
+    """SUMO's navigational angle [deg] (0 = north, clockwise, in [0, 360)) of a yaw ``psi`` [rad]."""
+    return (90.0 - math.degrees(psi)) % 360.0
+
+
+def yaw_from_sumo(angle_deg: float) -> float:
+    """Yaw [rad] in (-pi, pi] from SUMO's navigational angle [deg]."""
+    a = math.radians(90.0 - angle_deg)
+    return math.atan2(math.sin(a), math.cos(a))
