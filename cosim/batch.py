@@ -28,11 +28,11 @@ class Task:
     controller: str
 
 
-def prepare(path: str | Path, log=sys.stderr) -> scenario.Scenario:
-    """Load a scenario, rebuilding its network first when the network's sources changed."""
+def prepare(path: str | Path) -> scenario.Scenario:
+    """Load a scenario, rebuilding its network first when the network's sources changed (said on stderr)."""
     sc = scenario.load(path)
     if sc.network.is_stale():
-        print(f"cosim: network {sc.network.name}: sources changed, rebuilding {sc.network.net_file}", file=log)
+        print(f"cosim: network {sc.network.name}: sources changed, rebuilding {sc.network.net_file}", file=sys.stderr)
         sc.network.build()
         sc = scenario.load(path)
     return sc
@@ -97,13 +97,13 @@ def scenario_files(paths: list[str]) -> list[Path]:
     return files
 
 
-def plan(files: list[Path], only: str | None = None, log=sys.stderr) -> tuple[list[Task], list[dict | None]]:
+def plan(files: list[Path], only: str | None = None) -> tuple[list[Task], list[dict | None]]:
     """Tasks in a stable order and, in the same order, the failed rows of scenarios that did not load."""
     tasks: list[Task] = []
     rows: list[dict | None] = []
     for f in files:
         try:
-            sc = prepare(f, log)
+            sc = prepare(f)
         except InputError as e:
             tasks.append(Task(str(f), f.stem, only or "-"))
             rows.append(metrics.failed_row(f.stem, only or "-", str(e)))

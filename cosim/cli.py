@@ -14,8 +14,18 @@ from pathlib import Path
 
 from cosim.errors import InputError
 
-SUMMARY_VIEW = ["scenario", "controller", "collided", "min_gap_m", "min_center_distance_m", "t_min_s",
-                "max_lateral_error_m", "final_goal_distance_m", "qp_failed_ticks", "status"]
+SUMMARY_VIEW = [
+    "scenario",
+    "controller",
+    "collided",
+    "min_gap_m",
+    "min_center_distance_m",
+    "t_min_s",
+    "max_lateral_error_m",
+    "final_goal_distance_m",
+    "qp_failed_ticks",
+    "status",
+]
 
 
 def _print_rows(rows: list[dict]) -> None:
@@ -27,12 +37,13 @@ def _print_rows(rows: list[dict]) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from cosim import batch
+    from cosim.controller import CONTROLLERS
     from cosim.sumo_bridge import SumoBridge
 
-    from cosim.controller import CONTROLLERS
-
     if args.controller is not None and args.controller not in CONTROLLERS:
-        raise InputError(f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}")
+        raise InputError(
+            f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}"
+        )
     sc = batch.prepare(args.scenario)
     controllers = [args.controller] if args.controller else list(sc.controllers)
     bridge = SumoBridge()

@@ -16,10 +16,26 @@ import shapely
 from cosim.simulate import ACTOR_COLUMNS, TIMESERIES_COLUMNS, Record
 
 SUMMARY_COLUMNS = (
-    "scenario", "controller", "collided", "min_center_distance_m", "min_gap_m", "t_min_s", "closest_actor",
-    "max_lateral_error_m", "rms_lateral_error_m", "final_lateral_error_m", "final_goal_distance_m",
-    "qp_failed_ticks", "min_h_solved", "median_solve_us", "median_controller_us", "ticks", "end_reason",
-    "ego_length_m", "ego_width_m", "status",
+    "scenario",
+    "controller",
+    "collided",
+    "min_center_distance_m",
+    "min_gap_m",
+    "t_min_s",
+    "closest_actor",
+    "max_lateral_error_m",
+    "rms_lateral_error_m",
+    "final_lateral_error_m",
+    "final_goal_distance_m",
+    "qp_failed_ticks",
+    "min_h_solved",
+    "median_solve_us",
+    "median_controller_us",
+    "ticks",
+    "end_reason",
+    "ego_length_m",
+    "ego_width_m",
+    "status",
 )
 
 
@@ -41,15 +57,30 @@ def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     if len(ac):
         ego = ts.set_index("t_s").loc[ac["t_s"]]
         p = rec.params
-        ego_poly = rectangles(ego["ego_cx_m"].to_numpy(), ego["ego_cy_m"].to_numpy(), ego["ego_psi_rad"].to_numpy(),
-                              np.full(len(ac), p.length_m), np.full(len(ac), p.width_m))
-        act_poly = rectangles(ac["x_m"].to_numpy(), ac["y_m"].to_numpy(), ac["heading_rad"].to_numpy(),
-                              ac["length_m"].to_numpy(), ac["width_m"].to_numpy())
+        ego_poly = rectangles(
+            ego["ego_cx_m"].to_numpy(),
+            ego["ego_cy_m"].to_numpy(),
+            ego["ego_psi_rad"].to_numpy(),
+            np.full(len(ac), p.length_m),
+            np.full(len(ac), p.width_m),
+        )
+        act_poly = rectangles(
+            ac["x_m"].to_numpy(),
+            ac["y_m"].to_numpy(),
+            ac["heading_rad"].to_numpy(),
+            ac["length_m"].to_numpy(),
+            ac["width_m"].to_numpy(),
+        )
         static = ac["kind"].to_numpy() == "static"
         for sid, shape in rec.static_shapes.items():
             act_poly[static & (ac["actor"].to_numpy() == sid)] = shapely.Polygon(shape)
-        ac.insert(9, "center_distance_m", np.hypot(ac["x_m"].to_numpy() - ego["ego_cx_m"].to_numpy(),
-                                                   ac["y_m"].to_numpy() - ego["ego_cy_m"].to_numpy()))
+        ac.insert(
+            9,
+            "center_distance_m",
+            np.hypot(
+                ac["x_m"].to_numpy() - ego["ego_cx_m"].to_numpy(), ac["y_m"].to_numpy() - ego["ego_cy_m"].to_numpy()
+            ),
+        )
         ac.insert(10, "gap_m", shapely.distance(ego_poly, act_poly))
     else:
         ac.insert(9, "center_distance_m", pd.Series(dtype=float))
@@ -100,6 +131,7 @@ def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
 def failed_row(scenario: str, controller: str, error: str) -> dict:
     """The summary row of a run that could not run: every metric empty, the error in ``status``."""
     row = dict.fromkeys(SUMMARY_COLUMNS, math.nan)
-    row.update(scenario=scenario, controller=controller, collided="", closest_actor="", end_reason="",
-               status=f"error: {error}")
+    row.update(
+        scenario=scenario, controller=controller, collided="", closest_actor="", end_reason="", status=f"error: {error}"
+    )
     return row

@@ -69,8 +69,13 @@ class Network:
         src = {p.name[len(self.name) :]: p for p in self.sources()}
         if ".nod.xml" not in src or ".edg.xml" not in src:
             raise InputError(f"{self.folder}: network sources need {self.name}.nod.xml and {self.name}.edg.xml")
-        opt = {".nod.xml": "--node-files", ".edg.xml": "--edge-files", ".con.xml": "--connection-files",
-               ".typ.xml": "--type-files", ".tll.xml": "--tllogic-files"}
+        opt = {
+            ".nod.xml": "--node-files",
+            ".edg.xml": "--edge-files",
+            ".con.xml": "--connection-files",
+            ".typ.xml": "--type-files",
+            ".tll.xml": "--tllogic-files",
+        }
         tmp = self.net_file.with_suffix(".xml.part")
         cmd = [sumo_binary("netconvert")]
         for suf, p in src.items():
@@ -109,7 +114,9 @@ def read_net(net_file: str) -> sumolib.net.Net:
     return sumolib.net.readNet(net_file, withInternal=True)
 
 
-def lane_position(net: sumolib.net.Net, edge: str, lane: int, pos_m: float, lat_m: float = 0.0) -> tuple[float, float, float]:
+def lane_position(
+    net: sumolib.net.Net, edge: str, lane: int, pos_m: float, lat_m: float = 0.0
+) -> tuple[float, float, float]:
     """Network coordinates (x, y) [m] and lane heading [rad] at ``pos_m`` along a lane, ``lat_m`` to its left."""
     shape = net.getEdge(edge).getLane(lane).getShape()
     x, y = sumolib.geomhelper.positionAtShapeOffset(shape, pos_m)
@@ -136,7 +143,7 @@ def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int) -> np.ndar
     """
     pts: list[tuple[float, float]] = []
     cur = net.getEdge(edges[0]).getLane(lane)
-    for i, eid in enumerate(edges):
+    for i in range(len(edges)):
         pts.extend(cur.getShape())
         if i + 1 == len(edges):
             break

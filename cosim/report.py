@@ -89,16 +89,26 @@ def trajectory_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict
     times = _snapshot_times(ts, row)
     snap = ts[ts["t_s"].isin(times)]
     p = rec.params
-    ego = rectangles(snap["ego_cx_m"].to_numpy(), snap["ego_cy_m"].to_numpy(), snap["ego_psi_rad"].to_numpy(),
-                     np.full(len(snap), p.length_m), np.full(len(snap), p.width_m))
+    ego = rectangles(
+        snap["ego_cx_m"].to_numpy(),
+        snap["ego_cy_m"].to_numpy(),
+        snap["ego_psi_rad"].to_numpy(),
+        np.full(len(snap), p.length_m),
+        np.full(len(snap), p.width_m),
+    )
     for poly, t in zip(ego, snap["t_s"], strict=True):
         xy = np.asarray(poly.exterior.coords)
         ax.add_patch(MplPolygon(xy, closed=True, fc="none", ec="tab:red", lw=0.8))
         ax.annotate(f"{t:.1f}s", xy.mean(axis=0), fontsize=6, color="tab:red", ha="center")
     moving = ac[(ac["kind"] != "static") & ac["t_s"].isin(times)]
     if len(moving):
-        act = rectangles(moving["x_m"].to_numpy(), moving["y_m"].to_numpy(), moving["heading_rad"].to_numpy(),
-                         moving["length_m"].to_numpy(), moving["width_m"].to_numpy())
+        act = rectangles(
+            moving["x_m"].to_numpy(),
+            moving["y_m"].to_numpy(),
+            moving["heading_rad"].to_numpy(),
+            moving["length_m"].to_numpy(),
+            moving["width_m"].to_numpy(),
+        )
         for poly in act:
             ax.add_patch(MplPolygon(np.asarray(poly.exterior.coords), closed=True, fc="none", ec="tab:purple", lw=0.8))
     if rec.scenario.reference.tracking == "goal":
@@ -125,8 +135,15 @@ def distance_figure(rec: Record, ac: pd.DataFrame, row: dict) -> plt.Figure:
     for aid, g in ac.groupby("actor", sort=False):
         line = ax.plot(g["t_s"], g["center_distance_m"], "-", lw=1.4, label=f"{aid}: centre distance")[0]
         ax.plot(g["t_s"], g["gap_m"], ":", color=line.get_color(), lw=1.2, label=f"{aid}: footprint gap")
-        ax.plot(g["t_s"], g["barrier_radius_m"], "--", color=line.get_color(), lw=0.8, alpha=0.7,
-                label=f"{aid}: barrier radius")
+        ax.plot(
+            g["t_s"],
+            g["barrier_radius_m"],
+            "--",
+            color=line.get_color(),
+            lw=0.8,
+            alpha=0.7,
+            label=f"{aid}: barrier radius",
+        )
     ax.axhline(SAFETY_DISTANCE_M, color="k", lw=0.8, ls="-.", label="2 m")
     ax.axhline(0.0, color="tab:red", lw=0.8)
     ax.set_xlabel("t [s]")

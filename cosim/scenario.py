@@ -184,7 +184,9 @@ def _build(cls: type, table: dict, where: str, src: Path, extra: dict | None = N
 
 def _positive(src: Path, where: str, value: float, allow_zero: bool = False) -> None:
     if value < 0 or (value == 0 and not allow_zero):
-        raise InputError(f"{src}: {where}: expected a {'non-negative' if allow_zero else 'positive'} value, got {value}")
+        raise InputError(
+            f"{src}: {where}: expected a {'non-negative' if allow_zero else 'positive'} value, got {value}"
+        )
 
 
 def _network_search(src: Path) -> list[Path]:
@@ -210,7 +212,9 @@ def load(path: str | Path) -> Scenario:
         raise InputError(f"{src}: network: missing required key")
     network = find_network(net_name, _network_search(src))
     if network is None:
-        raise InputError(f"{src}: network: no network folder {net_name!r} in {', '.join(map(str, _network_search(src)))}")
+        raise InputError(
+            f"{src}: network: no network folder {net_name!r} in {', '.join(map(str, _network_search(src)))}"
+        )
     sc = _build(Scenario, raw, "", src, extra={"path": src, "network": network})
     _check(sc)
     return sc
@@ -226,13 +230,17 @@ def _check(sc: Scenario) -> None:
         raise InputError(f"{src}: controllers: expected at least one of {', '.join(CONTROLLERS)}")
     for i, c in enumerate(sc.controllers):
         if c not in CONTROLLERS:
-            raise InputError(f"{src}: controllers[{i}]: unknown controller {c!r}, expected one of {', '.join(CONTROLLERS)}")
+            raise InputError(
+                f"{src}: controllers[{i}]: unknown controller {c!r}, expected one of {', '.join(CONTROLLERS)}"
+            )
     _positive(src, "ego.speed_mps", sc.ego.speed_mps)
     ref = sc.reference
     if ref.tracking not in TRACKING:
-        raise InputError(f"{src}: reference.tracking: unknown tracking {ref.tracking!r}, expected one of {', '.join(TRACKING)}")
+        raise InputError(
+            f"{src}: reference.tracking: unknown tracking {ref.tracking!r}, expected one of {', '.join(TRACKING)}"
+        )
     if ref.tracking == "goal" and ref.goal is None:
-        raise InputError(f"{src}: reference.goal: missing required key (tracking = \"goal\" needs a goal)")
+        raise InputError(f'{src}: reference.goal: missing required key (tracking = "goal" needs a goal)')
     _positive(src, "reference.lookahead_m", ref.lookahead_m)
     _positive(src, "reference.goal_tolerance_m", ref.goal_tolerance_m)
     if ref.lane_change is not None:
@@ -247,7 +255,9 @@ def _check(sc: Scenario) -> None:
     ids = [a.id for a in sc.actors] + [o.id for o in sc.obstacles]
     for i, a in enumerate(sc.actors):
         if a.vclass not in VCLASSES:
-            raise InputError(f"{src}: actors[{i}].vclass: unknown vclass {a.vclass!r}, expected one of {', '.join(VCLASSES)}")
+            raise InputError(
+                f"{src}: actors[{i}].vclass: unknown vclass {a.vclass!r}, expected one of {', '.join(VCLASSES)}"
+            )
         _positive(src, f"actors[{i}].speed_mps", a.speed_mps)
         _positive(src, f"actors[{i}].depart_s", a.depart_s, allow_zero=True)
         if a.id == "ego" or ids.count(a.id) > 1:
@@ -261,33 +271,40 @@ def _check_network(sc: Scenario) -> None:
         raise InputError(f"{src}: network: {sc.network.folder} has neither sources nor a built net")
     if sc.network.is_stale():
         return  # built (and checked again) by the runner; a failed build is reported there
-    net = read_net(str(sc.network.net_file))
+    try:
+        net = read_net(str(sc.network.net_file))
+    except Exception as e:  # sumolib raises the XML parser's errors
+        raise InputError(f"{src}: network: cannot read {sc.network.net_file}: {e}") from None
 
-    def lane_ok(where: str, edge: str, lane: int) -> None:
+    def lane_ok(where: str, edge: str, lane: int, pos_field: str = "", pos: float = 0.0) -> None:
         if not net.hasEdge(edge):
             raise InputError(f"{src}: {where}: no edge {edge!r} in network {sc.network.name}")
         n = len(net.getEdge(edge).getLanes())
         if not 0 <= lane < n:
             raise InputError(f"{src}: {where}: edge {edge!r} has lanes 0..{n - 1}, got lane {lane}")
+        length = net.getEdge(edge).getLane(lane).getLength()
+        if pos_field and not 0.0 <= pos <= length:
+            raise InputError(f"{src}: {pos_field}: expected 0..{length:.2f} m along lane {edge}_{lane}, got {pos}")
 
-    def route_ok(where: str, route: tuple[str, ...], lane: int) -> None:
+    def route_ok(where: str, route: tuple[str, ...], lane: int, pos: float | None = None) -> None:
         if not route:
             raise InputError(f"{src}: {where}.route: expected at least one edge")
         for j, e in enumerate(route):
             if not net.hasEdge(e):
                 raise InputError(f"{src}: {where}.route[{j}]: no edge {e!r} in network {sc.network.name}")
-        lane_ok(f"{where}.lane", route[0], lane)
+        lane_ok(f"{where}.lane", route[0], lane, f"{where}.depart_pos_m" if pos is not None else "", pos or 0.0)
         try:
             route_polyline(net, list(route), lane)
         except ValueError as e:
             raise InputError(f"{src}: {where}.route: {e}") from None
 
-    route_ok("ego", sc.ego.route, sc.ego.lane)
+    route_ok("ego", sc.ego.route, sc.ego.lane, sc.ego.depart_pos_m)
     if sc.reference.lane_change is not None:
         route_ok("reference.lane_change.to_lane", sc.ego.route, sc.reference.lane_change.to_lane)
     if sc.reference.goal is not None:
-        lane_ok("reference.goal", sc.reference.goal.edge, sc.reference.goal.lane)
+        gp = sc.reference.goal
+        lane_ok("reference.goal", gp.edge, gp.lane, "reference.goal.pos_m", gp.pos_m)
     for i, o in enumerate(sc.obstacles):
-        lane_ok(f"obstacles[{i}]", o.edge, o.lane)
+        lane_ok(f"obstacles[{i}]", o.edge, o.lane, f"obstacles[{i}].pos_m", o.pos_m)
     for i, a in enumerate(sc.actors):
-        route_ok(f"actors[{i}]", a.route, a.lane)
+        route_ok(f"actors[{i}]", a.route, a.lane, a.depart_pos_m)

@@ -1,6 +1,8 @@
 """The co-simulation tick loop: SUMO actors -> barriers -> QP -> single-track step -> SUMO.
 
-Tick k covers SUMO time ``t_k = (k + 1) dt`` (SUMO's first step inserts the vehicles):
+Tick k is time ``t_k = k dt``, the label SUMO gives the state it reached in its step at ``t_k`` (its
+outputs such as fcd.xml use the same label; ``libsumo.simulation.getTime()`` is then already
+``t_k + dt``). SUMO's first step, at t = 0, inserts the vehicles and places the ego at s_0:
 
     actors   = bridge.actors()                        # SUMO's state at t_k, ego included at s_k
     track    = tracker(s_k)                           # HOCLF terms, lateral error
@@ -26,16 +28,51 @@ from cosim.network import lane_position, read_net, route_polyline
 from cosim.reference import ReferencePath, blend
 from cosim.scenario import VCLASSES, Scenario
 from cosim.sumo_bridge import SumoBridge
-from cosim.vehicle import State, VehicleParams, coefficients, footprint_center, front_bumper, rk4_step, sumo_angle_deg
+from cosim.vehicle import (
+    State,
+    VehicleParams,
+    coefficients,
+    footprint_center,
+    front_bumper,
+    rk4_step,
+    sumo_angle_deg,
+)
 
 TIMESERIES_COLUMNS = (
-    "t_s", "ego_x_m", "ego_y_m", "ego_cx_m", "ego_cy_m", "ego_psi_rad", "ego_beta_rad", "ego_r_radps",
-    "ego_v_mps", "steer_rad", "slack", "lateral_error_m", "goal_distance_m", "qp_status", "fallback",
-    "solve_us", "controller_us", "step_us", "sumo_step_us",
+    "t_s",
+    "ego_x_m",
+    "ego_y_m",
+    "ego_cx_m",
+    "ego_cy_m",
+    "ego_psi_rad",
+    "ego_beta_rad",
+    "ego_r_radps",
+    "ego_v_mps",
+    "steer_rad",
+    "slack",
+    "lateral_error_m",
+    "goal_distance_m",
+    "qp_status",
+    "fallback",
+    "solve_us",
+    "controller_us",
+    "step_us",
+    "sumo_step_us",
 )
 ACTOR_COLUMNS = (
-    "t_s", "actor", "kind", "x_m", "y_m", "heading_rad", "length_m", "width_m", "speed_mps",
-    "vx_mps", "vy_mps", "barrier_radius_m", "h",
+    "t_s",
+    "actor",
+    "kind",
+    "x_m",
+    "y_m",
+    "heading_rad",
+    "length_m",
+    "width_m",
+    "speed_mps",
+    "vx_mps",
+    "vy_mps",
+    "barrier_radius_m",
+    "h",
 )
 
 
@@ -77,8 +114,9 @@ def initial_state(sc: Scenario, p: VehicleParams) -> State:
     return State(0.0, 0.0, xf - d * math.cos(psi), yf - d * math.sin(psi), psi)
 
 
-def run(sc: Scenario, kind: str, bridge: SumoBridge, fcd_file: str, log_file: str,
-        params: VehicleParams | None = None) -> Record:
+def run(
+    sc: Scenario, kind: str, bridge: SumoBridge, fcd_file: str, log_file: str, params: VehicleParams | None = None
+) -> Record:
     """Run scenario ``sc`` with controller ``kind`` through ``bridge``; SUMO writes ``fcd_file``."""
     p = params or VehicleParams()
     net = read_net(str(sc.network.net_file))
@@ -99,7 +137,7 @@ def run(sc: Scenario, kind: str, bridge: SumoBridge, fcd_file: str, log_file: st
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file)
     try:
         bridge.sensing_range_m = g.sensing_range_m
-        bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, v, p.length_m, p.width_m)
+        bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m)
         for a in sc.actors:
             bridge.add_actor(a.id, VCLASSES[a.vclass], list(a.route), a.lane, a.depart_pos_m, a.depart_s, a.speed_mps)
             rec.actor_paths[a.id] = route_polyline(net, list(a.route), a.lane)
@@ -116,8 +154,16 @@ def run(sc: Scenario, kind: str, bridge: SumoBridge, fcd_file: str, log_file: st
     return rec
 
 
-def _loop(sc: Scenario, bridge: SumoBridge, ctl: Controller, tracker: Tracker, p: VehicleParams,
-          s: State, rec: Record, v: float) -> None:
+def _loop(
+    sc: Scenario,
+    bridge: SumoBridge,
+    ctl: Controller,
+    tracker: Tracker,
+    p: VehicleParams,
+    s: State,
+    rec: Record,
+    v: float,
+) -> None:
     g = sc.gains
     dt = sc.dt_s
     ego_r = p.circumradius_m
@@ -130,7 +176,7 @@ def _loop(sc: Scenario, bridge: SumoBridge, ctl: Controller, tracker: Tracker, p
     perf = time.perf_counter_ns
     ticks, actor_rows = rec.ticks, rec.actors
     hint = -1
-    k0 = round(bridge.time_s() / dt)  # SUMO steps already taken (the insertion step)
+    k0 = round(bridge.time_s() / dt) - 1  # label of the state SUMO reached in its last step
     for k in range(sc.ticks):
         t0 = perf()
         t_s = (k + k0) * dt
@@ -138,26 +184,49 @@ def _loop(sc: Scenario, bridge: SumoBridge, ctl: Controller, tracker: Tracker, p
         c0 = perf()
         tr = tracker(s, ctl.coeffs, v, hint)
         hint = tr.hint
-        obstacles = [Obstacle(a.x, a.y, a.vx, a.vy, a.ax, a.ay, fixed_r if fixed_r > 0 else ego_r + a.radius + margin)
-                     for a in actors]
+        obstacles = [
+            Obstacle(a.x, a.y, a.vx, a.vy, a.ax, a.ay, fixed_r if fixed_r > 0 else ego_r + a.radius + margin)
+            for a in actors
+        ]
         hs = ctl.barrier_terms(s, obstacles) if barriers_on else []
         cmd = ctl.step(s, tr.terms, hs)
         c1 = perf()
         cx, cy = footprint_center(p, s.x, s.y, s.psi)
         for i, a in enumerate(actors):
             o = obstacles[i]
-            h = hs[i].value if barriers_on else (s.x - o.x) ** 2 + (s.y - o.y) ** 2 - o.radius ** 2
-            actor_rows.append((t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy,
-                               o.radius, h))
+            h = hs[i].value if barriers_on else (s.x - o.x) ** 2 + (s.y - o.y) ** 2 - o.radius**2
+            actor_rows.append(
+                (t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy, o.radius, h)
+            )
         s_next = rk4_step(s, cmd.steer_rad, ctl.coeffs, v, dt)
         xf, yf = front_bumper(p, s_next.x, s_next.y, s_next.psi)
         bridge.place_ego(xf, yf, sumo_angle_deg(s_next.psi))
         b0 = perf()
         bridge.step()
         b1 = perf()
-        ticks.append((t_s, s.x, s.y, cx, cy, s.psi, s.beta, s.r, v, cmd.steer_rad, cmd.slack, tr.lateral_error_m,
-                      tr.goal_distance_m, cmd.status, cmd.fallback, cmd.solve_us, (c1 - c0) * 1e-3,
-                      (b1 - t0) * 1e-3, (b1 - b0) * 1e-3))
+        ticks.append(
+            (
+                t_s,
+                s.x,
+                s.y,
+                cx,
+                cy,
+                s.psi,
+                s.beta,
+                s.r,
+                v,
+                cmd.steer_rad,
+                cmd.slack,
+                tr.lateral_error_m,
+                tr.goal_distance_m,
+                cmd.status,
+                cmd.fallback,
+                cmd.solve_us,
+                (c1 - c0) * 1e-3,
+                (b1 - t0) * 1e-3,
+                (b1 - b0) * 1e-3,
+            )
+        )
         s = s_next
         if goal_mode and tr.goal_distance_m <= goal_tol:
             rec.end_reason = "goal"

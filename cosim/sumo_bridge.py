@@ -25,8 +25,15 @@ from cosim.vehicle import yaw_from_sumo
 
 EGO = "ego"
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
-_VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION, tc.VAR_LENGTH, tc.VAR_WIDTH,
-         tc.VAR_VEHICLECLASS)
+_VARS = (
+    tc.VAR_POSITION,
+    tc.VAR_ANGLE,
+    tc.VAR_SPEED,
+    tc.VAR_ACCELERATION,
+    tc.VAR_LENGTH,
+    tc.VAR_WIDTH,
+    tc.VAR_VEHICLECLASS,
+)
 
 
 class SumoError(RuntimeError):
@@ -76,17 +83,41 @@ class SumoBridge:
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
-    def start(self, net_file: str, dt_s: float, seed: int, fcd_file: str, log_file: str,
-              extra: tuple[str, ...] = ()) -> None:
+    def start(
+        self, net_file: str, dt_s: float, seed: int, fcd_file: str, log_file: str, extra: tuple[str, ...] = ()
+    ) -> None:
         """Load a network into SUMO with this project's options; SUMO's own time starts at 0."""
         if self.running:
             self.close()
         args = [
-            "-n", net_file, "--step-length", repr(dt_s), "--begin", "0", "--seed", str(seed),
-            "--no-step-log", "true", "--duration-log.disable", "true", "--no-warnings", "true", "--log", log_file,
-            "--collision.action", "warn", "--collision.check-junctions", "true",
-            "--collision.mingap-factor", "0", "--default.speeddev", "0",
-            "--fcd-output", fcd_file, "--fcd-output.acceleration", "true",
+            "-n",
+            net_file,
+            "--step-length",
+            repr(dt_s),
+            "--begin",
+            "0",
+            "--seed",
+            str(seed),
+            "--no-step-log",
+            "true",
+            "--duration-log.disable",
+            "true",
+            "--no-warnings",
+            "true",
+            "--log",
+            log_file,
+            "--collision.action",
+            "warn",
+            "--collision.check-junctions",
+            "true",
+            "--collision.mingap-factor",
+            "0",
+            "--default.speeddev",
+            "0",
+            "--fcd-output",
+            fcd_file,
+            "--fcd-output.acceleration",
+            "true",
             *extra,
         ]
         try:
@@ -108,22 +139,38 @@ class SumoBridge:
 
     # --- scene set-up ------------------------------------------------------------------------------
 
-    def add_ego(self, route: list[str], lane: int, depart_pos_m: float, speed_mps: float,
-                length_m: float, width_m: float) -> None:
+    def add_ego(self, route: list[str], lane: int, depart_pos_m: float, length_m: float, width_m: float) -> None:
         _call("the ego's route", libsumo.route.add, "ego_route", route)
         _call("the ego's type", libsumo.vehicletype.copy, "DEFAULT_VEHTYPE", "cosim_ego")
         libsumo.vehicletype.setLength("cosim_ego", length_m)
         libsumo.vehicletype.setWidth("cosim_ego", width_m)
         libsumo.vehicletype.setColor("cosim_ego", (220, 30, 30, 255))
-        _call("the ego", libsumo.vehicle.add, EGO, "ego_route", typeID="cosim_ego", depart="0",
-              departLane=str(lane), departPos=repr(depart_pos_m), departSpeed=repr(speed_mps))
+        _call(
+            "the ego",
+            libsumo.vehicle.add,
+            EGO,
+            "ego_route",
+            typeID="cosim_ego",
+            depart="0",
+            departLane=str(lane),
+            departPos=repr(depart_pos_m),
+            departSpeed="0",
+        )  # moveToXY sets its speed
         libsumo.vehicle.setSpeedMode(EGO, 0)
         libsumo.vehicle.setLaneChangeMode(EGO, 0)
         self._ego_len = length_m
         self._due_now: set[str] = set()
 
-    def add_actor(self, actor_id: str, base_type: str, route: list[str], lane: int, depart_pos_m: float,
-                  depart_s: float, speed_mps: float) -> None:
+    def add_actor(
+        self,
+        actor_id: str,
+        base_type: str,
+        route: list[str],
+        lane: int,
+        depart_pos_m: float,
+        depart_s: float,
+        speed_mps: float,
+    ) -> None:
         """A SUMO road user whose motion SUMO computes; its type is a copy of ``base_type`` at a fixed speed."""
         tid, rid = f"cosim_{actor_id}", f"route_{actor_id}"
         _call(f"the route of {actor_id}", libsumo.route.add, rid, route)
@@ -131,15 +178,32 @@ class SumoBridge:
         libsumo.vehicletype.setMaxSpeed(tid, speed_mps)
         libsumo.vehicletype.setSpeedFactor(tid, 1.0)
         libsumo.vehicletype.setSpeedDeviation(tid, 0.0)
-        _call(f"actor {actor_id}", libsumo.vehicle.add, actor_id, rid, typeID=tid, depart=repr(depart_s),
-              departLane=str(lane), departPos=repr(depart_pos_m), departSpeed=repr(speed_mps))
+        _call(
+            f"actor {actor_id}",
+            libsumo.vehicle.add,
+            actor_id,
+            rid,
+            typeID=tid,
+            depart=repr(depart_s),
+            departLane=str(lane),
+            departPos=repr(depart_pos_m),
+            departSpeed=repr(speed_mps),
+        )
         if depart_s <= 0.0:
             self._due_now.add(actor_id)
 
     def add_obstacle(self, obstacle_id: str, shape: list[tuple[float, float]]) -> None:
         """A static obstacle: a filled SUMO polygon of type ``cosim.obstacle`` (visible in sumo-gui)."""
-        _call(f"obstacle {obstacle_id}", libsumo.polygon.add, obstacle_id, shape, (255, 140, 0, 255), True,
-              OBSTACLE_POLYGON_TYPE, 5)
+        _call(
+            f"obstacle {obstacle_id}",
+            libsumo.polygon.add,
+            obstacle_id,
+            shape,
+            (255, 140, 0, 255),
+            True,
+            OBSTACLE_POLYGON_TYPE,
+            5,
+        )
 
     def read_static(self) -> None:
         """Every polygon of type ``cosim.obstacle`` (the scenario's and any from additional files)."""
@@ -189,8 +253,23 @@ class SumoBridge:
             (fx, fy), ang, spd, acc, ln, wd, vcl = (v[k] for k in _VARS)
             yaw = yaw_from_sumo(ang)
             c, s = math.cos(yaw), math.sin(yaw)
-            out.append(Actor(vid, vcl, fx - 0.5 * ln * c, fy - 0.5 * ln * s, yaw, ln, wd, spd,
-                             spd * c, spd * s, acc * c, acc * s, 0.5 * math.hypot(ln, wd)))
+            out.append(
+                Actor(
+                    vid,
+                    vcl,
+                    fx - 0.5 * ln * c,
+                    fy - 0.5 * ln * s,
+                    yaw,
+                    ln,
+                    wd,
+                    spd,
+                    spd * c,
+                    spd * s,
+                    acc * c,
+                    acc * s,
+                    0.5 * math.hypot(ln, wd),
+                )
+            )
         out.extend(o.actor for o in self.static)
         return out
 

@@ -1,0 +1,142 @@
+"""Every L_f, L_f^2 and L_g L_f against finite differences of the simulated dynamics (eq. 15-24)."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+
+from cosim import barriers
+from cosim.vehicle import State, VehicleParams, coefficients, rk4_step
+
+P = VehicleParams()
+H = 1e-3  # [s] finite-difference step
+
+
+def flow(s: State, delta: float, v: float, t: float) -> State:
+    """State after time t (negative: backwards) under constant steer, in fine RK4 steps."""
+    c = coefficients(P, v)
+    n = 20
+    for _ in range(n):
+        s = rk4_step(s, delta, c, v, t / n)
+    return s
+
+
+def _central(phi, s: State, delta: float, v: float, h: float) -> tuple[float, float]:
+    p0 = phi(s, 0.0)
+    pp = phi(flow(s, delta, v, h), h)
+    pm = phi(flow(s, delta, v, -h), -h)
+    return (pp - pm) / (2 * h), (pp - 2 * p0 + pm) / (h * h)
+
+
+def fd(phi, s: State, delta: float, v: float) -> tuple[float, float]:
+    """(phi', phi'') at t = 0 of phi(state(t), t): central differences, Richardson-extrapolated (O(h^4))."""
+    a1, a2 = _central(phi, s, delta, v, H)
+    b1, b2 = _central(phi, s, delta, v, H / 2)
+    return (4 * b1 - a1) / 3, (4 * b2 - a2) / 3
+
+
+def random_state(rng: random.Random) -> State:
+    return State(
+        rng.uniform(-0.05, 0.05),
+        rng.uniform(-0.4, 0.4),
+        rng.uniform(-20, 20),
+        rng.uniform(-20, 20),
+        rng.uniform(-math.pi, math.pi),
+    )
+
+
+def check(terms: barriers.Terms, phi, s: State, v: float) -> None:
+    d1_0, d2_0 = fd(phi, s, 0.0, v)
+    _, d2_1 = fd(phi, s, 0.1, v)
+    scale = max(abs(d2_0), abs(d2_1), 1.0)
+    assert terms.value == pytest.approx(phi(s, 0.0), rel=1e-12, abs=1e-12)
+    assert terms.d1 == pytest.approx(d1_0, rel=1e-8, abs=1e-8 * max(abs(d1_0), 1.0))
+    assert terms.lf2 == pytest.approx(d2_0, abs=1e-6 * scale)
+    assert terms.lglf == pytest.approx((d2_1 - d2_0) / 0.1, abs=1e-5 * scale)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_static_circle_matches_finite_differences(seed):
+    rng = random.Random(seed)
+    s, v = random_state(rng), rng.uniform(3, 20)
+    ox, oy, r = rng.uniform(-10, 10), rng.uniform(-10, 10), rng.uniform(0.5, 4)
+    terms = barriers.circle(s, coefficients(P, v), v, ox, oy, r)
+    check(terms, lambda q, t: (q.x - ox) ** 2 + (q.y - oy) ** 2 - r * r, s, v)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_moving_circle_matches_finite_differences(seed):
+    rng = random.Random(100 + seed)
+    s, v = random_state(rng), rng.uniform(3, 20)
+    ox, oy, r = rng.uniform(-10, 10), rng.uniform(-10, 10), rng.uniform(0.5, 4)
+    wx, wy, ax, ay = rng.uniform(-6, 6), rng.uniform(-6, 6), rng.uniform(-3, 3), rng.uniform(-3, 3)
+
+    def h(q: State, t: float) -> float:
+        px, py = ox + wx * t + 0.5 * ax * t * t, oy + wy * t + 0.5 * ay * t * t
+        return (q.x - px) ** 2 + (q.y - py) ** 2 - r * r
+
+    terms = barriers.circle(s, coefficients(P, v), v, ox, oy, r, wx, wy, ax, ay)
+    check(terms, h, s, v)
+
+
+def test_moving_terms_differ_from_frozen_obstacle():
+    # the paper's frozen-obstacle terms are wrong for a moving obstacle: the difference must show
+    s, v = State(0.0, 0.1, 0.0, 0.0, 0.0), 10.0
+    c = coefficients(P, v)
+    frozen = barriers.circle(s, c, v, 10.0, 3.0, 2.0)
+    moving = barriers.circle(s, c, v, 10.0, 3.0, 2.0, 0.0, -4.0)
+    assert moving.d1 != pytest.approx(frozen.d1)
+    assert moving.lf2 != pytest.approx(frozen.lf2)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_goal_point_matches_finite_differences(seed):
+    rng = random.Random(200 + seed)
+    s, v = random_state(rng), rng.uniform(3, 20)
+    gx, gy = rng.uniform(-30, 30), rng.uniform(-30, 30)
+    terms = barriers.goal_point(s, coefficients(P, v), v, gx, gy)
+    check(terms, lambda q, t: (q.x - gx) ** 2 + (q.y - gy) ** 2, s, v)
+
+
+def test_goal_point_second_derivative_has_the_r_factor():
+    # eq. 17 in the paper drops the factor r of its last term; eq. 22 has it. At beta = 0 the drift of
+    # theta is (A12 + 1) r, so L_f^2 V must scale with r beyond the 2 v^2 term.
+    v = 10.0
+    c = coefficients(P, v)
+    a = barriers.goal_point(State(0.0, 0.0, 0.0, 0.0, 0.0), c, v, 10.0, 5.0)
+    b = barriers.goal_point(State(0.0, 0.3, 0.0, 0.0, 0.0), c, v, 10.0, 5.0)
+    assert a.lf2 == pytest.approx(2 * v * v)
+    assert b.lf2 - 2 * v * v == pytest.approx(2 * v * (c.a12 + 1) * 0.3 * (-10.0 * 0 + (-5.0) * 1))
+
+
+@pytest.mark.parametrize(("seed", "turn"), [(s, t) for s in range(4) for t in (+1, -1, 0)])
+def test_cross_track_matches_finite_differences(seed, turn):
+    """V = e^2 on a circle (left turn +1, right turn -1) or a straight line (0)."""
+    rng = random.Random(300 + seed)
+    v = rng.uniform(3, 20)
+    rc = rng.uniform(15, 60)
+    cx, cy = 0.0, 0.0
+
+    def frenet(q: State) -> tuple[float, float, float]:
+        if turn == 0:  # the x axis, heading east
+            return q.y, 0.0, 0.0
+        ang = math.atan2(q.y - cy, q.x - cx)
+        dist = math.hypot(q.x - cx, q.y - cy)
+        if turn > 0:  # counter-clockwise: left of the path is towards the centre
+            return rc - dist, ang + math.pi / 2, 1.0 / rc
+        return dist - rc, ang - math.pi / 2, -1.0 / rc
+
+    ang0 = rng.uniform(-math.pi, math.pi)
+    e0 = rng.uniform(-2, 2)
+    if turn == 0:
+        x, y, psi_p = rng.uniform(-10, 10), e0, 0.0
+    else:
+        dist = rc - turn * e0
+        x, y = dist * math.cos(ang0), dist * math.sin(ang0)
+        psi_p = ang0 + turn * math.pi / 2
+    s = State(rng.uniform(-0.03, 0.03), rng.uniform(-0.3, 0.3), x, y, psi_p + rng.uniform(-0.3, 0.3))
+    e, hp, kap = frenet(s)
+    terms = barriers.cross_track(s, coefficients(P, v), v, e, hp, kap)
+    check(terms, lambda q, t: frenet(q)[0] ** 2, s, v)

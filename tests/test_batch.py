@@ -1,0 +1,65 @@
+"""Batches: worker processes, stable and job-count independent summaries, failures isolated."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+
+from cosim import cli
+
+TIMING = ["median_solve_us", "median_controller_us"]
+
+
+def test_jobs_do_not_change_the_summary(workspace):
+    files = [str(workspace / "scenarios" / f) for f in ("dynamic_obstacle.toml", "static_obstacle.toml")]
+    assert cli.main(["batch", *files, "--out", str(workspace / "j1"), "--jobs", "1", "--quiet"]) == 0
+    assert cli.main(["batch", *files, "--out", str(workspace / "j2"), "--jobs", "2", "--quiet"]) == 0
+    a = pd.read_csv(workspace / "j1" / "summary.csv").drop(columns=TIMING)
+    b = pd.read_csv(workspace / "j2" / "summary.csv").drop(columns=TIMING)
+    assert list(a.scenario) == ["dynamic_obstacle", "dynamic_obstacle", "static_obstacle", "static_obstacle"]
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_a_failing_run_is_isolated(workspace, capsys):
+    bad = workspace / "scenarios" / "broken.toml"
+    bad.write_text((workspace / "scenarios" / "path_tracking.toml").read_text() + "\nbogus = 1\n")
+    out = workspace / "out"
+    code = cli.main(
+        [
+            "batch",
+            str(bad),
+            str(workspace / "scenarios" / "path_tracking.toml"),
+            "--out",
+            str(out),
+            "--jobs",
+            "2",
+            "--quiet",
+        ]
+    )
+    assert code == 1
+    df = pd.read_csv(out / "summary.csv")
+    assert list(df.scenario) == ["broken", "path_tracking"]
+    assert df.status[0].startswith("error: ") and "bogus: unknown key" in df.status[0]
+    assert df.status[1] == "ok" and (out / "path_tracking" / "hoclf" / "timeseries.csv").exists()
+    assert not (out / "broken").exists()
+
+
+def test_rerun_replaces_old_results(workspace):
+    f = str(workspace / "scenarios" / "path_tracking.toml")
+    out = workspace / "out"
+    assert cli.main(["run", f, "--out", str(out)]) == 0
+    ts = out / "path_tracking" / "hoclf" / "timeseries.csv"
+    ts.write_text("stale\n")
+    assert cli.main(["run", f, "--out", str(out)]) == 0
+    assert ts.read_text().startswith("t_s,")
+    assert not list(out.rglob(".*.part"))
+
+
+def test_bench_prints_one_json_object(workspace, capsys):
+    f = str(workspace / "scenarios" / "dynamic_obstacle.toml")
+    assert cli.main(["bench", "--scenario", f, "--repeat", "1"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("ticks", "controller_us_median", "step_us_median", "sumo_step_us_median", "realtime_factor"):
+        assert data[key] > 0
+    assert data["ticks"] == 800

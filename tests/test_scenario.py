@@ -1,0 +1,135 @@
+"""Scenario files: every kind of mistake exits with status 2, one line naming file and field, no output."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from cosim import cli, scenario
+
+
+def write(ws: Path, text: str, name: str = "bad.toml") -> Path:
+    p = ws / "scenarios" / name
+    p.write_text(text)
+    return p
+
+
+BASE = """
+network = "urban_straight"
+duration_s = 2.0
+dt_s = 0.01
+controllers = ["hoclf", "hoclf-hocbf"]
+[ego]
+route = ["E0"]
+lane = 2
+depart_pos_m = 20.0
+speed_mps = 10.0
+[[actors]]
+id = "bike"
+route = ["E0"]
+lane = 2
+depart_pos_m = 40.0
+speed_mps = 4.0
+"""
+
+
+def test_base_scenario_loads(workspace):
+    sc = scenario.load(write(workspace, BASE))
+    assert sc.name == "bad" and sc.ticks == 200 and sc.actors[0].vclass == "bicycle"
+    assert sc.gains.cbf_a3 == 3.0  # defaults fill what the file leaves out
+
+
+CASES = [
+    ("not toml", lambda t: t + "\n[ego\n", "not valid TOML"),
+    ("unknown top key", lambda t: "durration_s = 3.0\n" + t, "durration_s: unknown key"),
+    (
+        "unknown nested key",
+        lambda t: t.replace("speed_mps = 10.0", "speed_mps = 10.0\nsped = 1"),
+        "ego.sped: unknown key",
+    ),
+    ("missing key", lambda t: t.replace("duration_s = 2.0\n", ""), "duration_s: missing required key"),
+    (
+        "missing nested key",
+        lambda t: t.replace("lane = 2\ndepart_pos_m = 20.0", "depart_pos_m = 20.0"),
+        "ego.lane: missing",
+    ),
+    ("wrong type", lambda t: t.replace("dt_s = 0.01", 'dt_s = "fast"'), "dt_s: expected a number, got 'fast'"),
+    (
+        "wrong list type",
+        lambda t: t.replace(
+            'route = ["E0"]\nlane = 2\ndepart_pos_m = 20.0', 'route = "E0"\nlane = 2\ndepart_pos_m = 20.0'
+        ),
+        "ego.route: expected a list",
+    ),
+    (
+        "int for lane",
+        lambda t: t.replace("lane = 2\ndepart_pos_m = 20.0", "lane = 2.5\ndepart_pos_m = 20.0"),
+        "ego.lane: expected an integer",
+    ),
+    (
+        "negative speed",
+        lambda t: t.replace("speed_mps = 10.0", "speed_mps = -3.0"),
+        "ego.speed_mps: expected a positive value, got -3.0",
+    ),
+    ("zero dt", lambda t: t.replace("dt_s = 0.01", "dt_s = 0.0"), "dt_s: expected a positive value"),
+    ("negative gain", lambda t: t + "[gains]\ncbf_a3 = -1.0\n", "gains.cbf_a3: expected a positive value"),
+    ("unknown gain", lambda t: t + "[gains]\ncbf_a5 = 1.0\n", "gains.cbf_a5: unknown key"),
+    ("unknown controller", lambda t: t.replace('"hoclf-hocbf"]', '"mpc"]'), "controllers[1]: unknown controller 'mpc'"),
+    ("unknown network", lambda t: t.replace('"urban_straight"', '"atlantis"'), "network: no network folder 'atlantis'"),
+    (
+        "unknown edge",
+        lambda t: t.replace(
+            'route = ["E0"]\nlane = 2\ndepart_pos_m = 20.0', 'route = ["E9"]\nlane = 2\ndepart_pos_m = 20.0'
+        ),
+        "ego.route[0]: no edge 'E9'",
+    ),
+    (
+        "lane out of range",
+        lambda t: t.replace("lane = 2\ndepart_pos_m = 40.0", "lane = 7\ndepart_pos_m = 40.0"),
+        "actors[0].lane: edge 'E0' has lanes 0..3, got lane 7",
+    ),
+    (
+        "position beyond lane",
+        lambda t: t.replace("depart_pos_m = 40.0", "depart_pos_m = 1000.0"),
+        "actors[0].depart_pos_m: expected 0..400.00 m along lane E0_2, got 1000.0",
+    ),
+    (
+        "bad vclass",
+        lambda t: t.replace('id = "bike"', 'id = "bike"\nvclass = "unicycle"'),
+        "actors[0].vclass: unknown vclass",
+    ),
+    ("goal tracking without goal", lambda t: t + '[reference]\ntracking = "goal"\n', "reference.goal: missing"),
+]
+
+
+@pytest.mark.parametrize(("label", "edit", "message"), CASES, ids=[c[0] for c in CASES])
+def test_bad_scenario_exits_2_with_one_line(workspace, capsys, label, edit, message):
+    path = write(workspace, edit(BASE))
+    out = workspace / "out"
+    code = cli.main(["run", str(path), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert str(path) in lines[0] and message in lines[0]
+    assert "Traceback" not in err
+    assert not out.exists()  # nothing written for that run
+
+
+def test_missing_file_and_bad_controller_option(workspace, capsys):
+    assert cli.main(["run", str(workspace / "nope.toml"), "--out", str(workspace / "o")]) == 2
+    assert "no such scenario file" in capsys.readouterr().err
+    good = write(workspace, BASE, "good.toml")
+    assert cli.main(["run", str(good), "--controller", "mpc", "--out", str(workspace / "o")]) == 2
+    assert "--controller: unknown controller 'mpc'" in capsys.readouterr().err
+    assert not (workspace / "o").exists()
+
+
+def test_every_shipped_scenario_loads():
+    from conftest import SCENARIOS
+
+    files = sorted(SCENARIOS.glob("*.toml"))
+    assert len(files) >= 4
+    for f in files:
+        assert scenario.load(f).controllers

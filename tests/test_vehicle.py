@@ -1,0 +1,93 @@
+"""Single-track model (eq. 4): coefficients, closed-form motion, steady-state cornering, conversions."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from cosim.vehicle import (
+    State,
+    VehicleParams,
+    cg_from_front,
+    coefficients,
+    footprint_center,
+    front_bumper,
+    rk4_step,
+    sumo_angle_deg,
+    yaw_from_sumo,
+)
+
+P = VehicleParams()
+
+
+def simulate(s: State, delta: float, v: float, t: float, dt: float) -> State:
+    c = coefficients(P, v)
+    for _ in range(round(t / dt)):
+        s = rk4_step(s, delta, c, v, dt)
+    return s
+
+
+def test_coefficients_match_eq4():
+    v = 12.0
+    c = coefficients(P, v)
+    m, iz, lf, lr, cf, cr = 1575.0, 2875.0, 1.2, 1.6, 38000.0, 66000.0
+    assert c.a11 == pytest.approx(-(cf + cr) / (m * v))
+    assert c.a12 == pytest.approx(-1 + (cr * lr - cf * lf) / (m * v * v))
+    assert c.a21 == pytest.approx((cr * lr - cf * lf) / iz)
+    assert c.a22 == pytest.approx(-(cf * lf**2 + cr * lr**2) / (iz * v))
+    assert c.b1 == pytest.approx(cf / (m * v))
+    assert c.b2 == pytest.approx(cf * lf / iz)
+
+
+def test_coefficients_reject_standstill():
+    with pytest.raises(ValueError, match="v > 0"):
+        coefficients(P, 0.0)
+
+
+def test_straight_line_at_constant_speed():
+    # after 2 s at 20 m/s heading 30 deg with no steer: 40 m along the heading, no yaw
+    psi = math.radians(30)
+    s = simulate(State(0.0, 0.0, 1.0, 2.0, psi), 0.0, 20.0, 2.0, 0.01)
+    assert s.x == pytest.approx(1.0 + 40.0 * math.cos(psi), abs=1e-9)
+    assert s.y == pytest.approx(2.0 + 40.0 * math.sin(psi), abs=1e-9)
+    assert s.psi == pytest.approx(psi) and s.r == 0.0 and s.beta == 0.0
+
+
+def test_steady_state_yaw_rate_matches_understeer_gradient():
+    # linear single-track theory: r_ss = v delta / (L + K v^2), K = m/L (lr/Cf - lf/Cr)
+    v, delta = 10.0, 0.02
+    L = P.lf_m + P.lr_m
+    K = P.mass_kg / L * (P.lr_m / P.cf_n_per_rad - P.lf_m / P.cr_n_per_rad)
+    s = simulate(State(0, 0, 0, 0, 0), delta, v, 10.0, 0.01)
+    assert K > 0  # the parameter set understeers
+    assert s.r == pytest.approx(v * delta / (L + K * v * v), rel=1e-6)
+
+
+def test_rk4_is_fourth_order():
+    s0 = State(0.01, 0.2, 0.0, 0.0, 0.3)
+    ref = simulate(s0, 0.05, 10.0, 1.0, 0.0005)
+    err = [
+        math.hypot(simulate(s0, 0.05, 10.0, 1.0, dt).x - ref.x, simulate(s0, 0.05, 10.0, 1.0, dt).y - ref.y)
+        for dt in (0.04, 0.02)
+    ]
+    assert 12.0 < err[0] / err[1] < 20.0  # halving dt divides the error by about 2^4
+
+
+def test_front_bumper_and_centre_conversions():
+    x, y, psi = 10.0, -3.0, math.radians(120)
+    xf, yf = front_bumper(P, x, y, psi)
+    assert math.hypot(xf - x, yf - y) == pytest.approx(P.lf_m + P.front_overhang_m)
+    assert cg_from_front(P, xf, yf, psi) == pytest.approx((x, y))
+    cx, cy = footprint_center(P, x, y, psi)
+    # the footprint centre is half a length behind the front bumper
+    assert math.hypot(xf - cx, yf - cy) == pytest.approx(P.length_m / 2)
+    assert P.circumradius_m >= math.hypot(P.length_m / 2, P.width_m / 2)
+
+
+@pytest.mark.parametrize(("psi_deg", "sumo_deg"), [(0, 90), (90, 0), (180, 270), (-90, 180), (45, 45)])
+def test_sumo_angle_is_navigational(psi_deg, sumo_deg):
+    assert sumo_angle_deg(math.radians(psi_deg)) == pytest.approx(sumo_deg)
+    back = yaw_from_sumo(sumo_deg)
+    assert math.cos(back) == pytest.approx(math.cos(math.radians(psi_deg)), abs=1e-12)
+    assert math.sin(back) == pytest.approx(math.sin(math.radians(psi_deg)), abs=1e-12)
