@@ -45,15 +45,15 @@ def run_folder(out: Path, scenario_name: str, controller: str) -> Path:
 def execute(sc: scenario.Scenario, controller: str, out: Path, bridge: SumoBridge) -> dict:
     """Run one scenario with one controller and write its files; returns its summary row, never raises."""
     folder = run_folder(out, sc.name, controller)
-    fcd, log = folder / "fcd.xml", folder / "sumo.log"
-    fcd_tmp, log_tmp = report.part_name(fcd), report.part_name(log)
+    sumo_files = [folder / n for n in report.SUMO_FILES]  # fcd.xml, sumo.log, actors.rou.xml
+    tmps = [report.part_name(f) for f in sumo_files]
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        rec = simulate.run(sc, controller, bridge, str(fcd_tmp), str(log_tmp))
+        rec = simulate.run(sc, controller, bridge, *map(str, tmps))
         ts, ac = metrics.tables(rec)
         row = metrics.summarize(rec, ts, ac)
-        os.replace(fcd_tmp, fcd)
-        os.replace(log_tmp, log)
+        for tmp, final in zip(tmps, sumo_files, strict=True):
+            os.replace(tmp, final)
         report.write_run(folder, rec, ts, ac, row)
         return row
     except (InputError, SumoError, ValueError, OSError) as e:
@@ -63,8 +63,8 @@ def execute(sc: scenario.Scenario, controller: str, out: Path, bridge: SumoBridg
     bridge.close()
     for name in report.RUN_FILES:  # no stale results next to an error row
         (folder / name).unlink(missing_ok=True)
-    fcd_tmp.unlink(missing_ok=True)
-    log_tmp.unlink(missing_ok=True)
+    for tmp in tmps:
+        tmp.unlink(missing_ok=True)
     return metrics.failed_row(sc.name, controller, error.splitlines()[0] if error else "unknown error")
 
 

@@ -28,7 +28,7 @@ def bench(scenario_path: str, controller: str, repeat: int = 3) -> dict:
     with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
         for i in range(max(repeat, 1)):
             t0 = time.perf_counter()
-            rec = simulate.run(sc, controller, bridge, str(Path(tmp) / f"fcd{i}.xml"), str(Path(tmp) / f"log{i}.txt"))
+            rec = simulate.run(sc, controller, bridge, *(str(Path(tmp) / f"{n}{i}") for n in ("fcd", "log", "rou")))
             wall = time.perf_counter() - t0
             cols = list(zip(*rec.ticks, strict=True))
             idx = {n: j for j, n in enumerate(simulate.TIMESERIES_COLUMNS)}

@@ -155,7 +155,10 @@ def max_margin_steer(a: list[float], b: list[float], steer_max: float) -> float:
                 d = (b[i] - b[j]) / da
                 if -steer_max < d < steer_max:
                     cand.append(d)
-    return max(cand, key=lambda d: min(bi - ai * d for ai, bi in zip(a, b, strict=True)))
+    margins = [min(bi - ai * d for ai, bi in zip(a, b, strict=True)) for d in cand]
+    best = max(margins)
+    tol = 1e-9 * max(1.0, abs(best))  # numerically equal margins count as a tie
+    return next(d for d, m in zip(cand, margins, strict=True) if m >= best - tol)
 
 
 class Controller:

@@ -21,7 +21,8 @@ from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 from cosim.metrics import SUMMARY_COLUMNS, rectangles  # noqa: E402
 from cosim.simulate import Record  # noqa: E402
 
-RUN_FILES = ("timeseries.csv", "actors.csv", "summary.csv", "fcd.xml", "trajectory.png", "distance.png", "sumo.log")
+SUMO_FILES = ("fcd.xml", "sumo.log", "actors.rou.xml")  # written by (or for) SUMO during the run
+RUN_FILES = ("timeseries.csv", "actors.csv", "summary.csv", "trajectory.png", "distance.png", *SUMO_FILES)
 SAFETY_DISTANCE_M = 2.0  # the paper's socially acceptable lower bound (Fig. 7)
 
 
@@ -76,7 +77,11 @@ def _snapshot_times(ts: pd.DataFrame, row: dict, n: int = 6) -> list[float]:
 
 def trajectory_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict) -> plt.Figure:
     """Reference and driven path, actor paths, obstacles and footprint snapshots (paper Fig. 3-10)."""
-    fig, ax = plt.subplots(figsize=(10, 5))
+    xs = np.concatenate([ts["ego_x_m"].to_numpy(), ac["x_m"].to_numpy()])
+    ys = np.concatenate([ts["ego_y_m"].to_numpy(), ac["y_m"].to_numpy()])
+    pad = 6.0
+    xr, yr = np.ptp(xs) + 2 * pad, np.ptp(ys) + 2 * pad
+    fig, ax = plt.subplots(figsize=(11, float(np.clip(11 * yr / xr + 1.2, 3.2, 9.0))))
     ax.plot(rec.reference[:, 0], rec.reference[:, 1], "--", color="tab:blue", lw=1.2, label="ego reference")
     ax.plot(ts["ego_x_m"], ts["ego_y_m"], "-", color="tab:red", lw=1.5, label=f"ego ({rec.controller})")
     for aid, pts in rec.actor_paths.items():
@@ -113,9 +118,6 @@ def trajectory_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict
             ax.add_patch(MplPolygon(np.asarray(poly.exterior.coords), closed=True, fc="none", ec="tab:purple", lw=0.8))
     if rec.scenario.reference.tracking == "goal":
         ax.plot(*rec.goal, "o", color="tab:green", ms=8, label="goal")
-    xs = np.concatenate([ts["ego_x_m"].to_numpy(), ac["x_m"].to_numpy()])
-    ys = np.concatenate([ts["ego_y_m"].to_numpy(), ac["y_m"].to_numpy()])
-    pad = 6.0
     ax.set_xlim(xs.min() - pad, xs.max() + pad)
     ax.set_ylim(ys.min() - pad, ys.max() + pad)
     ax.set_aspect("equal", adjustable="box")

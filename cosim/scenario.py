@@ -86,9 +86,10 @@ class ActorSpec:
     speed_mps: float  # the actor's desired (and departure) speed
     vclass: str = "bicycle"  # bicycle | passenger
     depart_s: float = 0.0
+    depart_lat_m: float | None = None  # left of the lane centre; default: bicycles keep right, others centre
 
 
-VCLASSES = {"bicycle": "DEFAULT_BIKETYPE", "passenger": "DEFAULT_VEHTYPE"}
+VCLASSES = ("bicycle", "passenger")  # SUMO vehicle classes an actor may have
 
 
 @dataclass(frozen=True)

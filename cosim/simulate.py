@@ -26,8 +26,8 @@ import numpy as np
 from cosim.controller import Controller, Obstacle, Tracker
 from cosim.network import lane_position, read_net, route_polyline
 from cosim.reference import ReferencePath, blend
-from cosim.scenario import VCLASSES, Scenario
-from cosim.sumo_bridge import SumoBridge
+from cosim.scenario import Scenario
+from cosim.sumo_bridge import ActorRoute, SumoBridge, write_routes
 from cosim.vehicle import (
     State,
     VehicleParams,
@@ -115,9 +115,19 @@ def initial_state(sc: Scenario, p: VehicleParams) -> State:
 
 
 def run(
-    sc: Scenario, kind: str, bridge: SumoBridge, fcd_file: str, log_file: str, params: VehicleParams | None = None
+    sc: Scenario,
+    kind: str,
+    bridge: SumoBridge,
+    fcd_file: str,
+    log_file: str,
+    route_file: str,
+    params: VehicleParams | None = None,
 ) -> Record:
-    """Run scenario ``sc`` with controller ``kind`` through ``bridge``; SUMO writes ``fcd_file``."""
+    """Run scenario ``sc`` with controller ``kind`` through ``bridge``.
+
+    SUMO reads the scene's road users from ``route_file`` (written here) and writes ``fcd_file`` and
+    ``log_file``.
+    """
     p = params or VehicleParams()
     net = read_net(str(sc.network.net_file))
     g = sc.gains
@@ -134,13 +144,18 @@ def run(
     ctl = Controller(kind, g, coeffs, v)
     rec = Record(sc, kind, p, ref_pts, tracker.goal)
 
-    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file)
+    write_routes(
+        route_file,
+        [
+            ActorRoute(a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m)
+            for a in sc.actors
+        ],
+    )
+    rec.actor_paths = {a.id: route_polyline(net, list(a.route), a.lane) for a in sc.actors}
+    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file, route_file)
     try:
         bridge.sensing_range_m = g.sensing_range_m
         bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m)
-        for a in sc.actors:
-            bridge.add_actor(a.id, VCLASSES[a.vclass], list(a.route), a.lane, a.depart_pos_m, a.depart_s, a.speed_mps)
-            rec.actor_paths[a.id] = route_polyline(net, list(a.route), a.lane)
         for o in sc.obstacles:
             ox, oy, _ = lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)
             bridge.add_obstacle(o.id, circle_shape(ox, oy, o.radius_m))

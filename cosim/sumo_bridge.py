@@ -16,6 +16,7 @@ Each run ends with ``close()``, which flushes SUMO's output files.
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from typing import NamedTuple
 
 import libsumo
@@ -63,6 +64,68 @@ class StaticObstacle(NamedTuple):
     shape: tuple[tuple[float, float], ...]  # polygon outline [m]
 
 
+class ActorRoute(NamedTuple):
+    """A SUMO road user whose motion SUMO computes, as written into the run's route file."""
+
+    id: str
+    vclass: str  # SUMO vClass: "bicycle", "passenger", ...
+    route: tuple[str, ...]
+    lane: int
+    depart_pos_m: float  # front bumper
+    depart_s: float
+    speed_mps: float  # desired (and departure) speed; the type's speed factor is 1, deviation 0
+    depart_lat_m: float | None = None  # left of the lane centre; None: bicycles right, others centre
+
+
+def write_routes(path: str, actors: list[ActorRoute]) -> None:
+    """A SUMO route file (vTypes, routes, vehicles sorted by departure) for the scene's road users.
+
+    Bicyclists ride at the right of their lane (``latAlignment``/``departPosLat`` right, sublane model)
+    unless the scenario gives a lateral position, which they then keep (``latAlignment`` arbitrary).
+    Every actor keeps its lane on its own: SUMO's own lane-change wishes are off (``lc*`` = 0,
+    strategic -1), so that only a scenario's scripted commands move it across lanes. Insertion checks are
+    off: a scripted scene needs each actor exactly where its file puts it.
+    """
+    root = ET.Element("routes")
+    for a in sorted(actors, key=lambda a: (a.depart_s, a.id)):
+        bike = a.vclass == "bicycle"
+        if a.depart_lat_m is not None:
+            align, lat = "arbitrary", repr(a.depart_lat_m)
+        else:
+            align = lat = "right" if bike else "center"
+        ET.SubElement(
+            root,
+            "vType",
+            id=f"cosim_{a.id}",
+            vClass=a.vclass,
+            maxSpeed=repr(a.speed_mps),
+            speedFactor="1",
+            speedDev="0",
+            latAlignment=align,
+            lcStrategic="-1",
+            lcCooperative="0",
+            lcSpeedGain="0",
+            lcKeepRight="0",
+            color="0,160,60" if bike else "80,80,200",
+        )
+        ET.SubElement(root, "route", id=f"route_{a.id}", edges=" ".join(a.route))
+        ET.SubElement(
+            root,
+            "vehicle",
+            id=a.id,
+            type=f"cosim_{a.id}",
+            route=f"route_{a.id}",
+            depart=f"{a.depart_s:.3f}",
+            departLane=str(a.lane),
+            departPos=repr(a.depart_pos_m),
+            departSpeed=repr(a.speed_mps),
+            departPosLat=lat,
+            insertionChecks="none",
+        )
+    ET.indent(root)
+    ET.ElementTree(root).write(path, encoding="UTF-8", xml_declaration=True)
+
+
 def _call(what: str, fn, *args, **kwargs):
     try:
         return fn(*args, **kwargs)
@@ -84,42 +147,39 @@ class SumoBridge:
     # --- lifecycle ---------------------------------------------------------------------------------
 
     def start(
-        self, net_file: str, dt_s: float, seed: int, fcd_file: str, log_file: str, extra: tuple[str, ...] = ()
+        self,
+        net_file: str,
+        dt_s: float,
+        seed: int,
+        fcd_file: str,
+        log_file: str,
+        route_file: str | None = None,
+        extra: tuple[str, ...] = (),
     ) -> None:
         """Load a network into SUMO with this project's options; SUMO's own time starts at 0."""
         if self.running:
             self.close()
-        args = [
-            "-n",
-            net_file,
-            "--step-length",
-            repr(dt_s),
-            "--begin",
-            "0",
-            "--seed",
-            str(seed),
-            "--no-step-log",
-            "true",
-            "--duration-log.disable",
-            "true",
-            "--no-warnings",
-            "true",
-            "--log",
-            log_file,
-            "--collision.action",
-            "warn",
-            "--collision.check-junctions",
-            "true",
-            "--collision.mingap-factor",
-            "0",
-            "--default.speeddev",
-            "0",
-            "--fcd-output",
-            fcd_file,
-            "--fcd-output.acceleration",
-            "true",
-            *extra,
-        ]
+        options = {
+            "--net-file": net_file,
+            "--step-length": repr(dt_s),
+            "--begin": "0",
+            "--seed": str(seed),
+            "--no-step-log": "true",
+            "--duration-log.disable": "true",
+            "--no-warnings": "true",  # SUMO's lane-based collision warnings for the ego are noise here
+            "--log": log_file,
+            "--collision.action": "warn",  # the default (teleport) would hide collisions
+            "--collision.check-junctions": "true",
+            "--collision.mingap-factor": "0",
+            "--default.speeddev": "0",
+            "--fcd-output": fcd_file,
+            "--fcd-output.acceleration": "true",
+            # sublane model: bicyclists keep to the right of a lane and change lanes gradually
+            "--lateral-resolution": "0.64",
+        }
+        if route_file:
+            options["--route-files"] = route_file
+        args = [*(x for kv in options.items() for x in kv), *extra]
         try:
             if SumoBridge._started_once:
                 libsumo.load(args)
@@ -159,38 +219,6 @@ class SumoBridge:
         libsumo.vehicle.setSpeedMode(EGO, 0)
         libsumo.vehicle.setLaneChangeMode(EGO, 0)
         self._ego_len = length_m
-        self._due_now: set[str] = set()
-
-    def add_actor(
-        self,
-        actor_id: str,
-        base_type: str,
-        route: list[str],
-        lane: int,
-        depart_pos_m: float,
-        depart_s: float,
-        speed_mps: float,
-    ) -> None:
-        """A SUMO road user whose motion SUMO computes; its type is a copy of ``base_type`` at a fixed speed."""
-        tid, rid = f"cosim_{actor_id}", f"route_{actor_id}"
-        _call(f"the route of {actor_id}", libsumo.route.add, rid, route)
-        _call(f"the type of {actor_id}", libsumo.vehicletype.copy, base_type, tid)
-        libsumo.vehicletype.setMaxSpeed(tid, speed_mps)
-        libsumo.vehicletype.setSpeedFactor(tid, 1.0)
-        libsumo.vehicletype.setSpeedDeviation(tid, 0.0)
-        _call(
-            f"actor {actor_id}",
-            libsumo.vehicle.add,
-            actor_id,
-            rid,
-            typeID=tid,
-            depart=repr(depart_s),
-            departLane=str(lane),
-            departPos=repr(depart_pos_m),
-            departSpeed=repr(speed_mps),
-        )
-        if depart_s <= 0.0:
-            self._due_now.add(actor_id)
 
     def add_obstacle(self, obstacle_id: str, shape: list[tuple[float, float]]) -> None:
         """A static obstacle: a filled SUMO polygon of type ``cosim.obstacle`` (visible in sumo-gui)."""
@@ -225,11 +253,8 @@ class SumoBridge:
         """Place the ego, run SUMO's first step (which inserts the vehicles), subscribe around the ego."""
         self.place_ego(xf, yf, angle_deg)
         self.step()
-        present = set(libsumo.vehicle.getIDList())
-        if EGO not in present:
+        if EGO not in libsumo.vehicle.getIDList():
             raise SumoError("SUMO did not insert the ego vehicle")
-        for vid in self._due_now - present:  # a scripted scene needs every actor where its file puts it
-            raise SumoError(f"SUMO could not insert {vid} at its departure (blocked lane or position?)")
         libsumo.vehicle.subscribeContext(EGO, tc.CMD_GET_VEHICLE_VARIABLE, self.sensing_range_m, _VARS)
         self.read_static()
 
