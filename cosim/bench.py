@@ -4,7 +4,8 @@ Medians over every tick of ``repeat`` runs (the first run warms caches and is in
 - ``controller_us_median``: tracking HOCLF + barrier terms + QP assembly + PIQP, per tick;
 - ``step_us_median``: a whole co-simulation tick (read actors, control, integrate, moveToXY, SUMO step);
 - ``sumo_step_us_median``: ``libsumo.simulationStep`` alone, measured in the same ticks;
-- ``realtime_factor``: simulated seconds per wall-clock second of the tick loops.
+- ``realtime_factor``: simulated seconds per wall-clock second of the tick loops (all ticks);
+- ``realtime_factor_median_tick``: ``dt`` over the median tick, which scheduler pauses do not move.
 """
 
 from __future__ import annotations
@@ -51,5 +52,7 @@ def bench(scenario_path: str, controller: str, repeat: int = 3) -> dict:
         "step_us_median": round(float(np.median(step)), 2),
         "sumo_step_us_median": round(float(np.median(sumo)), 2),
         "realtime_factor": round(sim_s / wall_s, 1),
+        # the same at the median tick: robust to the scheduler pauses of a shared machine
+        "realtime_factor_median_tick": round(sc.dt_s / (float(np.median(step)) * 1e-6), 1),
         "python": platform.python_version(),
     }

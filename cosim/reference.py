@@ -92,8 +92,8 @@ class ReferencePath:
         self._kappa = self.kappa.tolist()
         self._n = len(self._len)
 
-    def _d2(self, i: int, x: float, y: float) -> tuple[float, float]:
-        """Squared distance from (x, y) to segment i, and the foot point's offset along it."""
+    def _d2(self, i: int, x: float, y: float) -> float:
+        """Squared distance from (x, y) to segment i (the end segments extend beyond the path's ends)."""
         px, py = x - self._x0[i], y - self._y0[i]
         t = px * self._ux[i] + py * self._uy[i]
         if t < 0.0 and i > 0:
@@ -101,7 +101,7 @@ class ReferencePath:
         elif t > self._len[i] and i < self._n - 1:
             t = self._len[i]
         qx, qy = px - t * self._ux[i], py - t * self._uy[i]
-        return qx * qx + qy * qy, t
+        return qx * qx + qy * qy
 
     def project(self, x: float, y: float, hint: int = -1) -> Projection:
         """Foot point of (x, y) [m] on the path.
@@ -109,22 +109,27 @@ class ReferencePath:
         With ``hint`` < 0 every segment is searched; otherwise the search walks from segment ``hint`` to
         the neighbour that is closer until none is (the ego moves far less than a segment per tick).
         """
+        n, d2f = self._n, self._d2
         if hint < 0:
-            i = min(range(self._n), key=lambda j: self._d2(j, x, y)[0])
-            d2, t = self._d2(i, x, y)
+            i = min(range(n), key=lambda j: d2f(j, x, y))
         else:
-            i = min(hint, self._n - 1)
-            d2, t = self._d2(i, x, y)
+            i = min(hint, n - 1)
+            d2 = d2f(i, x, y)
             for step in (1, -1):
-                while 0 <= i + step < self._n:
-                    d2n, tn = self._d2(i + step, x, y)
+                while 0 <= i + step < n:
+                    d2n = d2f(i + step, x, y)
                     if d2n >= d2:
                         break
-                    i, d2, t = i + step, d2n, tn
+                    i, d2 = i + step, d2n
+        ux, uy = self._ux[i], self._uy[i]
         px, py = x - self._x0[i], y - self._y0[i]
-        e_y = self._ux[i] * py - self._uy[i] * px
+        t = px * ux + py * uy
+        if t < 0.0 and i > 0:
+            t = 0.0
+        elif t > self._len[i] and i < n - 1:
+            t = self._len[i]
         frac = min(max(t / self._len[i], 0.0), 1.0)
-        return Projection(self._s0[i] + t, e_y, self._vpsi[i] + frac * self._dpsi[i], self._kappa[i], i)
+        return Projection(self._s0[i] + t, ux * py - uy * px, self._vpsi[i] + frac * self._dpsi[i], self._kappa[i], i)
 
     def point_at(self, s_m: float) -> tuple[float, float]:
         """Position [m] at arc length ``s_m``, clamped to the path."""

@@ -13,7 +13,8 @@ A scenario (see README.md, "Writing a scenario") has top-level keys and tables::
     [reference]  tracking, lookahead_m, lane_change = {start_m, length_m, to_lane}, goal = {edge, lane, pos_m, lat_m}
     [gains]      any field of cosim.controller.Gains
     [[obstacles]] static circular obstacles: id, edge, lane, pos_m, lat_m, radius_m
-    [[actors]]   SUMO road users: id, vclass, route, lane, depart_pos_m, depart_s, speed_mps
+    [[actors]]   SUMO road users: id, vclass, route, lane, depart_pos_m, depart_s, speed_mps, depart_lat_m
+    [sumo]       lateral_resolution_m (SUMO's sublane model; 0 = off)
 
 Unknown keys are rejected. Lengths are metres, speeds metres per second, times seconds.
 """
@@ -93,6 +94,13 @@ VCLASSES = ("bicycle", "passenger")  # SUMO vehicle classes an actor may have
 
 
 @dataclass(frozen=True)
+class SumoSpec:
+    """SUMO options a scenario may set."""
+
+    lateral_resolution_m: float = 0.0  # > 0 turns SUMO's sublane model on (gradual lateral moves); 0: off
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     path: Path
@@ -105,6 +113,7 @@ class Scenario:
     gains: Gains = field(default_factory=Gains)
     obstacles: tuple[StaticObstacle, ...] = ()
     actors: tuple[ActorSpec, ...] = ()
+    sumo: SumoSpec = field(default_factory=SumoSpec)
     description: str = ""
     seed: int = 42
 
@@ -251,6 +260,7 @@ def _check(sc: Scenario) -> None:
     for f in dataclasses.fields(Gains):
         v = getattr(g, f.name)
         _positive(src, f"gains.{f.name}", v, allow_zero=f.name in ("barrier_margin_m", "barrier_radius_m"))
+    _positive(src, "sumo.lateral_resolution_m", sc.sumo.lateral_resolution_m, allow_zero=True)
     for i, o in enumerate(sc.obstacles):
         _positive(src, f"obstacles[{i}].radius_m", o.radius_m)
     ids = [a.id for a in sc.actors] + [o.id for o in sc.obstacles]

@@ -17,6 +17,7 @@ its reference path.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from dataclasses import dataclass, field
@@ -152,7 +153,8 @@ def run(
         ],
     )
     rec.actor_paths = {a.id: route_polyline(net, list(a.route), a.lane) for a in sc.actors}
-    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file, route_file)
+    extra = ("--lateral-resolution", repr(sc.sumo.lateral_resolution_m)) if sc.sumo.lateral_resolution_m > 0 else ()
+    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file, route_file, extra)
     try:
         bridge.sensing_range_m = g.sensing_range_m
         bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m)
@@ -163,7 +165,14 @@ def run(
         xf, yf = front_bumper(p, s.x, s.y, s.psi)
         bridge.insert(xf, yf, sumo_angle_deg(s.psi))
         rec.static_shapes = {o.actor.id: o.shape for o in bridge.static}
-        _loop(sc, bridge, ctl, tracker, p, s, rec, v)
+        # the loop allocates only acyclic tuples: the cyclic collector's pauses would only add jitter
+        gc_was_on = gc.isenabled()
+        gc.disable()
+        try:
+            _loop(sc, bridge, ctl, tracker, p, s, rec, v)
+        finally:
+            if gc_was_on:
+                gc.enable()
     finally:
         bridge.close()
     return rec

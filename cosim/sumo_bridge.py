@@ -22,19 +22,10 @@ from typing import NamedTuple
 import libsumo
 from libsumo import constants as tc
 
-from cosim.vehicle import yaw_from_sumo
-
 EGO = "ego"
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
-_VARS = (
-    tc.VAR_POSITION,
-    tc.VAR_ANGLE,
-    tc.VAR_SPEED,
-    tc.VAR_ACCELERATION,
-    tc.VAR_LENGTH,
-    tc.VAR_WIDTH,
-    tc.VAR_VEHICLECLASS,
-)
+_VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION)  # read every step
+_POS, _ANG, _SPD, _ACC = _VARS
 
 
 class SumoError(RuntimeError):
@@ -142,6 +133,7 @@ class SumoBridge:
         self.running = False
         self.sensing_range_m = 40.0
         self.static: list[StaticObstacle] = []
+        self._dims: dict[str, tuple[float, float, str, float]] = {}
         self._ego_len = 0.0
 
     # --- lifecycle ---------------------------------------------------------------------------------
@@ -174,8 +166,6 @@ class SumoBridge:
             "--default.speeddev": "0",
             "--fcd-output": fcd_file,
             "--fcd-output.acceleration": "true",
-            # sublane model: bicyclists keep to the right of a lane and change lanes gradually
-            "--lateral-resolution": "0.64",
         }
         if route_file:
             options["--route-files"] = route_file
@@ -190,6 +180,7 @@ class SumoBridge:
             raise SumoError(f"SUMO could not load {net_file}: {e}") from None
         self.running = True
         self.static = []
+        self._dims: dict[str, tuple[float, float, str, float]] = {}
 
     def close(self) -> None:
         """End the run; SUMO writes and closes its output files."""
@@ -271,30 +262,23 @@ class SumoBridge:
     def actors(self) -> list[Actor]:
         """SUMO road users within the sensing range of the ego, then every static obstacle."""
         out = []
-        res = libsumo.vehicle.getContextSubscriptionResults(EGO)
-        for vid, v in res.items():
+        dims = self._dims
+        for vid, v in libsumo.vehicle.getContextSubscriptionResults(EGO).items():
             if vid == EGO:
                 continue
-            (fx, fy), ang, spd, acc, ln, wd, vcl = (v[k] for k in _VARS)
-            yaw = yaw_from_sumo(ang)
+            d = dims.get(vid)
+            if d is None:  # length, width and class do not change: read once per road user
+                ln, wd = libsumo.vehicle.getLength(vid), libsumo.vehicle.getWidth(vid)
+                d = dims[vid] = (ln, wd, libsumo.vehicle.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
+            ln, wd, vcl, rad = d
+            fx, fy = v[_POS]
+            spd, acc = v[_SPD], v[_ACC]
+            yaw = math.radians(90.0 - v[_ANG])  # navigational degrees -> yaw (any branch of 2 pi)
             c, s = math.cos(yaw), math.sin(yaw)
             out.append(
-                Actor(
-                    vid,
-                    vcl,
-                    fx - 0.5 * ln * c,
-                    fy - 0.5 * ln * s,
-                    yaw,
-                    ln,
-                    wd,
-                    spd,
-                    spd * c,
-                    spd * s,
-                    acc * c,
-                    acc * s,
-                    0.5 * math.hypot(ln, wd),
-                )
-            )
+                Actor(vid, vcl, fx - 0.5 * ln * c, fy - 0.5 * ln * s, yaw, ln, wd, spd, spd * c, spd * s,
+                      acc * c, acc * s, rad)
+            )  # fmt: skip
         out.extend(o.actor for o in self.static)
         return out
 
