@@ -23,6 +23,12 @@ import sumolib
 from cosim.errors import InputError
 
 SOURCE_SUFFIXES = (".nod.xml", ".edg.xml", ".con.xml", ".typ.xml", ".tll.xml")
+NETCONVERT_OPTIONS = (
+    "--no-warnings",
+    "--output.street-names", "true",
+    # finer junction-lane shapes: the reference path through a turn follows them (default detail 5)
+    "--junctions.internal-link-detail", "20",
+)  # fmt: skip
 
 
 def sumo_binary(name: str) -> str:
@@ -50,7 +56,8 @@ class Network:
         return [p for suf in SOURCE_SUFFIXES if (p := self.folder / f"{self.name}{suf}").exists()]
 
     def source_hash(self) -> str:
-        h = hashlib.sha256()
+        """SHA-256 of the source files and of this module's netconvert options."""
+        h = hashlib.sha256(" ".join(NETCONVERT_OPTIONS).encode())
         for p in self.sources():
             h.update(p.name.encode())
             h.update(p.read_bytes())
@@ -80,7 +87,7 @@ class Network:
         cmd = [sumo_binary("netconvert")]
         for suf, p in src.items():
             cmd += [opt[suf], str(p)]
-        cmd += ["--output-file", str(tmp), "--no-warnings", "--output.street-names", "true"]
+        cmd += ["--output-file", str(tmp), *NETCONVERT_OPTIONS]
         cfg = self.folder / f"{self.name}.netccfg"
         if cfg.exists():
             cmd += ["--configuration-file", str(cfg)]
@@ -153,10 +160,10 @@ def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int) -> np.ndar
             raise ValueError(f"lane {cur.getID()} has no connection to edge {nxt.getID()}")
         conn = min(conns, key=lambda c: abs(c.getToLane().getIndex() - cur.getIndex()))
         via = conn.getViaLaneID()
-        while via:
+        while via:  # a turn may pass several internal lanes (e.g. an internal junction for left turns)
             vl = net.getLane(via)
             pts.extend(vl.getShape())
-            nxt_via = [c for c in vl.getOutgoing() if c.getToLane().getID().startswith(":")]
-            via = nxt_via[0].getToLane().getID() if nxt_via else ""
+            onward = [c for c in vl.getOutgoing() if c.getToLane().getEdge() is nxt]
+            via = onward[0].getViaLaneID() if onward else ""
         cur = conn.getToLane()
     return np.asarray(pts, dtype=float)

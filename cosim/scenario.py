@@ -14,7 +14,8 @@ A scenario (see README.md, "Writing a scenario") has top-level keys and tables::
     [gains]      any field of cosim.controller.Gains
     [[obstacles]] static circular obstacles: id, edge, lane, pos_m, lat_m, radius_m
     [[actors]]   SUMO road users: id, vclass, route, lane, depart_pos_m, depart_s, speed_mps, depart_lat_m
-    [sumo]       lateral_resolution_m (SUMO's sublane model; 0 = off)
+    [[actors.script]] steps of the actor above: one trigger, one or more actions (see ScriptStep)
+    [sumo]       lateral_resolution_m (SUMO's sublane model; 0 = off), lanechange_duration_s
 
 Unknown keys are rejected. Lengths are metres, speeds metres per second, times seconds.
 """
@@ -78,6 +79,31 @@ class StaticObstacle:
     lat_m: float = 0.0
 
 
+TRIGGERS = ("at_s", "ego_distance_m", "ego_time_to_conflict_s")
+ACTIONS = ("speed_mode", "speed_mps", "lane", "route")
+
+
+@dataclass(frozen=True)
+class ScriptStep:
+    """One step of an actor's crash script: fired once, the first tick its trigger holds.
+
+    Triggers (exactly one): ``at_s`` (time), ``ego_distance_m`` (ego CG to actor centre at most this),
+    ``ego_time_to_conflict_s`` (the ego reaches the crossing of its reference path and the actor's route
+    within this time at its speed). Actions (at least one): ``speed_mode`` (SUMO's bit set, e.g. 0x17 =
+    23 ignores right of way), ``speed_mps`` (hold this speed; negative hands speed back to SUMO),
+    ``lane`` (change to this lane index over ``lane_change_duration_s``), ``route`` (new edges).
+    """
+
+    at_s: float | None = None
+    ego_distance_m: float | None = None
+    ego_time_to_conflict_s: float | None = None
+    speed_mode: int | None = None
+    speed_mps: float | None = None
+    lane: int | None = None
+    lane_change_duration_s: float = 2.0
+    route: tuple[str, ...] | None = None
+
+
 @dataclass(frozen=True)
 class ActorSpec:
     id: str
@@ -88,6 +114,8 @@ class ActorSpec:
     vclass: str = "bicycle"  # bicycle | passenger
     depart_s: float = 0.0
     depart_lat_m: float | None = None  # left of the lane centre; default: bicycles keep right, others centre
+    accel_mps2: float | None = None  # SUMO's maximum acceleration (vType accel); default: the vClass's
+    script: tuple[ScriptStep, ...] = ()  # [[actors.script]] tables
 
 
 VCLASSES = ("bicycle", "passenger")  # SUMO vehicle classes an actor may have
@@ -98,6 +126,7 @@ class SumoSpec:
     """SUMO options a scenario may set."""
 
     lateral_resolution_m: float = 0.0  # > 0 turns SUMO's sublane model on (gradual lateral moves); 0: off
+    lanechange_duration_s: float = 0.0  # > 0: lane changes take this long (continuous model); 0: instant
 
 
 @dataclass(frozen=True)
@@ -261,6 +290,7 @@ def _check(sc: Scenario) -> None:
         v = getattr(g, f.name)
         _positive(src, f"gains.{f.name}", v, allow_zero=f.name in ("barrier_margin_m", "barrier_radius_m"))
     _positive(src, "sumo.lateral_resolution_m", sc.sumo.lateral_resolution_m, allow_zero=True)
+    _positive(src, "sumo.lanechange_duration_s", sc.sumo.lanechange_duration_s, allow_zero=True)
     for i, o in enumerate(sc.obstacles):
         _positive(src, f"obstacles[{i}].radius_m", o.radius_m)
     ids = [a.id for a in sc.actors] + [o.id for o in sc.obstacles]
@@ -271,6 +301,21 @@ def _check(sc: Scenario) -> None:
             )
         _positive(src, f"actors[{i}].speed_mps", a.speed_mps)
         _positive(src, f"actors[{i}].depart_s", a.depart_s, allow_zero=True)
+        if a.accel_mps2 is not None:
+            _positive(src, f"actors[{i}].accel_mps2", a.accel_mps2)
+        for j, st in enumerate(a.script):
+            where = f"actors[{i}].script[{j}]"
+            trig = [t for t in TRIGGERS if getattr(st, t) is not None]
+            if len(trig) != 1:
+                raise InputError(
+                    f"{src}: {where}: expected exactly one trigger of {', '.join(TRIGGERS)}, got {len(trig)}"
+                )
+            _positive(src, f"{where}.{trig[0]}", getattr(st, trig[0]), allow_zero=True)
+            if all(getattr(st, x) is None for x in ACTIONS):
+                raise InputError(f"{src}: {where}: expected at least one action of {', '.join(ACTIONS)}")
+            _positive(src, f"{where}.lane_change_duration_s", st.lane_change_duration_s, allow_zero=True)
+            if st.speed_mode is not None and not 0 <= st.speed_mode < 256:
+                raise InputError(f"{src}: {where}.speed_mode: expected a bit set 0..255, got {st.speed_mode}")
         if a.id == "ego" or ids.count(a.id) > 1:
             raise InputError(f"{src}: actors[{i}].id: {a.id!r} is used twice (or is the reserved id 'ego')")
     _check_network(sc)
@@ -319,3 +364,9 @@ def _check_network(sc: Scenario) -> None:
         lane_ok(f"obstacles[{i}]", o.edge, o.lane, f"obstacles[{i}].pos_m", o.pos_m)
     for i, a in enumerate(sc.actors):
         route_ok(f"actors[{i}]", a.route, a.lane, a.depart_pos_m)
+        for j, st in enumerate(a.script):
+            for k, e in enumerate(st.route or ()):
+                if not net.hasEdge(e):
+                    raise InputError(
+                        f"{src}: actors[{i}].script[{j}].route[{k}]: no edge {e!r} in network {sc.network.name}"
+                    )

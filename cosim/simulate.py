@@ -28,6 +28,7 @@ from cosim.controller import Controller, Obstacle, Tracker
 from cosim.network import lane_position, read_net, route_polyline
 from cosim.reference import ReferencePath, blend
 from cosim.scenario import Scenario
+from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import ActorRoute, SumoBridge, write_routes
 from cosim.vehicle import (
     State,
@@ -89,6 +90,7 @@ class Record:
     ticks: list[tuple] = field(default_factory=list)  # TIMESERIES_COLUMNS
     actors: list[tuple] = field(default_factory=list)  # ACTOR_COLUMNS
     static_shapes: dict[str, tuple] = field(default_factory=dict)  # obstacle id -> polygon
+    script_log: list[tuple[float, str, int]] = field(default_factory=list)  # (t [s], actor, step) fired
     actor_paths: dict[str, np.ndarray] = field(default_factory=dict)  # actor id -> route centre line
     end_reason: str = "duration"
 
@@ -148,12 +150,19 @@ def run(
     write_routes(
         route_file,
         [
-            ActorRoute(a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m)
+            ActorRoute(
+                a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m, a.accel_mps2
+            )
             for a in sc.actors
         ],
     )
     rec.actor_paths = {a.id: route_polyline(net, list(a.route), a.lane) for a in sc.actors}
-    extra = ("--lateral-resolution", repr(sc.sumo.lateral_resolution_m)) if sc.sumo.lateral_resolution_m > 0 else ()
+    extra: tuple[str, ...] = ()
+    if sc.sumo.lateral_resolution_m > 0:
+        extra += ("--lateral-resolution", repr(sc.sumo.lateral_resolution_m))
+    if sc.sumo.lanechange_duration_s > 0:
+        extra += ("--lanechange.duration", repr(sc.sumo.lanechange_duration_s))
+    scripts = ScriptRunner(sc.actors, path, rec.actor_paths)
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file, route_file, extra)
     try:
         bridge.sensing_range_m = g.sensing_range_m
@@ -169,10 +178,11 @@ def run(
         gc_was_on = gc.isenabled()
         gc.disable()
         try:
-            _loop(sc, bridge, ctl, tracker, p, s, rec, v)
+            _loop(sc, bridge, ctl, tracker, p, s, rec, v, scripts)
         finally:
             if gc_was_on:
                 gc.enable()
+            rec.script_log = scripts.fired
     finally:
         bridge.close()
     return rec
@@ -187,6 +197,7 @@ def _loop(
     s: State,
     rec: Record,
     v: float,
+    scripts: ScriptRunner,
 ) -> None:
     g = sc.gains
     dt = sc.dt_s
@@ -215,6 +226,10 @@ def _loop(
         hs = ctl.barrier_terms(s, obstacles) if barriers_on else []
         cmd = ctl.step(s, tr.terms, hs)
         c1 = perf()
+        if scripts.pending:  # crash scripts act on SUMO before its next step
+            xy = {a.id: (a.x, a.y) for a in actors}
+            for vid, st in scripts.due(t_s, tr.s_m, (s.x, s.y), v, xy, bridge.present()):
+                bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
         cx, cy = footprint_center(p, s.x, s.y, s.psi)
         for i, a in enumerate(actors):
             o = obstacles[i]

@@ -66,6 +66,7 @@ class ActorRoute(NamedTuple):
     depart_s: float
     speed_mps: float  # desired (and departure) speed; the type's speed factor is 1, deviation 0
     depart_lat_m: float | None = None  # left of the lane centre; None: bicycles right, others centre
+    accel_mps2: float | None = None  # vType accel; None: SUMO's default for the vClass
 
 
 def write_routes(path: str, actors: list[ActorRoute]) -> None:
@@ -98,6 +99,7 @@ def write_routes(path: str, actors: list[ActorRoute]) -> None:
             lcSpeedGain="0",
             lcKeepRight="0",
             color="0,160,60" if bike else "80,80,200",
+            **({"accel": repr(a.accel_mps2)} if a.accel_mps2 is not None else {}),
         )
         ET.SubElement(root, "route", id=f"route_{a.id}", edges=" ".join(a.route))
         ET.SubElement(
@@ -281,6 +283,31 @@ class SumoBridge:
             )  # fmt: skip
         out.extend(o.actor for o in self.static)
         return out
+
+    def present(self) -> set[str]:
+        """Ids of the road users in the simulation now."""
+        return set(libsumo.vehicle.getIDList())
+
+    def command(
+        self,
+        vid: str,
+        speed_mode: int | None = None,
+        speed_mps: float | None = None,
+        lane: int | None = None,
+        lane_change_duration_s: float = 2.0,
+        route: tuple[str, ...] | None = None,
+    ) -> None:
+        """A scripted manoeuvre of road user ``vid``; lane changes ignore the others ("without looking")."""
+        v = libsumo.vehicle
+        if speed_mode is not None:
+            _call(f"speed mode {speed_mode} for {vid}", v.setSpeedMode, vid, speed_mode)
+        if route:
+            _call(f"the route {list(route)} for {vid}", v.setRoute, vid, list(route))
+        if lane is not None:
+            _call(f"lane-change mode 0 for {vid}", v.setLaneChangeMode, vid, 0)
+            _call(f"a change to lane {lane} for {vid}", v.changeLane, vid, lane, lane_change_duration_s)
+        if speed_mps is not None:
+            _call(f"speed {speed_mps} for {vid}", v.setSpeed, vid, speed_mps)
 
     def ego_front(self) -> tuple[float, float]:
         """SUMO's position of the ego (front bumper) [m], for checks."""

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 
-<!-- generated on 2026-12-12T19:33:38.062313+00:00 by Eclipse SUMO netconvert 1.28.0
+<!-- generated on 2026-12-12T19:57:53.701034+00:00 by Eclipse SUMO netconvert 1.28.0
 <netconvertConfiguration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/netconvertConfiguration.xsd">
 
     <input>
@@ -13,6 +13,10 @@
         <output.street-names value="true"/>
     </output>
 
+    <junctions>
+        <junctions.internal-link-detail value="20"/>
+    </junctions>
+
     <report>
         <no-warnings value="true"/>
     </report>
@@ -20,15 +24,15 @@
 </netconvertConfiguration>
 -->
 
-<net version="1.20" junctionCornerDetail="5" limitTurnSpeed="5.50" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/net_file.xsd">
+<net version="1.20" junctionCornerDetail="5" junctionLinkDetail="20" limitTurnSpeed="5.50" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/net_file.xsd">
 
     <location netOffset="0.00,0.00" convBoundary="0.00,0.00,400.00,0.00" origBoundary="0.00,0.00,400.00,0.00" projParameter="!"/>
 
     <edge id=":east_0" function="internal">
-        <lane id=":east_0_0" index="0" allow="passenger bicycle" speed="3.65" length="4.67" width="3.20" shape="400.00,-1.60 401.20,-0.80 401.60,0.00 401.20,0.80 400.00,1.60"/>
+        <lane id=":east_0_0" index="0" allow="passenger bicycle" speed="3.67" length="4.73" width="3.20" shape="400.00,-1.60 400.32,-1.43 400.60,-1.26 400.85,-1.09 401.06,-0.93 401.24,-0.76 401.38,-0.59 401.49,-0.42 401.56,-0.25 401.60,-0.08 401.60,0.08 401.56,0.25 401.49,0.42 401.38,0.59 401.24,0.76 401.06,0.93 400.85,1.09 400.60,1.26 400.32,1.43 400.00,1.60"/>
     </edge>
     <edge id=":west_0" function="internal">
-        <lane id=":west_0_0" index="0" allow="passenger bicycle" speed="3.65" length="4.67" width="3.20" shape="0.00,1.60 -1.20,0.80 -1.60,0.00 -1.20,-0.80 0.00,-1.60"/>
+        <lane id=":west_0_0" index="0" allow="passenger bicycle" speed="3.67" length="4.73" width="3.20" shape="0.00,1.60 -0.32,1.43 -0.60,1.26 -0.85,1.09 -1.06,0.93 -1.24,0.76 -1.38,0.59 -1.49,0.42 -1.56,0.25 -1.60,0.08 -1.60,-0.08 -1.56,-0.25 -1.49,-0.42 -1.38,-0.59 -1.24,-0.76 -1.06,-0.93 -0.85,-1.09 -0.60,-1.26 -0.32,-1.43 0.00,-1.60"/>
     </edge>
 
     <edge id="E0" from="west" to="east" name="Main Street eastbound" priority="2">
