@@ -1,4 +1,4 @@
-"""Command line: ``cosim run | batch | networks | bench``.
+"""Command line: ``cosim run | batch | report | networks | bench``.
 
 Exit status: 0 when every run finished, 1 when a run failed (its summary row says why), 2 for bad
 input (one line on stderr naming the file and the field; nothing is written for that run).
@@ -62,8 +62,29 @@ def cmd_batch(args: argparse.Namespace) -> int:
     jobs = args.jobs or os.cpu_count() or 1
     rows = batch.run_batch(files, Path(args.out), jobs, progress=not args.quiet)
     _print_rows(rows)
-    print(f"wrote {Path(args.out) / 'summary.csv'}")
+    from cosim.report import write_report
+
+    _, md = write_report(Path(args.out))
+    print(f"wrote {Path(args.out) / 'summary.csv'} and {md}")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from cosim.report import REPORT_COLUMNS, write_report
+
+    folder = Path(args.dir)
+    try:
+        df, out = write_report(folder)
+    except FileNotFoundError as e:
+        raise InputError(str(e)) from None
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        for name, g in df.groupby("scenario", sort=False):
+            print(f"== {name}")
+            print(g[["controller", *REPORT_COLUMNS]].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(f"wrote {out} and {folder / 'comparison.png'}")
+    return 0
 
 
 def cmd_networks(args: argparse.Namespace) -> int:
@@ -103,6 +124,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--jobs", type=int, default=0, help="worker processes (default: number of cores)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=cmd_batch)
+    rp = sub.add_parser("report", help="tables, a comparison figure and report.md for a results folder")
+    rp.add_argument("dir", nargs="?", default="results")
+    rp.set_defaults(func=cmd_report)
     n = sub.add_parser("networks", help="list networks, or rebuild them with netconvert")
     n.add_argument("action", choices=["build", "list"])
     n.add_argument("name", nargs="?")

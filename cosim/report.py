@@ -158,3 +158,75 @@ def distance_figure(rec: Record, ac: pd.DataFrame, row: dict) -> plt.Figure:
     ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
+
+
+# --- cosim report: a results folder -> tables, a comparison figure, report.md --------------------
+
+REPORT_COLUMNS = ["collided", "min_gap_m", "min_center_distance_m", "t_min_s", "max_lateral_error_m"]
+
+
+def load_summary(folder: Path) -> pd.DataFrame:
+    """``folder/summary.csv`` of a batch, or the per-run summaries below ``folder`` when there is none."""
+    top = folder / "summary.csv"
+    if top.exists():
+        return pd.read_csv(top)
+    runs = sorted(folder.glob("*/*/summary.csv"))
+    if not runs:
+        raise FileNotFoundError(f"{folder}: no summary.csv (run `cosim batch --out {folder}` first)")
+    return pd.concat([pd.read_csv(p) for p in runs], ignore_index=True)
+
+
+def comparison_figure(df: pd.DataFrame) -> plt.Figure:
+    """Minimum footprint gap per scenario, one bar per controller, with the 0 m and 2 m lines."""
+    ok = df[df["status"] == "ok"]
+    table = ok.pivot_table(index="scenario", columns="controller", values="min_gap_m", aggfunc="min", sort=False)
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(table)), 4))
+    n = max(len(table.columns), 1)
+    x = np.arange(len(table))
+    for j, c in enumerate(table.columns):
+        vals = table[c].to_numpy()
+        ax.bar(x + (j - (n - 1) / 2) * 0.8 / n, np.nan_to_num(vals, nan=0.0), 0.8 / n, label=c)
+        for xi, v in zip(x, vals, strict=True):
+            if np.isfinite(v) and v <= 0.0:
+                ax.annotate("collision", (xi + (j - (n - 1) / 2) * 0.8 / n, 0.05), rotation=90, fontsize=7,
+                            ha="center", va="bottom", color="tab:red")  # fmt: skip
+    ax.axhline(0.0, color="tab:red", lw=1.0)
+    ax.axhline(SAFETY_DISTANCE_M, color="k", lw=0.8, ls="-.", label="2 m")
+    ax.set_xticks(x, table.index, rotation=20, ha="right")
+    ax.set_ylabel("minimum footprint gap [m]")
+    ax.set_title("Controllers compared across scenarios")
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def _fmt(v: object) -> str:
+    if isinstance(v, float):
+        return "" if np.isnan(v) else f"{v:.3f}"
+    return str(v)
+
+
+def markdown_table(df: pd.DataFrame, cols: list[str]) -> str:
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_fmt(r[c]) for c in cols) + " |" for _, r in df.iterrows()]
+    return "\n".join(lines)
+
+
+def write_report(folder: Path) -> tuple[pd.DataFrame, Path]:
+    """``folder/comparison.png`` and ``folder/report.md`` (tables and links to every run's figures)."""
+    df = load_summary(folder)
+    write_figure(folder / "comparison.png", comparison_figure(df))
+    cols = ["scenario", "controller", *REPORT_COLUMNS, "qp_failed_ticks", "status"]
+    parts = ["# cosim report", "", f"Results in `{folder}`: {len(df)} runs.", "", "![comparison](comparison.png)", ""]
+    for name, g in df.groupby("scenario", sort=False):
+        parts += [f"## {name}", "", markdown_table(g, cols), ""]
+        for c in g["controller"]:
+            run = Path(str(name)) / str(c)
+            figs = [f"[{f}]({run / f})" for f in ("trajectory.png", "distance.png") if (folder / run / f).exists()]
+            if figs:
+                parts.append(f"- {c}: " + ", ".join(figs))
+        parts.append("")
+    out = folder / "report.md"
+    atomic_write(out, lambda tmp: tmp.write_text("\n".join(parts), encoding="utf-8"))
+    return df, out

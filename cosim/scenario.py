@@ -115,6 +115,7 @@ class ActorSpec:
     depart_s: float = 0.0
     depart_lat_m: float | None = None  # left of the lane centre; default: bicycles keep right, others centre
     accel_mps2: float | None = None  # SUMO's maximum acceleration (vType accel); default: the vClass's
+    depart_speed_mps: float | None = None  # default: speed_mps
     script: tuple[ScriptStep, ...] = ()  # [[actors.script]] tables
 
 
@@ -301,6 +302,8 @@ def _check(sc: Scenario) -> None:
             )
         _positive(src, f"actors[{i}].speed_mps", a.speed_mps)
         _positive(src, f"actors[{i}].depart_s", a.depart_s, allow_zero=True)
+        if a.depart_speed_mps is not None:
+            _positive(src, f"actors[{i}].depart_speed_mps", a.depart_speed_mps, allow_zero=True)
         if a.accel_mps2 is not None:
             _positive(src, f"actors[{i}].accel_mps2", a.accel_mps2)
         for j, st in enumerate(a.script):

@@ -151,7 +151,16 @@ def run(
         route_file,
         [
             ActorRoute(
-                a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m, a.accel_mps2
+                a.id,
+                a.vclass,
+                a.route,
+                a.lane,
+                a.depart_pos_m,
+                a.depart_s,
+                a.speed_mps,
+                a.depart_lat_m,
+                a.accel_mps2,
+                a.depart_speed_mps,
             )
             for a in sc.actors
         ],

@@ -67,6 +67,7 @@ class ActorRoute(NamedTuple):
     speed_mps: float  # desired (and departure) speed; the type's speed factor is 1, deviation 0
     depart_lat_m: float | None = None  # left of the lane centre; None: bicycles right, others centre
     accel_mps2: float | None = None  # vType accel; None: SUMO's default for the vClass
+    depart_speed_mps: float | None = None  # None: speed_mps
 
 
 def write_routes(path: str, actors: list[ActorRoute]) -> None:
@@ -111,7 +112,7 @@ def write_routes(path: str, actors: list[ActorRoute]) -> None:
             depart=f"{a.depart_s:.3f}",
             departLane=str(a.lane),
             departPos=repr(a.depart_pos_m),
-            departSpeed=repr(a.speed_mps),
+            departSpeed=repr(a.speed_mps if a.depart_speed_mps is None else a.depart_speed_mps),
             departPosLat=lat,
             insertionChecks="none",
         )

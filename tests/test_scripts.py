@@ -1,0 +1,46 @@
+"""Crash-script triggers and the conflict point, without SUMO."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosim.reference import ReferencePath
+from cosim.scenario import ActorSpec, ScriptStep
+from cosim.scripts import ScriptRunner, conflict_arc_length
+
+EGO = ReferencePath(np.array([[0.0, 0.0], [100.0, 0.0]]))
+CROSSING = np.array([[60.0, -20.0], [60.0, 20.0]])
+
+
+def actor(*steps: ScriptStep) -> ActorSpec:
+    return ActorSpec("bike", ("E",), 0, 0.0, 5.0, script=steps)
+
+
+def test_conflict_point_is_the_first_crossing():
+    assert conflict_arc_length(EGO, CROSSING) == pytest.approx(60.0)
+    assert conflict_arc_length(EGO, np.array([[0.0, 5.0], [100.0, 5.0]])) is None
+
+
+def test_time_to_conflict_trigger_fires_once_at_the_right_moment():
+    run = ScriptRunner((actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)),), EGO, {"bike": CROSSING})
+    present = {"bike"}
+    assert run.due(0.0, 30.0, (30.0, 0.0), 10.0, {}, present) == []  # 3 s away
+    fired = run.due(1.0, 40.0, (40.0, 0.0), 10.0, {}, present)  # 2 s away
+    assert [a for a, _ in fired] == ["bike"] and fired[0][1].speed_mps == 5.0
+    assert run.due(1.1, 41.0, (41.0, 0.0), 10.0, {}, present) == []  # once only
+    assert run.fired == [(1.0, "bike", 0)]
+
+
+def test_time_and_distance_triggers_wait_for_the_actor():
+    run = ScriptRunner((actor(ScriptStep(at_s=0.5, speed_mps=0.0), ScriptStep(ego_distance_m=10.0, lane=2)),),
+                       EGO, {"bike": CROSSING})  # fmt: skip
+    assert run.due(1.0, 0.0, (0.0, 0.0), 10.0, {}, set()) == []  # not in SUMO yet
+    assert len(run.due(1.0, 0.0, (0.0, 0.0), 10.0, {"bike": (50.0, 0.0)}, {"bike"})) == 1
+    assert run.due(2.0, 0.0, (42.0, 0.0), 10.0, {"bike": (50.0, 0.0)}, {"bike"})[0][1].lane == 2
+
+
+def test_time_to_conflict_needs_crossing_paths():
+    with pytest.raises(ValueError, match="never crosses"):
+        ScriptRunner((actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)),), EGO,
+                     {"bike": np.array([[0.0, 5.0], [100.0, 5.0]])})  # fmt: skip
