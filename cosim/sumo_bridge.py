@@ -137,7 +137,6 @@ class SumoBridge:
         self.sensing_range_m = 40.0
         self.static: list[StaticObstacle] = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
-        self._ego_len = 0.0
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -212,7 +211,6 @@ class SumoBridge:
         )  # moveToXY sets its speed
         libsumo.vehicle.setSpeedMode(EGO, 0)
         libsumo.vehicle.setLaneChangeMode(EGO, 0)
-        self._ego_len = length_m
 
     def add_obstacle(self, obstacle_id: str, shape: list[tuple[float, float]]) -> None:
         """A static obstacle: a filled SUMO polygon of type ``cosim.obstacle`` (visible in sumo-gui)."""
@@ -309,11 +307,3 @@ class SumoBridge:
             _call(f"a change to lane {lane} for {vid}", v.changeLane, vid, lane, lane_change_duration_s)
         if speed_mps is not None:
             _call(f"speed {speed_mps} for {vid}", v.setSpeed, vid, speed_mps)
-
-    def ego_front(self) -> tuple[float, float]:
-        """SUMO's position of the ego (front bumper) [m], for checks."""
-        return libsumo.vehicle.getPosition(EGO)
-
-    def collisions(self) -> list[tuple[str, str]]:
-        """Pairs (collider, victim) SUMO detected in the last step."""
-        return [(c.collider, c.victim) for c in libsumo.simulation.getCollisions()]
