@@ -18,6 +18,10 @@ twin eq. 22 has). With ``d = p - o`` and ``e = v (cos theta, sin theta) - w``:
 
 The goal point is the obstacle case with ``w = alpha = 0`` and ``R = 0``.
 
+With speed as a state and acceleration ``a`` as a second input (controller ``hoclf-hocbf-brake``),
+``theta' = thf + thd delta + tha a`` (:class:`cosim.vehicle.Rates`) and each function also returns
+``lga``, the coefficient of ``a`` in ``phi''``; the ``*_rates`` functions take that general form.
+
 Cross-track error (beyond the paper): ``V = e_y^2`` with the signed lateral offset ``e_y`` from a reference
 path of heading ``psi_p`` and curvature ``kappa`` at the projection point (Frenet frame, kappa locally
 constant). With ``chi = theta - psi_p``:
@@ -37,7 +41,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from cosim.vehicle import Coefficients, State
+from cosim.vehicle import Coefficients, Rates, State
 
 
 class Terms(NamedTuple):
@@ -47,6 +51,7 @@ class Terms(NamedTuple):
     d1: float  # L_f phi = phi'
     lf2: float  # L_f^2 phi
     lglf: float  # L_g L_f phi (coefficient of delta in phi'')
+    lga: float = 0.0  # coefficient of the acceleration input in phi'' (0 at constant speed)
 
 
 def circle(
@@ -64,18 +69,42 @@ def circle(
     """``h = |p - o|^2 - radius^2`` for a circle centred at ``o`` [m] moving with ``w`` [m/s], ``alpha`` [m/s^2].
 
     Eq. (20)-(23) with the moving-obstacle terms; with ``w = alpha = 0`` it is eq. (20)-(23) exactly.
+    Constant speed (the paper's model); :func:`circle_rates` is the general form.
+    """
+    return circle_rates(
+        s, v, Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0), False, ox, oy, radius, wx, wy, ax, ay
+    )
+
+
+def circle_rates(
+    s: State,
+    v: float,
+    rt: Rates,
+    accel_input: bool,
+    ox: float,
+    oy: float,
+    radius: float,
+    wx: float = 0.0,
+    wy: float = 0.0,
+    ax: float = 0.0,
+    ay: float = 0.0,
+) -> Terms:
+    """The circle barrier for ``theta' = thf + thd delta + tha a`` and, when ``accel_input``, ``v' = a``.
+
+    ``h'' = 2 e.e + 2 d.(a t + v theta' n - alpha)`` with ``t = (cos theta, sin theta)``, ``n = (-sin, cos)``.
     """
     th = s.beta + s.psi
     ct, st = math.cos(th), math.sin(th)
     dx, dy = s.x - ox, s.y - oy
     ex, ey = v * ct - wx, v * st - wy
-    thf = c.a11 * s.beta + (c.a12 + 1.0) * s.r
-    cross = -dx * st + dy * ct  # d . (-sin theta, cos theta)
+    cross = -dx * st + dy * ct  # d . n
+    along = dx * ct + dy * st  # d . t
     return Terms(
         value=dx * dx + dy * dy - radius * radius,
         d1=2.0 * (dx * ex + dy * ey),
-        lf2=2.0 * (ex * ex + ey * ey) + 2.0 * (v * thf * cross - dx * ax - dy * ay),
-        lglf=2.0 * v * c.b1 * cross,
+        lf2=2.0 * (ex * ex + ey * ey) + 2.0 * (v * rt.thf * cross - dx * ax - dy * ay),
+        lglf=2.0 * v * rt.thd * cross,
+        lga=(2.0 * along if accel_input else 0.0) + 2.0 * v * rt.tha * cross,
     )
 
 
@@ -84,22 +113,63 @@ def goal_point(s: State, c: Coefficients, v: float, gx: float, gy: float) -> Ter
     return circle(s, c, v, gx, gy, 0.0)
 
 
+def lateral(
+    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float
+) -> tuple[float, float, float, float]:
+    """Derivatives of the lateral offset ``e_y`` [m]: (e_y', drift of e_y'', per steer, per acceleration).
+
+    ``e_y' = v sin chi``, ``e_y'' = a sin chi + v cos chi (theta' - psi_p')``, chi = theta - psi_p.
+    """
+    chi = s.beta + s.psi - psi_path
+    sc, cc = math.sin(chi), math.cos(chi)
+    psi_path_rate = kappa * v * cc / (1.0 - kappa * e_y)
+    return (
+        v * sc,
+        v * cc * (rt.thf - psi_path_rate),
+        v * cc * rt.thd,
+        (sc if accel_input else 0.0) + v * cc * rt.tha,
+    )
+
+
 def cross_track(s: State, c: Coefficients, v: float, e_y: float, psi_path: float, kappa: float) -> Terms:
     """HOCLF ``V = e_y^2`` on the lateral error ``e_y`` [m] from a path of heading ``psi_path`` [rad].
 
-    ``kappa`` [1/m] is the path curvature at the projection point (positive: turning left).
+    ``kappa`` [1/m] is the path curvature at the projection point (positive: turning left). Constant
+    speed (the paper's model); :func:`cross_track_rates` is the general form.
     """
-    th = s.beta + s.psi
-    chi = th - psi_path
-    sc, cc = math.sin(chi), math.cos(chi)
-    de = v * sc
-    psi_path_rate = kappa * v * cc / (1.0 - kappa * e_y)
-    thf = c.a11 * s.beta + (c.a12 + 1.0) * s.r
-    dde_f = v * cc * (thf - psi_path_rate)
-    dde_g = v * cc * c.b1
-    return Terms(
-        value=e_y * e_y,
-        d1=2.0 * e_y * de,
-        lf2=2.0 * de * de + 2.0 * e_y * dde_f,
-        lglf=2.0 * e_y * dde_g,
-    )
+    return cross_track_rates(s, v, Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0), False, e_y, psi_path, kappa)
+
+
+def cross_track_rates(
+    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float
+) -> Terms:
+    """``V = e_y^2``: ``V' = 2 e e'``, ``V'' = 2 e'^2 + 2 e e''``."""
+    de, ddf, ddd, dda = lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
+    return Terms(e_y * e_y, 2.0 * e_y * de, 2.0 * de * de + 2.0 * e_y * ddf, 2.0 * e_y * ddd, 2.0 * e_y * dda)
+
+
+def road_edges(
+    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float,
+    left_m: float, right_m: float,
+) -> tuple[Terms, Terms]:  # fmt: skip
+    """Road-edge barriers ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0`` (offsets from the path [m]).
+
+    ``left_m`` and ``right_m`` are where the ego's CG may go: the drivable edges less half its width
+    and a margin. The edges are taken as locally parallel to the path.
+    """
+    de, ddf, ddd, dda = lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
+    return Terms(left_m - e_y, -de, -ddf, -ddd, -dda), Terms(e_y - right_m, de, ddf, ddd, dda)
+
+
+def sliding(
+    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float, lam: float
+) -> tuple[float, float, float, float, float]:
+    """CLF ``V = sigma^2`` on the sliding variable ``sigma = e_y' + lam e_y`` (beyond the paper).
+
+    ``sigma`` is relative degree one in the steer, so ``V' = 2 sigma (e_y'' + lam e_y')`` holds the input
+    wherever ``sigma != 0``; on ``sigma = 0`` the error decays as ``exp(-lam t)``. Returns
+    ``(V, L_f V, L_g V for delta, L_g V for a, sigma)``.
+    """
+    de, ddf, ddd, dda = lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
+    sig = de + lam * e_y
+    return sig * sig, 2.0 * sig * (ddf + lam * de), 2.0 * sig * ddd, 2.0 * sig * dda, sig

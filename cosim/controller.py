@@ -1,26 +1,32 @@
-"""The HOCLF-HOCBF quadratic program of paper eq. (25), solved with PIQP each tick.
+"""The HOCLF-HOCBF quadratic program of paper eq. (25), and its braking extension, solved with PIQP.
 
-Decision variables ``z = (delta, slack)``: front steer [rad] and the HOCLF slack. With ``u_ref = 0``:
+Paper controllers, decision variables ``z = (delta, slack)`` (steer [rad], HOCLF slack), ``u_ref = 0``:
 
     min  delta^2 + q slack^2
     s.t. L_f^2 V + L_g L_f V delta + a1 V' + a2 V <= slack                    (eq. 19)
          L_f^2 h_i + L_g L_f h_i delta + a3 h_i' + a4 h_i >= 0   per obstacle   (eq. 24)
-         -delta_max <= delta <= delta_max
 
-PIQP's dense form is ``min 1/2 z'Pz + c'z  s.t.  G z <= h_u``, so ``P = diag(2, 2q)``, ``c = 0``. The steer
-limit is two rows of ``G`` rather than a variable bound: PIQP is faster here without infinite bounds on
-the free slack (measured: 10.6 us against 15.5 us for a three-row problem).
+``hoclf-hocbf-brake`` (beyond the paper): ``z = (delta, a, slack, slack_v)`` with the acceleration ``a``
+[m/s^2] as a second input and speed as a state; every barrier row gains its ``L_g`` column for ``a``;
+a speed CLF ``V_v = (v - v_des)^2`` tracks the desired speed,
+``2 (v - v_des) a + c_v V_v <= slack_v``; road-edge barriers keep the CG between the drivable edges.
+Cost ``delta^2 + w_a a^2 + q slack^2 + q_v slack_v^2``.
 
-Controller kinds:
-- ``hoclf``: tracking only, no barriers, the baseline that strictly follows its reference path;
-- ``hoclf-hocbf``: the paper's controller, one HOCBF per obstacle.
+Limits, rows of every controller: steer angle and steer rate, ``max(-dmax, d_prev - rate dt) <= delta <=
+min(dmax, d_prev + rate dt)``; lateral acceleration ``|v theta'| <= mu g`` (linear in delta and a); for the
+braking controller ``-min(decel, v/dt) <= a <= accel_max`` (it stops, it does not reverse).
 
-Every solve is checked. The steer is the only variable the barrier rows constrain, so their
-feasibility is an exact interval test, done before PIQP: an empty interval is reported as ``infeasible``
-without a call to PIQP (whose infeasibility detection takes 30+ iterations). When the interval is
-empty or PIQP does not return ``solved``, the input is the *max-margin fallback*:
-the steer within its limit that maximises the smallest barrier margin ``b_i - a_i delta`` (rows written as
-``a_i delta <= b_i``); with no barrier rows, the previous steer. The tick is counted as failed.
+PIQP's dense form is ``min 1/2 z'Pz + c'z  s.t.  G z <= h_u``: ``P`` is diagonal, ``c = 0``. Limits are
+rows of ``G`` rather than variable bounds: PIQP is faster here without infinite bounds on the free
+slacks (measured: 10.6 us against 15.5 us for a three-row problem).
+
+Every solve is checked. For the steer-only controllers the hard rows constrain one variable, so their
+feasibility is an exact interval test, done before PIQP. When the hard QP is infeasible (or PIQP does
+not solve it), the *relaxed* QP runs: each barrier row gets its own slack ``xi_i >= 0`` with the large
+penalty ``relaxation_penalty``, and the braking controller brakes as hard as allowed (``a`` pinned to
+its lower limit). The tick is counted (``relaxed``). If PIQP fails on that too, the last resort is the
+max-margin steer (the steer within its limits that maximises the smallest barrier margin) and full
+braking; it is counted as ``fallback``. Nothing raises.
 """
 
 from __future__ import annotations
@@ -35,11 +41,12 @@ import piqp
 
 from cosim import barriers
 from cosim.barriers import Terms
-from cosim.reference import ReferencePath
-from cosim.vehicle import Coefficients, State
+from cosim.reference import Projection, ReferencePath
+from cosim.vehicle import Limits, Rates, State
 
-CONTROLLERS = ("hoclf", "hoclf-hocbf")
-TRACKING = ("cross_track", "lookahead", "goal")
+CONTROLLERS = ("hoclf", "hoclf-hocbf", "hoclf-hocbf-brake")
+BARRIER_MODELS = ("moving", "static")
+TRACKING = ("sliding", "cross_track", "lookahead", "goal")
 
 _STATUS = {
     piqp.PIQP_SOLVED: "solved",
@@ -67,10 +74,19 @@ class Gains:
     cbf_a3: float = 3.0  # [1/s]
     cbf_a4: float = 2.25  # [1/s^2]
     slack_weight: float = 1.0e4  # q of eq. (25) [rad^2 per slack^2]
-    steer_max_rad: float = 0.5  # front-wheel steer limit
     barrier_margin_m: float = 0.5  # added to the footprint circumradii for the barrier radius
     barrier_radius_m: float = 0.0  # > 0 overrides the radius computed from the footprints
     sensing_range_m: float = 40.0  # road users farther from the ego get no barrier
+    sliding_lambda: float = 1.0  # [1/s] tracking = "sliding": the error decays as exp(-lambda t) on sigma = 0
+    sliding_rate: float = 2.0  # [1/s] c of V' + c V <= slack for tracking = "sliding"
+    barrier_model: str = "moving"  # moving: obstacle velocity and acceleration from SUMO; static: frozen
+    relaxation_penalty: float = 1.0e6  # weight of each barrier slack in the relaxed QP
+    # hoclf-hocbf-brake only
+    accel_weight: float = 0.01  # w_a [rad^2 per (m/s^2)^2]: 1 m/s^2 costs as much as 0.1 rad of steer
+    speed_clf_gain: float = 1.0  # c_v [1/s]
+    speed_slack_weight: float = 1.0  # q_v
+    road_margin_m: float = 0.3  # kept between the footprint's side and the drivable edge
+    kinematic_below_mps: float = 3.0  # below this speed the kinematic single-track model runs
 
 
 class Obstacle(NamedTuple):
@@ -85,50 +101,72 @@ class Obstacle(NamedTuple):
     radius: float
 
 
+class ClfRow(NamedTuple):
+    """The tracking row of the QP: ``gd delta + ga a - slack <= b``."""
+
+    gd: float
+    ga: float
+    b: float
+
+
 class Tracking(NamedTuple):
-    terms: Terms  # of the HOCLF
+    row: ClfRow  # the tracking constraint
+    value: float  # V
     lateral_error_m: float  # cross-track error to the reference path
     goal_distance_m: float  # distance to the goal (the path's end, or the goal point)
     s_m: float  # arc length of the projection on the path
     hint: int  # path segment, for the next projection
+    proj: Projection  # the projection itself
 
 
 class Tracker:
     """The HOCLF target: cross-track error (default), a look-ahead point on the path, or a fixed goal."""
 
-    def __init__(self, path: ReferencePath, kind: str, lookahead_m: float, goal_xy: tuple[float, float] | None):
+    def __init__(
+        self, path: ReferencePath, kind: str, lookahead_m: float, goal_xy: tuple[float, float] | None, gains: Gains
+    ):
         if kind not in TRACKING:
             raise ValueError(f"unknown tracking {kind!r}, expected one of {TRACKING}")
         if kind == "goal" and goal_xy is None:
             raise ValueError("tracking 'goal' needs a goal point")
-        self.path, self.kind, self.lookahead_m = path, kind, lookahead_m
+        self.path, self.kind, self.lookahead_m, self.gains = path, kind, lookahead_m, gains
         self.goal = goal_xy if goal_xy is not None else path.point_at(path.length_m)
 
-    def __call__(self, s: State, c: Coefficients, v: float, hint: int) -> Tracking:
+    def __call__(self, s: State, v: float, rt: Rates, accel_input: bool, hint: int) -> Tracking:
         pr = self.path.project(s.x, s.y, hint)
         gx, gy = self.goal
         goal_dist = math.hypot(s.x - gx, s.y - gy)
-        if self.kind == "cross_track":
-            terms = barriers.cross_track(s, c, v, pr.e_y_m, pr.psi_rad, pr.kappa_per_m)
-        elif self.kind == "lookahead":
-            lx, ly = self.path.point_at(pr.s_m + self.lookahead_m)
-            terms = barriers.goal_point(s, c, v, lx, ly)
+        g = self.gains
+        if self.kind == "sliding":
+            val, lfv, lgd, lga, _ = barriers.sliding(
+                s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, g.sliding_lambda
+            )
+            row = ClfRow(lgd, lga, -(lfv + g.sliding_rate * val))  # V' + c V <= slack
         else:
-            terms = barriers.goal_point(s, c, v, gx, gy)
-        return Tracking(terms, pr.e_y_m, goal_dist, pr.s_m, pr.index)
+            if self.kind == "cross_track":
+                t = barriers.cross_track_rates(s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m)
+            else:
+                if self.kind == "lookahead":
+                    gx, gy = self.path.point_at(pr.s_m + self.lookahead_m)
+                t = barriers.circle_rates(s, v, rt, accel_input, gx, gy, 0.0)
+            val = t.value
+            row = ClfRow(t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value))  # eq. 19
+        return Tracking(row, val, pr.e_y_m, goal_dist, pr.s_m, pr.index, pr)
 
 
 class Command(NamedTuple):
     steer_rad: float
+    accel_mps2: float  # 0 for the constant-speed controllers
     slack: float
-    status: str  # PIQP's status name, e.g. "solved"
-    solve_us: float  # PIQP setup + solve wall time [us]
-    fallback: bool  # True when the input is the fallback, not the QP's solution
+    status: str  # "solved", "relaxed", or PIQP's status name of a failed solve
+    solve_us: float  # PIQP setup + solve wall time [us], both solves on a relaxed tick
+    relaxed: bool  # the hard QP was infeasible: the input is the relaxed QP's
+    fallback: bool  # PIQP failed on the relaxed QP too: the input is the max-margin steer
 
 
-def _feasible(a: list[float], b: list[float], steer_max: float) -> bool:
-    """Whether some steer in [-steer_max, steer_max] meets every row ``a_i delta <= b_i``."""
-    lo, hi = -steer_max, steer_max
+def _feasible(a: list[float], b: list[float], bound: float) -> bool:
+    """Whether some steer in [-bound, bound] meets every row ``a_i delta <= b_i``."""
+    lo, hi = -bound, bound
     for ai, bi in zip(a, b, strict=True):
         if ai > 1e-12:
             hi = min(hi, bi / ai)
@@ -139,21 +177,21 @@ def _feasible(a: list[float], b: list[float], steer_max: float) -> bool:
     return lo <= hi
 
 
-def max_margin_steer(a: list[float], b: list[float], steer_max: float) -> float:
-    """Steer in [-steer_max, steer_max] maximising ``min_i (b_i - a_i delta)``.
+def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> float:
+    """Steer in [lo, hi] maximising ``min_i (b_i - a_i delta)``.
 
     The objective is concave and piecewise linear, so its maximum is at a bound or at a crossing of two
     rows; all candidates are checked. Ties (e.g. heading straight at a circle, where no steer changes
     the margin) go to the left, the overtaking side in right-hand traffic.
     """
-    cand = [steer_max, -steer_max, 0.0]
+    cand = [hi, lo, min(max(0.0, lo), hi)]
     n = len(a)
     for i in range(n):
         for j in range(i + 1, n):
             da = a[i] - a[j]
             if abs(da) > 1e-12:
                 d = (b[i] - b[j]) / da
-                if -steer_max < d < steer_max:
+                if lo < d < hi:
                     cand.append(d)
     margins = [min(bi - ai * d for ai, bi in zip(a, b, strict=True)) for d in cand]
     best = max(margins)
@@ -162,67 +200,140 @@ def max_margin_steer(a: list[float], b: list[float], steer_max: float) -> float:
 
 
 class Controller:
-    """One controller kind with its gains at one speed; :meth:`step` solves one tick's QP."""
+    """One controller kind with its gains and limits; :meth:`step` solves one tick's QP."""
 
-    def __init__(self, kind: str, gains: Gains, coeffs: Coefficients, v_mps: float):
+    def __init__(self, kind: str, gains: Gains, limits: Limits, dt: float):
         if kind not in CONTROLLERS:
             raise ValueError(f"unknown controller {kind!r}, expected one of {CONTROLLERS}")
-        self.kind, self.gains, self.coeffs, self.v = kind, gains, coeffs, v_mps
+        if gains.barrier_model not in BARRIER_MODELS:
+            raise ValueError(f"unknown barrier model {gains.barrier_model!r}, expected one of {BARRIER_MODELS}")
+        self.kind, self.gains, self.limits, self.dt = kind, gains, limits, dt
         self.use_barriers = kind != "hoclf"
-        self._P = np.asfortranarray(np.diag([2.0, 2.0 * gains.slack_weight]))
-        self._c = np.zeros(2)
-        self._ws: dict[int, tuple[piqp.DenseSolver, np.ndarray, np.ndarray]] = {}
-        self._last_steer = 0.0
+        self.brake = kind == "hoclf-hocbf-brake"
+        self.nu = 2 if self.brake else 1  # inputs: steer (and acceleration)
+        self.ns = 2 if self.brake else 1  # slacks: HOCLF (and speed CLF)
+        self.n_fixed = 8 if self.brake else 5  # rows before the barrier rows
+        self._ws: dict[tuple[int, bool], tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.last_steer = 0.0
 
-    def _workspace(self, rows: int) -> tuple[piqp.DenseSolver, np.ndarray, np.ndarray]:
-        """A solver and preallocated (G, h_u) for a QP with ``rows`` inequality rows."""
-        ws = self._ws.get(rows)
-        if ws is None:
-            sol = piqp.DenseSolver()
-            sol.settings.verbose = False
-            # 1e-6 instead of PIQP's 1e-8 / 1e-9: three fewer microseconds a tick, steer changes < 1e-6 rad
-            sol.settings.eps_abs = 1e-6
-            sol.settings.eps_rel = 1e-6
-            G = np.zeros((rows, 2), order="F")
-            G[0, 1] = -1.0  # slack column of the HOCLF row
-            G[1, 0], G[2, 0] = 1.0, -1.0  # steer limit rows
-            hu = np.zeros(rows)
-            hu[1] = hu[2] = self.gains.steer_max_rad
-            ws = self._ws[rows] = (sol, G, hu)
+    def _workspace(self, nb: int, relaxed: bool) -> tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray]:
+        """Solver, P, G and h_u for ``nb`` barrier rows, preallocated with the entries that never change."""
+        key = (nb, relaxed)
+        ws = self._ws.get(key)
+        if ws is not None:
+            return ws
+        g, nu, ns = self.gains, self.nu, self.ns
+        nx = nb if relaxed else 0
+        nz = nu + ns + nx
+        rows = self.n_fixed + nb + nx
+        # relaxed: safety first, so the tracking slacks weigh next to nothing against the barrier slacks
+        w = 1e-6 if relaxed else 1.0
+        p = [2.0] + ([2.0 * g.accel_weight] if self.brake else []) + [2.0 * w * g.slack_weight]
+        p += [2.0 * w * g.speed_slack_weight] if self.brake else []
+        p += [2.0 * g.relaxation_penalty] * nx
+        P = np.asfortranarray(np.diag(p))
+        G = np.zeros((rows, nz), order="F")
+        G[0, nu] = -1.0  # HOCLF slack
+        G[1, 0], G[2, 0] = 1.0, -1.0  # steer interval
+        if self.brake:
+            G[5, 1], G[6, 1] = 1.0, -1.0  # acceleration interval
+            G[7, nu + 1] = -1.0  # speed-CLF slack
+        for j in range(nx):
+            G[self.n_fixed + j, nu + ns + j] = -1.0  # barrier j's relaxation
+            G[self.n_fixed + nb + j, nu + ns + j] = -1.0  # xi_j >= 0
+        sol = piqp.DenseSolver()
+        sol.settings.verbose = False
+        # 1e-6 instead of PIQP's 1e-8 / 1e-9: three fewer microseconds a tick, steer changes < 1e-6 rad
+        sol.settings.eps_abs = 1e-6
+        sol.settings.eps_rel = 1e-6
+        ws = self._ws[key] = (sol, P, G, np.zeros(rows))
         return ws
 
-    def barrier_terms(self, s: State, obstacles: list[Obstacle]) -> list[Terms]:
-        c, v = self.coeffs, self.v
-        return [barriers.circle(s, c, v, o.x, o.y, o.radius, o.vx, o.vy, o.ax, o.ay) for o in obstacles]
+    def barrier_terms(self, s: State, v: float, rt: Rates, obstacles: list[Obstacle]) -> list[Terms]:
+        br = self.brake
+        return [barriers.circle_rates(s, v, rt, br, o.x, o.y, o.radius, o.vx, o.vy, o.ax, o.ay) for o in obstacles]
 
-    def step(self, s: State, track: Terms, hs: list[Terms]) -> Command:
-        """Solve eq. (25) for state ``s`` given the HOCLF terms and one barrier's terms per obstacle."""
-        g = self.gains
-        dmax = g.steer_max_rad
-        solver, G, hu = self._workspace(3 + len(hs))
-        G[0, 0] = track.lglf
-        hu[0] = -(track.lf2 + g.clf_a1 * track.d1 + g.clf_a2 * track.value)
+    def steer_interval(self) -> tuple[float, float]:
+        """Steer angle and rate limits around the previous steer [rad]."""
+        lim = self.limits
+        step = lim.steer_rate_max_radps * self.dt
+        return max(-lim.steer_max_rad, self.last_steer - step), min(lim.steer_max_rad, self.last_steer + step)
+
+    def accel_interval(self, v: float) -> tuple[float, float]:
+        lim = self.limits
+        return -min(lim.decel_max_mps2, v / self.dt), lim.accel_max_mps2
+
+    def _fill(self, G: np.ndarray, hu: np.ndarray, s_v: float, v_des: float, rt: Rates, track: Terms,
+              rows: list[Terms], pin_brake: bool) -> None:  # fmt: skip
+        g, lim, nu = self.gains, self.limits, self.nu
+        lo, hi = self.steer_interval()
+        G[0, 0] = track.gd
+        hu[0] = track.b
+        hu[1], hu[2] = hi, -lo
+        amax = lim.lat_accel_max_mps2
+        G[3, 0], G[4, 0] = s_v * rt.thd, -s_v * rt.thd
+        hu[3], hu[4] = amax - s_v * rt.thf, amax + s_v * rt.thf
+        if self.brake:
+            G[0, 1] = track.ga
+            G[3, 1], G[4, 1] = s_v * rt.tha, -s_v * rt.tha
+            a_lo, a_hi = self.accel_interval(s_v)
+            hu[5], hu[6] = (a_lo, -a_lo) if pin_brake else (a_hi, -a_lo)
+            ev = s_v - v_des
+            G[7, 1] = 2.0 * ev
+            hu[7] = -g.speed_clf_gain * ev * ev
         a3, a4 = g.cbf_a3, g.cbf_a4
-        for i, h in enumerate(hs, start=3):
+        for i, h in enumerate(rows, start=self.n_fixed):
             G[i, 0] = -h.lglf
+            if nu == 2:
+                G[i, 1] = -h.lga
             hu[i] = h.lf2 + a3 * h.d1 + a4 * h.value
-        if hs and not _feasible(G[3:, 0].tolist(), hu[3:].tolist(), dmax):
-            steer = max_margin_steer(G[3:, 0].tolist(), hu[3:].tolist(), dmax)
-            self._last_steer = steer
-            return Command(steer, math.nan, "infeasible", 0.0, True)
+
+    def _solve(self, nb: int, relaxed: bool, *fill_args) -> tuple[int, np.ndarray, float, np.ndarray, np.ndarray]:
+        solver, P, G, hu = self._workspace(nb, relaxed)
+        self._fill(G, hu, *fill_args, relaxed and self.brake)
         t0 = time.perf_counter_ns()
-        solver.setup(self._P, self._c, G=G, h_u=hu)
+        solver.setup(P, np.zeros(P.shape[0]), G=G, h_u=hu)
         status = solver.solve()
-        solve_us = (time.perf_counter_ns() - t0) * 1e-3
-        if status == piqp.PIQP_SOLVED:
-            steer, slack = solver.result.x.tolist()
-            if math.isfinite(steer) and math.isfinite(slack):
-                steer = min(max(steer, -dmax), dmax)
-                self._last_steer = steer
-                return Command(steer, slack, "solved", solve_us, False)
-        if hs:
-            steer = max_margin_steer(G[3:, 0].tolist(), hu[3:].tolist(), dmax)
-        else:
-            steer = self._last_steer
-        self._last_steer = steer
-        return Command(steer, math.nan, _STATUS.get(status, str(status)), solve_us, True)
+        return status, solver.result.x, (time.perf_counter_ns() - t0) * 1e-3, G, hu
+
+    def step(self, s: State, v: float, rt: Rates, track: ClfRow, rows: list[Terms], v_des: float = 0.0) -> Command:
+        """Solve one tick: tracking row ``track``, barrier ``rows`` (obstacles, then road edges), speed ``v``."""
+        nb, n0 = len(rows), self.n_fixed
+        args = (v, v_des, rt, track, rows)
+        lo, hi = self.steer_interval()
+        solve_us = 0.0
+        hard_ok = True
+        if not self.brake:
+            a = [1.0, -1.0, v * rt.thd, -v * rt.thd] + [-h.lglf for h in rows]
+            amax = self.limits.lat_accel_max_mps2
+            b = [hi, -lo, amax - v * rt.thf, amax + v * rt.thf]
+            b += [h.lf2 + self.gains.cbf_a3 * h.d1 + self.gains.cbf_a4 * h.value for h in rows]
+            hard_ok = _feasible(a, b, math.inf)
+        status = None
+        if hard_ok:
+            status, x, us, G, hu = self._solve(nb, False, *args)
+            solve_us += us
+            if status == piqp.PIQP_SOLVED and all(map(math.isfinite, x)):
+                return self._command(x, v, "solved", solve_us, False, False)
+        status, x, us, G, hu = self._solve(nb, True, *args)
+        solve_us += us
+        if status == piqp.PIQP_SOLVED and all(map(math.isfinite, x)):
+            return self._command(x, v, "relaxed", solve_us, True, False)
+        # last resort: the max-margin steer within the limits, full braking
+        steer = (
+            max_margin_steer(G[n0 : n0 + nb, 0].tolist(), hu[n0 : n0 + nb].tolist(), lo, hi) if nb else self.last_steer
+        )
+        steer = min(max(steer, lo), hi)
+        self.last_steer = steer
+        accel = self.accel_interval(v)[0] if self.brake else 0.0
+        return Command(steer, accel, math.nan, _STATUS.get(status, str(status)), solve_us, True, True)
+
+    def _command(self, x: np.ndarray, v: float, status: str, solve_us: float, relaxed: bool, fb: bool) -> Command:
+        lo, hi = self.steer_interval()
+        steer = min(max(float(x[0]), lo), hi)  # within the limits exactly, not to the solver's tolerance
+        accel = 0.0
+        if self.brake:
+            a_lo, a_hi = self.accel_interval(v)
+            accel = min(max(float(x[1]), a_lo), a_hi)
+        self.last_steer = steer
+        return Command(steer, accel, float(x[self.nu]), status, solve_us, relaxed, fb)

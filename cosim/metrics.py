@@ -16,27 +16,12 @@ import shapely
 from cosim.simulate import ACTOR_COLUMNS, TIMESERIES_COLUMNS, Record
 
 SUMMARY_COLUMNS = (
-    "scenario",
-    "controller",
-    "collided",
-    "min_center_distance_m",
-    "min_gap_m",
-    "t_min_s",
-    "closest_actor",
-    "max_lateral_error_m",
-    "rms_lateral_error_m",
-    "final_lateral_error_m",
-    "final_goal_distance_m",
-    "qp_failed_ticks",
-    "min_h_solved",
-    "median_solve_us",
-    "median_controller_us",
-    "ticks",
-    "end_reason",
-    "ego_length_m",
-    "ego_width_m",
-    "status",
-)
+    "scenario", "controller", "collided", "min_center_distance_m", "min_gap_m", "t_min_s", "closest_actor",
+    "max_lateral_error_m", "rms_lateral_error_m", "final_lateral_error_m", "final_goal_distance_m",
+    "qp_failed_ticks", "relaxed_ticks", "min_h_solved", "min_speed_mps", "max_lat_accel_mps2", "max_abs_steer_rad",
+    "max_steer_rate_radps", "max_decel_mps2", "offroad_ticks", "median_solve_us", "median_controller_us", "ticks",
+    "end_reason", "ego_length_m", "ego_width_m", "status",
+)  # fmt: skip
 
 
 def rectangles(cx: np.ndarray, cy: np.ndarray, yaw: np.ndarray, length: np.ndarray, width: np.ndarray) -> np.ndarray:
@@ -88,6 +73,17 @@ def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     return ts, ac
 
 
+def offroad_ticks(rec: Record, ts: pd.DataFrame) -> int:
+    """Ticks at which part of the ego's footprint (more than 0.01 m^2) is off the drivable road."""
+    if rec.drivable is None:
+        return 0
+    p = rec.params
+    n = len(ts)
+    ego = rectangles(ts["ego_cx_m"].to_numpy(), ts["ego_cy_m"].to_numpy(), ts["ego_psi_rad"].to_numpy(),
+                     np.full(n, p.length_m), np.full(n, p.width_m))  # fmt: skip
+    return int((shapely.area(shapely.difference(ego, rec.drivable)) > 0.01).sum())
+
+
 def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
     """One summary row (SUMMARY_COLUMNS) of a run."""
     e = ts["lateral_error_m"].to_numpy()
@@ -105,7 +101,16 @@ def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
         "final_lateral_error_m": float(abs(e[-1])),
         "final_goal_distance_m": float(ts["goal_distance_m"].iloc[-1]),
         "qp_failed_ticks": int((~solved).sum()),
+        "relaxed_ticks": int(ts["relaxed"].sum()),
         "min_h_solved": math.nan,
+        "min_speed_mps": float(ts["ego_v_mps"].min()),
+        "max_lat_accel_mps2": float(ts["lat_accel_mps2"].abs().max()),
+        "max_abs_steer_rad": float(ts["steer_rad"].abs().max()),
+        "max_steer_rate_radps": float(
+            np.abs(np.diff(ts["steer_rad"].to_numpy(), prepend=0.0)).max() / rec.scenario.dt_s
+        ),
+        "max_decel_mps2": float(max(0.0, -ts["accel_mps2"].min())),
+        "offroad_ticks": offroad_ticks(rec, ts),
         "median_solve_us": float(ts["solve_us"].median()),
         "median_controller_us": float(ts["controller_us"].median()),
         "ticks": len(ts),

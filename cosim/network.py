@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import shapely
 import sumolib
 
 from cosim.errors import InputError
@@ -167,3 +168,20 @@ def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int) -> np.ndar
             via = onward[0].getViaLaneID() if onward else ""
         cur = conn.getToLane()
     return np.asarray(pts, dtype=float)
+
+
+def drivable_area(net: sumolib.net.Net, vclass: str = "passenger") -> shapely.Geometry:
+    """Union of the lanes ``vclass`` may use (internal junction lanes included) and the junction areas.
+
+    Sidewalks and bike lanes are not in it (unless they also allow ``vclass``); neither is the verge.
+    """
+    polys = []
+    for edge in net.getEdges(withInternal=True):
+        for lane in edge.getLanes():
+            if lane.allows(vclass) and len(lane.getShape()) >= 2:
+                polys.append(shapely.LineString(lane.getShape()).buffer(0.5 * lane.getWidth(), cap_style="flat"))
+    for node in net.getNodes():
+        shape = node.getShape()
+        if len(shape) >= 3 and any(e.allows(vclass) for e in node.getIncoming()):
+            polys.append(shapely.Polygon(shape).buffer(0))
+    return shapely.union_all(polys).buffer(0.05).buffer(-0.05)  # close slivers between adjacent lanes

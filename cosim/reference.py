@@ -135,3 +135,34 @@ class ReferencePath:
         """Position [m] at arc length ``s_m``, clamped to the path."""
         s = min(max(s_m, 0.0), self.length_m)
         return float(np.interp(s, self.s, self.points[:, 0])), float(np.interp(s, self.s, self.points[:, 1]))
+
+
+def lateral_bounds(path: ReferencePath, area, reach_m: float = 30.0) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right edges of ``area`` (a shapely geometry) as lateral offsets [m] at each path vertex.
+
+    A ray along the path normal through each vertex is cut by the area; the piece that holds the vertex
+    gives (left, right), left positive. Where the vertex is outside the area, the nearest piece is used.
+    Shapes (N,) each.
+    """
+    import shapely
+
+    n = len(path.points)
+    left, right = np.full(n, reach_m), np.full(n, -reach_m)
+    psi = np.asarray(path._vpsi)
+    nx, ny = -np.sin(psi), np.cos(psi)
+    for i, (x, y) in enumerate(path.points):
+        ray = shapely.LineString(
+            [(x - reach_m * nx[i], y - reach_m * ny[i]), (x + reach_m * nx[i], y + reach_m * ny[i])]
+        )
+        cut = ray.intersection(area)
+        pieces = [g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "LineString" and not g.is_empty]
+        if not pieces:
+            continue
+        spans = []
+        for g in pieces:
+            t = [(px - x) * nx[i] + (py - y) * ny[i] for px, py in g.coords]
+            spans.append((min(t), max(t)))
+        inside = [sp for sp in spans if sp[0] <= 0.0 <= sp[1]]
+        lo, hi = inside[0] if inside else min(spans, key=lambda sp: min(abs(sp[0]), abs(sp[1])))
+        left[i], right[i] = hi, lo
+    return left, right

@@ -16,6 +16,8 @@ A scenario (see README.md, "Writing a scenario") has top-level keys and tables::
     [[actors]]   SUMO road users: id, vclass, route, lane, depart_pos_m, depart_s, speed_mps, depart_lat_m
     [[actors.script]] steps of the actor above: one trigger, one or more actions (see ScriptStep)
     [sumo]       lateral_resolution_m (SUMO's sublane model; 0 = off), lanechange_duration_s
+    [limits]     any field of cosim.vehicle.Limits (steer angle and rate, acceleration, friction)
+    [robustness] actuation_delay_s, position_noise_m, velocity_noise_mps, seed
 
 Unknown keys are rejected. Lengths are metres, speeds metres per second, times seconds.
 """
@@ -30,9 +32,10 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cosim.controller import CONTROLLERS, TRACKING, Gains
+from cosim.controller import BARRIER_MODELS, CONTROLLERS, TRACKING, Gains
 from cosim.errors import InputError
 from cosim.network import Network, find_network, read_net, route_polyline
+from cosim.vehicle import Limits
 
 
 @dataclass(frozen=True)
@@ -62,7 +65,7 @@ class LanePoint:
 
 @dataclass(frozen=True)
 class ReferenceSpec:
-    tracking: str = "cross_track"  # cross_track | lookahead | goal
+    tracking: str = "sliding"  # sliding | cross_track | lookahead | goal
     lookahead_m: float = 5.0  # for tracking = "lookahead"
     lane_change: LaneChange | None = None
     goal: LanePoint | None = None  # for tracking = "goal"; the run ends on reaching it
@@ -131,6 +134,16 @@ class SumoSpec:
 
 
 @dataclass(frozen=True)
+class Robustness:
+    """Seeded disturbances (all off by default)."""
+
+    actuation_delay_s: float = 0.0  # commands take effect this much later (rounded to ticks)
+    position_noise_m: float = 0.0  # std. dev. of Gaussian noise on each road user's position as sensed
+    velocity_noise_mps: float = 0.0  # std. dev. of Gaussian noise on each road user's velocity as sensed
+    seed: int = 1
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     path: Path
@@ -144,6 +157,8 @@ class Scenario:
     obstacles: tuple[StaticObstacle, ...] = ()
     actors: tuple[ActorSpec, ...] = ()
     sumo: SumoSpec = field(default_factory=SumoSpec)
+    limits: Limits = field(default_factory=Limits)
+    robustness: Robustness = field(default_factory=Robustness)
     description: str = ""
     seed: int = 42
 
@@ -287,9 +302,21 @@ def _check(sc: Scenario) -> None:
         _positive(src, "reference.lane_change.length_m", ref.lane_change.length_m)
         _positive(src, "reference.lane_change.start_m", ref.lane_change.start_m, allow_zero=True)
     g = sc.gains
+    if g.barrier_model not in BARRIER_MODELS:
+        raise InputError(
+            f"{src}: gains.barrier_model: unknown model {g.barrier_model!r}, "
+            f"expected one of {', '.join(BARRIER_MODELS)}"
+        )
+    zero_ok = ("barrier_margin_m", "barrier_radius_m", "road_margin_m", "accel_weight", "kinematic_below_mps")
     for f in dataclasses.fields(Gains):
         v = getattr(g, f.name)
-        _positive(src, f"gains.{f.name}", v, allow_zero=f.name in ("barrier_margin_m", "barrier_radius_m"))
+        if isinstance(v, float):
+            _positive(src, f"gains.{f.name}", v, allow_zero=f.name in zero_ok)
+    for f in dataclasses.fields(Limits):
+        _positive(src, f"limits.{f.name}", getattr(sc.limits, f.name))
+    rb = sc.robustness
+    for name in ("actuation_delay_s", "position_noise_m", "velocity_noise_mps"):
+        _positive(src, f"robustness.{name}", getattr(rb, name), allow_zero=True)
     _positive(src, "sumo.lateral_resolution_m", sc.sumo.lateral_resolution_m, allow_zero=True)
     _positive(src, "sumo.lanechange_duration_s", sc.sumo.lanechange_duration_s, allow_zero=True)
     for i, o in enumerate(sc.obstacles):

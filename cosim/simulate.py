@@ -20,13 +20,15 @@ from __future__ import annotations
 import gc
 import math
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim import barriers
 from cosim.controller import Controller, Obstacle, Tracker
-from cosim.network import lane_position, read_net, route_polyline
-from cosim.reference import ReferencePath, blend
+from cosim.network import drivable_area, lane_position, read_net, route_polyline
+from cosim.reference import ReferencePath, blend, lateral_bounds
 from cosim.scenario import Scenario
 from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import ActorRoute, SumoBridge, write_routes
@@ -36,46 +38,23 @@ from cosim.vehicle import (
     coefficients,
     footprint_center,
     front_bumper,
+    lateral_accel,
+    rates,
     rk4_step,
+    step,
     sumo_angle_deg,
 )
 
 TIMESERIES_COLUMNS = (
-    "t_s",
-    "ego_x_m",
-    "ego_y_m",
-    "ego_cx_m",
-    "ego_cy_m",
-    "ego_psi_rad",
-    "ego_beta_rad",
-    "ego_r_radps",
-    "ego_v_mps",
-    "steer_rad",
-    "slack",
-    "lateral_error_m",
-    "goal_distance_m",
-    "qp_status",
-    "fallback",
-    "solve_us",
-    "controller_us",
-    "step_us",
-    "sumo_step_us",
-)
+    "t_s", "ego_x_m", "ego_y_m", "ego_cx_m", "ego_cy_m", "ego_psi_rad", "ego_beta_rad", "ego_r_radps",
+    "ego_v_mps", "steer_rad", "slack", "lateral_error_m", "goal_distance_m", "qp_status", "fallback",
+    "solve_us", "controller_us", "step_us", "sumo_step_us", "accel_mps2", "lat_accel_mps2", "relaxed",
+    "kinematic",
+)  # fmt: skip
 ACTOR_COLUMNS = (
-    "t_s",
-    "actor",
-    "kind",
-    "x_m",
-    "y_m",
-    "heading_rad",
-    "length_m",
-    "width_m",
-    "speed_mps",
-    "vx_mps",
-    "vy_mps",
-    "barrier_radius_m",
-    "h",
-)
+    "t_s", "actor", "kind", "x_m", "y_m", "heading_rad", "length_m", "width_m", "speed_mps",
+    "vx_mps", "vy_mps", "barrier_radius_m", "h",
+)  # fmt: skip
 
 
 @dataclass
@@ -91,6 +70,7 @@ class Record:
     actors: list[tuple] = field(default_factory=list)  # ACTOR_COLUMNS
     static_shapes: dict[str, tuple] = field(default_factory=dict)  # obstacle id -> polygon
     script_log: list[tuple[float, str, int]] = field(default_factory=list)  # (t [s], actor, step) fired
+    drivable: object = None  # shapely geometry of the drivable road
     actor_paths: dict[str, np.ndarray] = field(default_factory=dict)  # actor id -> route centre line
     end_reason: str = "duration"
 
@@ -133,7 +113,6 @@ def run(
     """
     p = params or VehicleParams()
     net = read_net(str(sc.network.net_file))
-    g = sc.gains
     ref_pts = build_reference(sc)
     path = ReferencePath(ref_pts)
     goal = None
@@ -141,30 +120,16 @@ def run(
         gp = sc.reference.goal
         gx, gy, _ = lane_position(net, gp.edge, gp.lane, gp.pos_m, gp.lat_m)
         goal = (gx, gy)
-    tracker = Tracker(path, sc.reference.tracking, sc.reference.lookahead_m, goal)
-    v = sc.ego.speed_mps
-    coeffs = coefficients(p, v)
-    ctl = Controller(kind, g, coeffs, v)
+    tracker = Tracker(path, sc.reference.tracking, sc.reference.lookahead_m, goal, sc.gains)
+    ctl = Controller(kind, sc.gains, sc.limits, sc.dt_s)
     rec = Record(sc, kind, p, ref_pts, tracker.goal)
-
-    write_routes(
-        route_file,
-        [
-            ActorRoute(
-                a.id,
-                a.vclass,
-                a.route,
-                a.lane,
-                a.depart_pos_m,
-                a.depart_s,
-                a.speed_mps,
-                a.depart_lat_m,
-                a.accel_mps2,
-                a.depart_speed_mps,
-            )
-            for a in sc.actors
-        ],
-    )
+    rec.drivable = drivable_area(net)
+    routes = [
+        ActorRoute(a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m,
+                   a.accel_mps2, a.depart_speed_mps)
+        for a in sc.actors
+    ]  # fmt: skip
+    write_routes(route_file, routes)
     rec.actor_paths = {a.id: route_polyline(net, list(a.route), a.lane) for a in sc.actors}
     extra: tuple[str, ...] = ()
     if sc.sumo.lateral_resolution_m > 0:
@@ -172,9 +137,10 @@ def run(
     if sc.sumo.lanechange_duration_s > 0:
         extra += ("--lanechange.duration", repr(sc.sumo.lanechange_duration_s))
     scripts = ScriptRunner(sc.actors, path, rec.actor_paths)
+    road = lateral_bounds(path, rec.drivable) if ctl.brake else None
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file, route_file, extra)
     try:
-        bridge.sensing_range_m = g.sensing_range_m
+        bridge.sensing_range_m = sc.gains.sensing_range_m
         bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m)
         for o in sc.obstacles:
             ox, oy, _ = lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)
@@ -187,7 +153,7 @@ def run(
         gc_was_on = gc.isenabled()
         gc.disable()
         try:
-            _loop(sc, bridge, ctl, tracker, p, s, rec, v, scripts)
+            _loop(sc, bridge, ctl, tracker, p, s, rec, scripts, road)
         finally:
             if gc_was_on:
                 gc.enable()
@@ -205,35 +171,60 @@ def _loop(
     p: VehicleParams,
     s: State,
     rec: Record,
-    v: float,
     scripts: ScriptRunner,
+    road: tuple[np.ndarray, np.ndarray] | None,
 ) -> None:
-    g = sc.gains
+    g, rb = sc.gains, sc.robustness
     dt = sc.dt_s
+    v = v_des = sc.ego.speed_mps
     ego_r = p.circumradius_m
     fixed_r = g.barrier_radius_m
     margin = g.barrier_margin_m
-    barriers_on = ctl.use_barriers
+    barriers_on, brake = ctl.use_barriers, ctl.brake
+    moving = g.barrier_model == "moving"
+    v_kin = g.kinematic_below_mps if brake else 0.0
+    side = 0.5 * p.width_m + g.road_margin_m  # the CG keeps this far inside the drivable edges
     goal_mode = sc.reference.tracking == "goal"
     goal_tol = sc.reference.goal_tolerance_m
     end_s = tracker.path.length_m - p.cg_to_front_m - 0.5
+    rng = np.random.default_rng(rb.seed)
+    pos_sd, vel_sd = rb.position_noise_m, rb.velocity_noise_mps
+    noisy = pos_sd > 0 or vel_sd > 0
+    delay = deque([(0.0, 0.0)] * round(rb.actuation_delay_s / dt))  # commands in flight
     perf = time.perf_counter_ns
     ticks, actor_rows = rec.ticks, rec.actors
     hint = -1
     k0 = round(bridge.time_s() / dt) - 1  # label of the state SUMO reached in its last step
+    coeffs = coefficients(p, v)
     for k in range(sc.ticks):
         t0 = perf()
         t_s = (k + k0) * dt
         actors = bridge.actors()
         c0 = perf()
-        tr = tracker(s, ctl.coeffs, v, hint)
+        kinematic = v < v_kin
+        if brake and not kinematic:
+            coeffs = coefficients(p, v)  # the single-track coefficients at the current speed
+        rt = rates(s, coeffs, v, p, kinematic)
+        tr = tracker(s, v, rt, brake, hint)
         hint = tr.hint
-        obstacles = [
-            Obstacle(a.x, a.y, a.vx, a.vy, a.ax, a.ay, fixed_r if fixed_r > 0 else ego_r + a.radius + margin)
-            for a in actors
-        ]
-        hs = ctl.barrier_terms(s, obstacles) if barriers_on else []
-        cmd = ctl.step(s, tr.terms, hs)
+        obstacles = []
+        for a in actors:
+            rad = fixed_r if fixed_r > 0 else ego_r + a.radius + margin
+            ox, oy, vx, vy = a.x, a.y, a.vx, a.vy
+            if noisy and a.kind != "static":
+                ox, oy = ox + pos_sd * rng.standard_normal(), oy + pos_sd * rng.standard_normal()
+                vx, vy = vx + vel_sd * rng.standard_normal(), vy + vel_sd * rng.standard_normal()
+            if moving:
+                obstacles.append(Obstacle(ox, oy, vx, vy, a.ax, a.ay, rad))
+            else:
+                obstacles.append(Obstacle(ox, oy, 0.0, 0.0, 0.0, 0.0, rad))
+        hs = ctl.barrier_terms(s, v, rt, obstacles) if barriers_on else []
+        rows = hs
+        if road is not None:
+            pr = tr.proj
+            rows = hs + list(barriers.road_edges(s, v, rt, True, pr.e_y_m, pr.psi_rad, pr.kappa_per_m,
+                                                 road[0][pr.index] - side, road[1][pr.index] + side))  # fmt: skip
+        cmd = ctl.step(s, v, rt, tr.row, rows, v_des)
         c1 = perf()
         if scripts.pending:  # crash scripts act on SUMO before its next step
             xy = {a.id: (a.x, a.y) for a in actors}
@@ -242,40 +233,28 @@ def _loop(
         cx, cy = footprint_center(p, s.x, s.y, s.psi)
         for i, a in enumerate(actors):
             o = obstacles[i]
-            h = hs[i].value if barriers_on else (s.x - o.x) ** 2 + (s.y - o.y) ** 2 - o.radius**2
+            # h of the true position (the controller may have seen a noisy one)
+            h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - o.radius**2
             actor_rows.append(
                 (t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy, o.radius, h)
             )
-        s_next = rk4_step(s, cmd.steer_rad, ctl.coeffs, v, dt)
+        delay.append((cmd.steer_rad, cmd.accel_mps2))
+        steer, accel = delay.popleft()
+        if brake:
+            s_next, v_next = step(s, v, steer, accel, p, dt, v_kin)
+        else:
+            s_next, v_next = rk4_step(s, steer, coeffs, v, dt), v
         xf, yf = front_bumper(p, s_next.x, s_next.y, s_next.psi)
         bridge.place_ego(xf, yf, sumo_angle_deg(s_next.psi))
         b0 = perf()
         bridge.step()
         b1 = perf()
         ticks.append(
-            (
-                t_s,
-                s.x,
-                s.y,
-                cx,
-                cy,
-                s.psi,
-                s.beta,
-                s.r,
-                v,
-                cmd.steer_rad,
-                cmd.slack,
-                tr.lateral_error_m,
-                tr.goal_distance_m,
-                cmd.status,
-                cmd.fallback,
-                cmd.solve_us,
-                (c1 - c0) * 1e-3,
-                (b1 - t0) * 1e-3,
-                (b1 - b0) * 1e-3,
-            )
-        )
-        s = s_next
+            (t_s, s.x, s.y, cx, cy, s.psi, s.beta, s.r, v, steer, cmd.slack, tr.lateral_error_m, tr.goal_distance_m,
+             cmd.status, cmd.fallback, cmd.solve_us, (c1 - c0) * 1e-3, (b1 - t0) * 1e-3, (b1 - b0) * 1e-3,
+             accel, lateral_accel(rt, v, steer, accel), cmd.relaxed, kinematic)
+        )  # fmt: skip
+        s, v = s_next, v_next
         if goal_mode and tr.goal_distance_m <= goal_tol:
             rec.end_reason = "goal"
             break

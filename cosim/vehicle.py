@@ -178,3 +178,112 @@ def yaw_from_sumo(angle_deg: float) -> float:
     """Yaw [rad] in (-pi, pi] from SUMO's navigational angle [deg]."""
     a = math.radians(90.0 - angle_deg)
     return math.atan2(math.sin(a), math.cos(a))
+
+
+# --- beyond the paper: speed as a state, acceleration as an input, limits ---------------------------
+
+G_MPS2 = 9.81
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What the tyres and actuators allow; every field can be set in a scenario's ``[limits]`` table.
+
+    Steer angle: a passenger car's front wheels turn about 0.5-0.6 rad. Steer rate: a steering-wheel
+    rate of about 700 deg/s through a 15:1 ratio gives 0.8 rad/s at the wheels. Deceleration: emergency
+    braking on dry asphalt, about mu g. Friction: mu = 0.9 (dry asphalt); the lateral acceleration
+    ``v (beta' + r)`` stays within ``mu g``.
+    """
+
+    steer_max_rad: float = 0.5
+    steer_rate_max_radps: float = 0.8
+    accel_max_mps2: float = 2.0
+    decel_max_mps2: float = 8.0
+    friction_mu: float = 0.9
+
+    @property
+    def lat_accel_max_mps2(self) -> float:
+        return self.friction_mu * G_MPS2
+
+
+class Rates(NamedTuple):
+    """Heading rate of the velocity, ``theta' = thf + thd delta + tha accel`` [rad/s]."""
+
+    thf: float  # drift [rad/s]
+    thd: float  # per rad of steer [1/s]
+    tha: float  # per m/s^2 of acceleration [s/m]
+
+
+def wheelbase(p: VehicleParams) -> float:
+    return p.lf_m + p.lr_m
+
+
+def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool) -> Rates:
+    """``theta'`` of the single-track model (eq. 4, plus ``-beta a / v`` when the speed changes).
+
+    With a varying speed, ``beta = atan(v_y / v_x)`` gains ``-beta v'/v`` in its derivative. In the
+    kinematic model (low speed) ``theta' = v delta / L`` (beta and r follow the steer, see :func:`step`).
+    """
+    if kinematic:
+        return Rates(0.0, v / wheelbase(p), 0.0)
+    return Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, -s.beta / v)
+
+
+def kinematic_slip(p: VehicleParams, v: float, delta: float) -> tuple[float, float]:
+    """(beta, r) of the kinematic single-track model.
+
+    ``beta = atan(lr tan(delta) / L)``, ``r = v cos(beta) tan(delta) / L`` with wheelbase ``L``.
+    """
+    b = math.atan(p.lr_m * math.tan(delta) / wheelbase(p))
+    return b, v * math.cos(b) * math.tan(delta) / wheelbase(p)
+
+
+def step(
+    s: State, v: float, delta: float, accel: float, p: VehicleParams, dt: float, v_kinematic: float
+) -> tuple[State, float]:
+    """One RK4 step of the single-track model with speed ``v`` [m/s] as a state and ``accel`` as an input.
+
+    At ``v >= v_kinematic`` the dynamic model of eq. (4) runs with its coefficients evaluated at the
+    tick's speed, ``beta`` gaining ``-beta a / v``. Below it, where the 1/v terms blow up, the kinematic
+    model runs: beta and r follow the steer (:func:`kinematic_slip`), position and yaw are integrated.
+    The speed never goes below 0 (the vehicle stops, it does not reverse).
+    """
+    if v < v_kinematic:
+        ve = max(v + accel * dt, 0.0)
+        vm = 0.5 * (v + ve)  # the exact mean speed of the step (constant acceleration)
+        b, r = kinematic_slip(p, vm, delta)
+        psi = s.psi + r * dt
+        th = s.psi + 0.5 * r * dt + b
+        b_end, r_end = kinematic_slip(p, ve, delta)
+        return State(b_end, r_end, s.x + vm * dt * math.cos(th), s.y + vm * dt * math.sin(th), psi), ve
+    c = coefficients(p, v)
+    dt_eff = min(dt, v / -accel) if accel < 0.0 else dt  # braking to a stop: stop at the stopping time
+
+    def f(b: float, r: float, psi: float, vv: float) -> tuple[float, float, float, float, float, float]:
+        th = b + psi
+        return (
+            c.a11 * b + c.a12 * r + c.b1 * delta - b * accel / vv,
+            c.a21 * b + c.a22 * r + c.b2 * delta,
+            vv * math.cos(th),
+            vv * math.sin(th),
+            r,
+            accel,
+        )
+
+    b0, r0, x0, y0, p0 = s
+    h = 0.5 * dt_eff
+    k1 = f(b0, r0, p0, v)
+    k2 = f(b0 + h * k1[0], r0 + h * k1[1], p0 + h * k1[4], v + h * accel)
+    k3 = f(b0 + h * k2[0], r0 + h * k2[1], p0 + h * k2[4], v + h * accel)
+    k4 = f(b0 + dt_eff * k3[0], r0 + dt_eff * k3[1], p0 + dt_eff * k3[4], max(v + dt_eff * accel, 1e-9))
+    w = dt_eff / 6.0
+    out = [
+        a0 + w * (q1 + 2 * q2 + 2 * q3 + q4)
+        for a0, q1, q2, q3, q4 in zip((b0, r0, x0, y0, p0, v), k1, k2, k3, k4, strict=True)
+    ]
+    return State(*out[:5]), max(out[5], 0.0)
+
+
+def lateral_accel(rt: Rates, v: float, delta: float, accel: float) -> float:
+    """``a_y = v (beta' + r) = v theta'`` [m/s^2], linear in steer and acceleration."""
+    return v * (rt.thf + rt.thd * delta + rt.tha * accel)

@@ -140,3 +140,112 @@ def test_cross_track_matches_finite_differences(seed, turn):
     e, hp, kap = frenet(s)
     terms = barriers.cross_track(s, coefficients(P, v), v, e, hp, kap)
     check(terms, lambda q, t: frenet(q)[0] ** 2, s, v)
+
+
+# --- with speed as a state and acceleration as a second input -----------------------------------
+
+from cosim.vehicle import rates  # noqa: E402
+
+
+def f6(s: State, v: float, delta: float, a: float) -> tuple[tuple[float, ...], float]:
+    """Continuous single-track dynamics with v' = a (coefficients at the current speed), for reference."""
+    c = coefficients(P, v)
+    th = s.beta + s.psi
+    return (
+        c.a11 * s.beta + c.a12 * s.r + c.b1 * delta - s.beta * a / v,
+        c.a21 * s.beta + c.a22 * s.r + c.b2 * delta,
+        v * math.cos(th),
+        v * math.sin(th),
+        s.r,
+    ), a
+
+
+def flow6(s: State, v: float, delta: float, a: float, t: float) -> tuple[State, float]:
+    n = 20
+    h = t / n
+    for _ in range(n):
+        k1, w1 = f6(s, v, delta, a)
+        s2 = State(*[x + 0.5 * h * d for x, d in zip(s, k1, strict=True)])
+        k2, w2 = f6(s2, v + 0.5 * h * w1, delta, a)
+        s3 = State(*[x + 0.5 * h * d for x, d in zip(s, k2, strict=True)])
+        k3, w3 = f6(s3, v + 0.5 * h * w2, delta, a)
+        s4 = State(*[x + h * d for x, d in zip(s, k3, strict=True)])
+        k4, w4 = f6(s4, v + h * w3, delta, a)
+        s = State(
+            *[x + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for x, q1, q2, q3, q4 in zip(s, k1, k2, k3, k4, strict=True)]
+        )
+        v = v + h / 6 * (w1 + 2 * w2 + 2 * w3 + w4)
+    return s, v
+
+
+def fd6(phi, s: State, v: float, delta: float, a: float) -> tuple[float, float]:
+    def central(h: float) -> tuple[float, float]:
+        sp, vp = flow6(s, v, delta, a, h)
+        sm, vm = flow6(s, v, delta, a, -h)
+        p0, pp, pm = phi(s, v, 0.0), phi(sp, vp, h), phi(sm, vm, -h)
+        return (pp - pm) / (2 * h), (pp - 2 * p0 + pm) / (h * h)
+
+    a1, a2 = central(H)
+    b1, b2 = central(H / 2)
+    return (4 * b1 - a1) / 3, (4 * b2 - a2) / 3
+
+
+def check6(terms: barriers.Terms, phi, s: State, v: float) -> None:
+    d1, d2_00 = fd6(phi, s, v, 0.0, 0.0)
+    _, d2_d = fd6(phi, s, v, 0.1, 0.0)
+    _, d2_a = fd6(phi, s, v, 0.0, 1.0)
+    scale = max(abs(d2_00), abs(d2_d), abs(d2_a), 1.0)
+    assert terms.d1 == pytest.approx(d1, rel=1e-7, abs=1e-7 * max(abs(d1), 1.0))
+    assert terms.lf2 == pytest.approx(d2_00, abs=1e-5 * scale)
+    assert terms.lglf == pytest.approx((d2_d - d2_00) / 0.1, abs=1e-4 * scale)
+    assert terms.lga == pytest.approx(d2_a - d2_00, abs=1e-5 * scale)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_moving_circle_with_acceleration_input(seed):
+    rng = random.Random(400 + seed)
+    s, v = random_state(rng), rng.uniform(4, 20)
+    ox, oy, r = rng.uniform(-10, 10), rng.uniform(-10, 10), rng.uniform(0.5, 4)
+    wx, wy, ax, ay = rng.uniform(-6, 6), rng.uniform(-6, 6), rng.uniform(-3, 3), rng.uniform(-3, 3)
+
+    def h(q: State, vq: float, t: float) -> float:
+        return (q.x - ox - wx * t - 0.5 * ax * t * t) ** 2 + (q.y - oy - wy * t - 0.5 * ay * t * t) ** 2 - r * r
+
+    rt = rates(s, coefficients(P, v), v, P, False)
+    check6(barriers.circle_rates(s, v, rt, True, ox, oy, r, wx, wy, ax, ay), h, s, v)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_cross_track_sliding_and_road_edges_with_acceleration_input(seed):
+    rng = random.Random(500 + seed)
+    v, rc = rng.uniform(4, 20), rng.uniform(20, 60)
+    ang0, e0 = rng.uniform(-math.pi, math.pi), rng.uniform(-2, 2)
+    dist = rc - e0
+    s = State(rng.uniform(-0.03, 0.03), rng.uniform(-0.3, 0.3), dist * math.cos(ang0), dist * math.sin(ang0),
+              ang0 + math.pi / 2 + rng.uniform(-0.3, 0.3))  # fmt: skip
+
+    def frenet(q: State) -> tuple[float, float]:  # counter-clockwise circle about the origin
+        return rc - math.hypot(q.x, q.y), math.atan2(q.y, q.x) + math.pi / 2
+
+    e, hp = frenet(s)
+    rt = rates(s, coefficients(P, v), v, P, False)
+    check6(barriers.cross_track_rates(s, v, rt, True, e, hp, 1 / rc), lambda q, vq, t: frenet(q)[0] ** 2, s, v)
+    left, right = barriers.road_edges(s, v, rt, True, e, hp, 1 / rc, 3.0, -2.5)
+    check6(left, lambda q, vq, t: 3.0 - frenet(q)[0], s, v)
+    check6(right, lambda q, vq, t: frenet(q)[0] + 2.5, s, v)
+    # sliding variable sigma = e' + lam e: V = sigma^2 is relative degree one, V' = L_f V + L_g V u
+    lam = 1.3
+    val, lfv, lgd, lga, sig = barriers.sliding(s, v, rt, True, e, hp, 1 / rc, lam)
+
+    def sigma2(q: State, vq: float, t: float) -> float:
+        de = barriers.lateral(q, vq, rates(q, coefficients(P, vq), vq, P, False), True, *frenet(q), 1 / rc)[0]
+        return (de + lam * frenet(q)[0]) ** 2
+
+    d_00, _ = fd6(sigma2, s, v, 0.0, 0.0)
+    d_d, _ = fd6(sigma2, s, v, 0.1, 0.0)
+    d_a, _ = fd6(sigma2, s, v, 0.0, 1.0)
+    assert val == pytest.approx(sigma2(s, v, 0.0))
+    scale = max(abs(d_00), 1.0)
+    assert lfv == pytest.approx(d_00, abs=1e-6 * scale)
+    assert lgd == pytest.approx((d_d - d_00) / 0.1, abs=1e-5 * scale)
+    assert lga == pytest.approx(d_a - d_00, abs=1e-5 * scale)

@@ -1,4 +1,4 @@
-"""The QP of eq. (25) through PIQP: constraints hold when solved, the fallback when not."""
+"""The QPs through PIQP: rows hold when solved, limits always, the relaxed fallback when infeasible."""
 
 from __future__ import annotations
 
@@ -8,17 +8,24 @@ import numpy as np
 import pytest
 
 from cosim import barriers
-from cosim.controller import Controller, Gains, Obstacle, Tracker, max_margin_steer
+from cosim.controller import ClfRow, Controller, Gains, Obstacle, Tracker, max_margin_steer
 from cosim.reference import ReferencePath
-from cosim.vehicle import State, VehicleParams, coefficients, rk4_step
+from cosim.vehicle import Limits, State, VehicleParams, coefficients, lateral_accel, rates, rk4_step, step
 
 P = VehicleParams()
 V = 10.0
 C = coefficients(P, V)
+DT = 0.01
+PATH = ReferencePath(np.array([[0.0, 0.0], [300.0, 0.0]]))
 
 
-def controller(kind: str = "hoclf-hocbf", **gains) -> Controller:
-    return Controller(kind, Gains(**gains), C, V)
+def controller(kind: str = "hoclf-hocbf", limits: Limits | None = None, **gains) -> Controller:
+    return Controller(kind, Gains(**gains), limits or Limits(), DT)
+
+
+def track(s: State, v: float = V, accel: bool = False, kind: str = "sliding") -> ClfRow:
+    rt = rates(s, coefficients(P, v), v, P, False)
+    return Tracker(PATH, kind, 5.0, None, Gains())(s, v, rt, accel, -1).row
 
 
 def test_unknown_controller_is_rejected():
@@ -27,77 +34,141 @@ def test_unknown_controller_is_rejected():
 
 
 def test_solution_meets_every_row():
-    g = Gains()
+    g, lim = Gains(), Limits()
     ctl = controller()
     s = State(0.0, 0.0, 0.0, 0.2, 0.02)
-    track = barriers.cross_track(s, C, V, 0.2, 0.0, 0.0)
-    hs = ctl.barrier_terms(s, [Obstacle(25.0, 1.0, 0.0, 0.0, 0.0, 0.0, 3.5), Obstacle(30.0, -3.0, -2, 0, 0, 0, 3.0)])
-    cmd = ctl.step(s, track, hs)
-    assert cmd.status == "solved" and not cmd.fallback
-    assert abs(cmd.steer_rad) <= g.steer_max_rad
-    clf = track.lf2 + track.lglf * cmd.steer_rad + g.clf_a1 * track.d1 + g.clf_a2 * track.value
-    assert clf <= cmd.slack + 1e-5
+    rt = rates(s, C, V, P, False)
+    obs = [Obstacle(25.0, 1.0, 0.0, 0.0, 0.0, 0.0, 3.5), Obstacle(30.0, -3.0, -2, 0, 0, 0, 3.0)]
+    hs = ctl.barrier_terms(s, V, rt, obs)
+    row = track(s)
+    cmd = ctl.step(s, V, rt, row, hs)
+    assert cmd.status == "solved" and not cmd.relaxed and not cmd.fallback
+    assert abs(cmd.steer_rad) <= lim.steer_rate_max_radps * DT + 1e-12  # from 0, one tick of rate
+    assert row.gd * cmd.steer_rad <= row.b + cmd.slack + 1e-5
     for h in hs:
         assert h.lf2 + h.lglf * cmd.steer_rad + g.cbf_a3 * h.d1 + g.cbf_a4 * h.value >= -1e-5
     assert cmd.solve_us > 0
 
 
-def test_tracking_only_ignores_obstacles_and_steers_back():
+def test_tracking_only_steers_back_towards_the_path():
     ctl = controller("hoclf")
-    assert not ctl.use_barriers
     s = State(0.0, 0.0, 0.0, 1.0, 0.0)  # 1 m left of the x-axis path
-    cmd = ctl.step(s, barriers.cross_track(s, C, V, 1.0, 0.0, 0.0), [])
+    cmd = ctl.step(s, V, rates(s, C, V, P, False), track(s), [])
     assert cmd.status == "solved" and cmd.steer_rad < 0  # steer right, towards the path
 
 
-def test_infeasible_barriers_use_the_max_margin_fallback():
-    # two obstacles demanding opposite steer beyond the limit: no steer satisfies both
-    ctl = controller(steer_max_rad=0.1)
+@pytest.mark.parametrize("kind", ["hoclf", "hoclf-hocbf", "hoclf-hocbf-brake"])
+def test_steer_angle_rate_and_lateral_acceleration_limits_hold(kind):
+    lim = Limits(steer_max_rad=0.3, steer_rate_max_radps=0.5, friction_mu=0.4)
+    ctl = controller(kind, lim)
+    s, v = State(0.0, 0.0, 0.0, 4.0, 0.0), 15.0  # far off the path: the HOCLF asks for a lot
+    c = coefficients(P, v)
+    prev = 0.0
+    for _ in range(300):
+        rt = rates(s, c, v, P, False)
+        cmd = ctl.step(s, v, rt, track(s, v, ctl.brake), [], v)
+        assert abs(cmd.steer_rad) <= lim.steer_max_rad
+        assert abs(cmd.steer_rad - prev) <= lim.steer_rate_max_radps * DT + 1e-12
+        assert abs(lateral_accel(rt, v, cmd.steer_rad, cmd.accel_mps2)) <= lim.lat_accel_max_mps2 + 1e-4
+        prev = cmd.steer_rad
+        if ctl.brake:
+            s, v = step(s, v, cmd.steer_rad, cmd.accel_mps2, P, DT, 3.0)
+            c = coefficients(P, v)
+        else:
+            s = rk4_step(s, cmd.steer_rad, c, v, DT)
+    assert abs(s.y) < 4.0  # and it still made progress back to the path
+
+
+def test_acceleration_limits_and_no_reversing():
+    lim = Limits(accel_max_mps2=1.5, decel_max_mps2=6.0)
+    ctl = controller("hoclf-hocbf-brake", lim)
     s = State(0.0, 0.0, 0.0, 0.0, 0.0)
-    track = barriers.cross_track(s, C, V, 0.0, 0.0, 0.0)
-    hs = ctl.barrier_terms(s, [Obstacle(6.0, 1.2, 0, 0, 0, 0, 3.0), Obstacle(6.0, -1.2, 0, 0, 0, 0, 3.0)])
-    cmd = ctl.step(s, track, hs)
-    assert cmd.fallback and cmd.status == "infeasible" and math.isnan(cmd.slack)
-    a = [-h.lglf for h in hs]
-    b = [h.lf2 + 3.0 * h.d1 + 2.25 * h.value for h in hs]
-    best = max(min(bi - ai * d for ai, bi in zip(a, b, strict=True)) for d in np.linspace(-0.1, 0.1, 2001))
-    assert min(bi - ai * cmd.steer_rad for ai, bi in zip(a, b, strict=True)) >= best - 1e-9
+    rt = rates(s, C, V, P, False)
+    # desired speed far above: accelerate at most 1.5
+    assert ctl.step(s, V, rt, track(s, V, True), [], 30.0).accel_mps2 == pytest.approx(1.5, abs=1e-6)
+    # an obstacle just ahead: brake, at most 6
+    hs = ctl.barrier_terms(s, V, rt, [Obstacle(12.0, 0.0, 0, 0, 0, 0, 3.0)])
+    cmd = ctl.step(s, V, rt, track(s, V, True), hs, V)
+    assert -6.0 - 1e-9 <= cmd.accel_mps2 < 0.0
+    # almost stopped: no deceleration beyond v / dt
+    cmd = ctl.step(s, 0.02, rates(s, C, 0.02, P, True), track(s, 0.02, True), hs, V)
+    assert cmd.accel_mps2 >= -0.02 / DT - 1e-9
+
+
+def test_infeasible_hard_qp_uses_the_relaxed_one():
+    # two obstacles demanding opposite steer beyond the limit: no steer satisfies both
+    ctl = controller(limits=Limits(steer_max_rad=0.1))
+    s = State(0.0, 0.0, 0.0, 0.0, 0.0)
+    rt = rates(s, C, V, P, False)
+    hs = ctl.barrier_terms(s, V, rt, [Obstacle(6.0, 1.2, 0, 0, 0, 0, 3.0), Obstacle(6.0, -1.2, 0, 0, 0, 0, 3.0)])
+    cmd = ctl.step(s, V, rt, track(s), hs)
+    assert cmd.relaxed and cmd.status == "relaxed" and not cmd.fallback
+    assert math.isfinite(cmd.steer_rad)
+
+
+def test_braking_controller_brakes_hard_when_relaxed():
+    lim = Limits()
+    ctl = controller("hoclf-hocbf-brake", lim)
+    s = State(0.0, 0.0, 0.0, 0.0, 0.0)
+    rt = rates(s, C, V, P, False)
+    # 0.1 m outside the circle at 10 m/s: stopping in time needs 13 m/s^2, more than the limit
+    hs = ctl.barrier_terms(s, V, rt, [Obstacle(6.0, 0.0, 0, 0, 0, 0, 5.9)])
+    cmd = ctl.step(s, V, rt, track(s, V, True), hs, V)
+    assert cmd.relaxed and cmd.accel_mps2 == pytest.approx(-lim.decel_max_mps2)
 
 
 def test_max_margin_steer_finds_the_crossing():
     # rows: d <= 0.2 (margin 0.2 - d) and -d <= 0.1 (margin 0.1 + d): best at d = 0.05
-    assert max_margin_steer([1.0, -1.0], [0.2, 0.1], 0.5) == pytest.approx(0.05)
-    assert max_margin_steer([1.0], [0.2], 0.5) == pytest.approx(-0.5)
-    assert max_margin_steer([0.0], [-1.0], 0.5) == pytest.approx(0.5)  # ties go left
+    assert max_margin_steer([1.0, -1.0], [0.2, 0.1], -0.5, 0.5) == pytest.approx(0.05)
+    assert max_margin_steer([1.0], [0.2], -0.5, 0.5) == pytest.approx(-0.5)
+    assert max_margin_steer([0.0], [-1.0], -0.5, 0.5) == pytest.approx(0.5)  # ties go left
 
 
 def test_tracker_kinds():
-    path = ReferencePath(np.array([[0.0, 0.0], [100.0, 0.0]]))
     s = State(0.0, 0.0, 10.0, 0.5, 0.0)
-    ct = Tracker(path, "cross_track", 5.0, None)(s, C, V, -1)
-    assert ct.lateral_error_m == pytest.approx(0.5) and ct.terms.value == pytest.approx(0.25)
-    la = Tracker(path, "lookahead", 5.0, None)(s, C, V, -1)
-    assert la.terms.value == pytest.approx(5.0**2 + 0.5**2)
-    gl = Tracker(path, "goal", 5.0, (40.0, 0.5))(s, C, V, -1)
+    rt = rates(s, C, V, P, False)
+    for kind, value in (("sliding", 0.25), ("cross_track", 0.25), ("lookahead", 5.0**2 + 0.5**2)):
+        tk = Tracker(PATH, kind, 5.0, None, Gains())(s, V, rt, False, -1)
+        assert tk.lateral_error_m == pytest.approx(0.5) and tk.value == pytest.approx(value)
+    gl = Tracker(PATH, "goal", 5.0, (40.0, 0.5), Gains())(s, V, rt, False, -1)
     assert gl.goal_distance_m == pytest.approx(30.0)
     with pytest.raises(ValueError, match="goal"):
-        Tracker(path, "goal", 5.0, None)
+        Tracker(PATH, "goal", 5.0, None, Gains())
 
 
 def test_barrier_holds_in_closed_loop_against_a_crossing_obstacle():
     """Pure-Python loop (no SUMO): h >= 0 at every solved tick while an obstacle crosses the path."""
-    path = ReferencePath(np.array([[0.0, 0.0], [300.0, 0.0]]))
-    ctl, tr = controller(), Tracker(path, "cross_track", 5.0, None)
+    ctl, tr = controller(), Tracker(PATH, "sliding", 5.0, None, Gains())
     s, hint = State(0.0, 0.0, 0.0, 0.0, 0.0), -1
     hmin = math.inf
     for k in range(600):
-        t = k * 0.01
+        t = k * DT
+        rt = rates(s, C, V, P, False)
         ob = Obstacle(40.0, -8.0 + 2.0 * t, 0.0, 2.0, 0.0, 0.0, 3.5)
-        tk = tr(s, C, V, hint)
+        tk = tr(s, V, rt, False, hint)
         hint = tk.hint
-        hs = ctl.barrier_terms(s, [ob])
-        cmd = ctl.step(s, tk.terms, hs)
+        hs = ctl.barrier_terms(s, V, rt, [ob])
+        cmd = ctl.step(s, V, rt, tk.row, hs)
         if cmd.status == "solved":
             hmin = min(hmin, hs[0].value)
-        s = rk4_step(s, cmd.steer_rad, C, V, 0.01)
+        s = rk4_step(s, cmd.steer_rad, C, V, DT)
     assert hmin >= 0.0
+
+
+def test_road_edge_barrier_keeps_the_ego_between_the_edges():
+    """A goal far to the left pulls the ego towards the edge; the road barrier stops it at the edge."""
+    ctl = controller("hoclf-hocbf-brake")
+    tr = Tracker(PATH, "goal", 5.0, (200.0, 30.0), Gains(clf_a1=1.0, clf_a2=0.5))
+    s, v, hint = State(0.0, 0.0, 0.0, 0.0, 0.0), V, -1
+    left, right = 3.0, -3.0
+    ys = []
+    for _ in range(1500):
+        rt = rates(s, coefficients(P, max(v, 3.0)), v, P, v < 3.0)
+        tk = tr(s, v, rt, True, hint)
+        hint = tk.hint
+        pr = tk.proj
+        rows = list(barriers.road_edges(s, v, rt, True, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, left, right))
+        cmd = ctl.step(s, v, rt, tk.row, rows, V)
+        s, v = step(s, v, cmd.steer_rad, cmd.accel_mps2, P, DT, 3.0)
+        ys.append(s.y)
+    assert max(ys) <= left + 1e-3 and max(ys) > left - 0.5  # it went to the edge, not past it

@@ -91,3 +91,44 @@ def test_sumo_angle_is_navigational(psi_deg, sumo_deg):
     back = yaw_from_sumo(sumo_deg)
     assert math.cos(back) == pytest.approx(math.cos(math.radians(psi_deg)), abs=1e-12)
     assert math.sin(back) == pytest.approx(math.sin(math.radians(psi_deg)), abs=1e-12)
+
+
+# --- speed as a state ----------------------------------------------------------------------------
+
+from cosim.vehicle import kinematic_slip, step  # noqa: E402
+
+
+def test_braking_to_a_stop_never_reverses():
+    s, v = State(0.0, 0.0, 0.0, 0.0, 0.0), 10.0
+    for _ in range(300):
+        s, v = step(s, v, 0.0, -8.0, P, 0.01, 3.0)
+        assert v >= 0.0
+    assert v == 0.0
+    assert s.x == pytest.approx(10.0**2 / (2 * 8.0), abs=0.02)  # stopping distance v^2 / (2 a)
+
+
+def test_constant_acceleration_matches_closed_form():
+    s, v = State(0.0, 0.0, 0.0, 0.0, 0.0), 5.0
+    for _ in range(200):
+        s, v = step(s, v, 0.0, 1.5, P, 0.01, 3.0)
+    assert v == pytest.approx(8.0) and s.x == pytest.approx(5.0 * 2 + 0.5 * 1.5 * 4, abs=1e-6)
+
+
+def test_kinematic_switch_is_continuous():
+    """Just above and just below the switch speed, the same steer gives nearly the same motion."""
+    s0, delta = State(*kinematic_slip(P, 3.0, 0.05), 0.0, 0.0, 0.0), 0.05
+    dyn, kin = (s0, 3.0001), (s0, 2.9999)
+    for _ in range(100):
+        dyn = step(*dyn, delta, 0.0, P, 0.01, 3.0)  # dynamic: v >= 3
+        kin = step(*kin, delta, 0.0, P, 0.01, 3.0)  # kinematic: v < 3
+    assert math.hypot(dyn[0].x - kin[0].x, dyn[0].y - kin[0].y) < 0.02
+    # the dynamic model understeers: its yaw rate is lower by K v^2 / (L + K v^2), 4 % at 3 m/s
+    L = P.lf_m + P.lr_m
+    K = P.mass_kg / L * (P.lr_m / P.cf_n_per_rad - P.lf_m / P.cr_n_per_rad)
+    assert dyn[0].psi / kin[0].psi == pytest.approx(L / (L + K * 9.0), abs=0.01)
+
+
+def test_kinematic_model_at_standstill_is_finite():
+    s, v = step(State(0.0, 0.0, 1.0, 2.0, 0.3), 0.0, 0.4, 0.0, P, 0.01, 3.0)
+    assert v == 0.0 and (s.x, s.y, s.psi) == pytest.approx((1.0, 2.0, 0.3))
+    assert all(math.isfinite(x) for x in s)
