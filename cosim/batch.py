@@ -114,6 +114,32 @@ def plan(files: list[Path], only: str | None = None) -> tuple[list[Task], list[d
     return tasks, rows
 
 
+def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick) -> dict[int, dict]:
+    """Run tasks ``todo`` in worker processes; a worker that dies (SUMO or a solver crashing the process)
+    breaks the pool, so the unfinished tasks run again, each alone, and only the one that dies alone
+    becomes an error row."""
+    ctx = multiprocessing.get_context("spawn")
+    done: dict[int, dict] = {}
+    broken: list[int] = []
+    with cf.ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
+        futures = {pool.submit(_worker_run, tasks[i], str(out)): i for i in todo}
+        for fut in cf.as_completed(futures):
+            i = futures[fut]
+            try:
+                done[i] = fut.result()
+                tick()
+            except cf.process.BrokenProcessPool:
+                broken.append(i)
+    for i in sorted(broken):
+        with cf.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+            try:
+                done[i] = pool.submit(_worker_run, tasks[i], str(out)).result()
+            except cf.process.BrokenProcessPool as e:
+                done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"worker process died: {e}")
+        tick()
+    return done
+
+
 def run_batch(files: list[Path], out: Path, jobs: int, only: str | None = None, progress: bool = True) -> list[dict]:
     """Every scenario x controller of ``files`` into ``out``; returns the summary rows in task order."""
     tasks, rows = plan(files, only)
@@ -124,16 +150,8 @@ def run_batch(files: list[Path], out: Path, jobs: int, only: str | None = None, 
             rows[i] = _worker_run(tasks[i], str(out))
             bar.update()
     else:
-        ctx = multiprocessing.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
-            futures = {pool.submit(_worker_run, tasks[i], str(out)): i for i in todo}
-            for fut in cf.as_completed(futures):
-                i = futures[fut]
-                try:
-                    rows[i] = fut.result()
-                except Exception as e:  # the worker died (e.g. SUMO crashed the process)
-                    rows[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"worker failed: {e!r}")
-                bar.update()
+        for i, row in _run_pool(tasks, todo, out, jobs, bar.update).items():
+            rows[i] = row
     bar.close()
     done = [r for r in rows if r is not None]
     report.write_csv(out / "summary.csv", report.summary_frame(done))

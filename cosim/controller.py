@@ -23,10 +23,11 @@ slacks (measured: 10.6 us against 15.5 us for a three-row problem).
 Every solve is checked. For the steer-only controllers the hard rows constrain one variable, so their
 feasibility is an exact interval test, done before PIQP. When the hard QP is infeasible (or PIQP does
 not solve it), the *relaxed* QP runs: each barrier row gets its own slack ``xi_i >= 0`` with the large
-penalty ``relaxation_penalty``, and the braking controller brakes as hard as allowed (``a`` pinned to
-its lower limit). The tick is counted (``relaxed``). If PIQP fails on that too, the last resort is the
-max-margin steer (the steer within its limits that maximises the smallest barrier margin) and full
-braking; it is counted as ``fallback``. Nothing raises.
+penalty ``relaxation_penalty`` (road edges 1000 times larger), the tracking slacks weigh next to
+nothing, and the braking controller brakes as hard as the limits allow (a linear cost on ``a`` drives
+it to its lower limit, friction permitting). The tick is counted (``relaxed``). If PIQP fails on that
+too, the last resort is full braking with the steer of the widest barrier margin within the rate and
+friction limits; it is counted as ``fallback``. Nothing raises.
 """
 
 from __future__ import annotations
@@ -213,24 +214,28 @@ class Controller:
         self.nu = 2 if self.brake else 1  # inputs: steer (and acceleration)
         self.ns = 2 if self.brake else 1  # slacks: HOCLF (and speed CLF)
         self.n_fixed = 8 if self.brake else 5  # rows before the barrier rows
-        self._ws: dict[tuple[int, bool], tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._ws: dict[tuple[int, int, int], tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray]] = {}
         self.last_steer = 0.0
+        self.n_road = 0  # road-edge rows at the end of the barrier rows (relaxed QP weights)
 
-    def _workspace(self, nb: int, relaxed: bool) -> tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray]:
+    def _workspace(self, nb: int, nsoft: int) -> tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray]:
         """Solver, P, G and h_u for ``nb`` barrier rows, preallocated with the entries that never change."""
-        key = (nb, relaxed)
+        key = (nb, nsoft, min(self.n_road, nsoft))
+        relaxed = nsoft > 0
         ws = self._ws.get(key)
         if ws is not None:
             return ws
         g, nu, ns = self.gains, self.nu, self.ns
-        nx = nb if relaxed else 0
+        nx = nsoft  # the first nsoft barrier rows get a slack each
         nz = nu + ns + nx
         rows = self.n_fixed + nb + nx
         # relaxed: safety first, so the tracking slacks weigh next to nothing against the barrier slacks
         w = 1e-6 if relaxed else 1.0
         p = [2.0] + ([2.0 * g.accel_weight] if self.brake else []) + [2.0 * w * g.slack_weight]
         p += [2.0 * w * g.speed_slack_weight] if self.brake else []
-        p += [2.0 * g.relaxation_penalty] * nx
+        # road edges weigh 1000 times more: the ego does not leave the road to ease an obstacle barrier
+        n_road = min(self.n_road, nx)
+        p += [2.0 * g.relaxation_penalty] * (nx - n_road) + [2e3 * g.relaxation_penalty] * n_road
         P = np.asfortranarray(np.diag(p))
         G = np.zeros((rows, nz), order="F")
         G[0, nu] = -1.0  # HOCLF slack
@@ -264,7 +269,7 @@ class Controller:
         return -min(lim.decel_max_mps2, v / self.dt), lim.accel_max_mps2
 
     def _fill(self, G: np.ndarray, hu: np.ndarray, s_v: float, v_des: float, rt: Rates, track: Terms,
-              rows: list[Terms], pin_brake: bool) -> None:  # fmt: skip
+              rows: list[Terms]) -> None:  # fmt: skip
         g, lim, nu = self.gains, self.limits, self.nu
         lo, hi = self.steer_interval()
         G[0, 0] = track.gd
@@ -277,7 +282,7 @@ class Controller:
             G[0, 1] = track.ga
             G[3, 1], G[4, 1] = s_v * rt.tha, -s_v * rt.tha
             a_lo, a_hi = self.accel_interval(s_v)
-            hu[5], hu[6] = (a_lo, -a_lo) if pin_brake else (a_hi, -a_lo)
+            hu[5], hu[6] = a_hi, -a_lo
             ev = s_v - v_des
             G[7, 1] = 2.0 * ev
             hu[7] = -g.speed_clf_gain * ev * ev
@@ -288,16 +293,25 @@ class Controller:
                 G[i, 1] = -h.lga
             hu[i] = h.lf2 + a3 * h.d1 + a4 * h.value
 
-    def _solve(self, nb: int, relaxed: bool, *fill_args) -> tuple[int, np.ndarray, float, np.ndarray, np.ndarray]:
-        solver, P, G, hu = self._workspace(nb, relaxed)
-        self._fill(G, hu, *fill_args, relaxed and self.brake)
+    def _solve(self, nb: int, nsoft: int, *fill_args) -> tuple[int, np.ndarray, float, np.ndarray, np.ndarray]:
+        relaxed = nsoft > 0
+        solver, P, G, hu = self._workspace(nb, nsoft)
+        self._fill(G, hu, *fill_args)
+        c = np.zeros(P.shape[0])
+        if relaxed and self.brake:
+            c[1] = 10.0  # brake as hard as the limits allow: with w_a = 0.01 the optimum is a = -500 m/s^2
         t0 = time.perf_counter_ns()
-        solver.setup(P, np.zeros(P.shape[0]), G=G, h_u=hu)
+        solver.setup(P, c, G=G, h_u=hu)
         status = solver.solve()
         return status, solver.result.x, (time.perf_counter_ns() - t0) * 1e-3, G, hu
 
-    def step(self, s: State, v: float, rt: Rates, track: ClfRow, rows: list[Terms], v_des: float = 0.0) -> Command:
-        """Solve one tick: tracking row ``track``, barrier ``rows`` (obstacles, then road edges), speed ``v``."""
+    def step(
+        self, s: State, v: float, rt: Rates, track: ClfRow, rows: list[Terms], v_des: float = 0.0, n_road: int = 0
+    ) -> Command:
+        """Solve one tick: tracking row ``track``, barrier ``rows`` (obstacles, then ``n_road`` road edges).
+
+        The relaxed QP relaxes every barrier row, the road edges with a 1000 times larger penalty.
+        """
         nb, n0 = len(rows), self.n_fixed
         args = (v, v_des, rt, track, rows)
         lo, hi = self.steer_interval()
@@ -311,22 +325,41 @@ class Controller:
             hard_ok = _feasible(a, b, math.inf)
         status = None
         if hard_ok:
-            status, x, us, G, hu = self._solve(nb, False, *args)
+            status, x, us, G, hu = self._solve(nb, 0, *args)
             solve_us += us
             if status == piqp.PIQP_SOLVED and all(map(math.isfinite, x)):
                 return self._command(x, v, "solved", solve_us, False, False)
-        status, x, us, G, hu = self._solve(nb, True, *args)
+        self.n_road = n_road
+        status, x, us, G, hu = self._solve(nb, nb, *args)
         solve_us += us
         if status == piqp.PIQP_SOLVED and all(map(math.isfinite, x)):
             return self._command(x, v, "relaxed", solve_us, True, False)
-        # last resort: the max-margin steer within the limits, full braking
-        steer = (
-            max_margin_steer(G[n0 : n0 + nb, 0].tolist(), hu[n0 : n0 + nb].tolist(), lo, hi) if nb else self.last_steer
-        )
+        # last resort: full braking, the steer within the rate and friction limits with the widest margin
+        accel = self.accel_interval(v)[0] if self.brake else 0.0
+        lo, hi = self._friction_interval(v, rt, accel, lo, hi)
+        steer = self.last_steer
+        if nb:
+            steer = max_margin_steer(G[n0 : n0 + nb, 0].tolist(), hu[n0 : n0 + nb].tolist(), lo, hi)
         steer = min(max(steer, lo), hi)
         self.last_steer = steer
-        accel = self.accel_interval(v)[0] if self.brake else 0.0
         return Command(steer, accel, math.nan, _STATUS.get(status, str(status)), solve_us, True, True)
+
+    def _friction_interval(self, v: float, rt: Rates, accel: float, lo: float, hi: float) -> tuple[float, float]:
+        """The part of the steer interval [lo, hi] within the lateral-acceleration limit at ``accel``.
+
+        Where they do not meet (the drift alone exceeds the limit), the end of [lo, hi] nearest to it.
+        """
+        k = v * rt.thd
+        if k <= 1e-12:
+            return lo, hi
+        amax = self.limits.lat_accel_max_mps2
+        base = v * (rt.thf + rt.tha * accel)
+        f_lo, f_hi = (-amax - base) / k, (amax - base) / k
+        a, b = max(lo, f_lo), min(hi, f_hi)
+        if a <= b:
+            return a, b
+        d = hi if f_lo > hi else lo
+        return d, d
 
     def _command(self, x: np.ndarray, v: float, status: str, solve_us: float, relaxed: bool, fb: bool) -> Command:
         lo, hi = self.steer_interval()

@@ -184,6 +184,7 @@ def _loop(
     moving = g.barrier_model == "moving"
     v_kin = g.kinematic_below_mps if brake else 0.0
     side = 0.5 * p.width_m + g.road_margin_m  # the CG keeps this far inside the drivable edges
+    rear = 0.5 * p.length_m - p.cg_to_center_m  # CG to rear bumper [m]
     goal_mode = sc.reference.tracking == "goal"
     goal_tol = sc.reference.goal_tolerance_m
     end_s = tracker.path.length_m - p.cg_to_front_m - 0.5
@@ -218,21 +219,26 @@ def _loop(
                 obstacles.append(Obstacle(ox, oy, vx, vy, a.ax, a.ay, rad))
             else:
                 obstacles.append(Obstacle(ox, oy, 0.0, 0.0, 0.0, 0.0, rad))
-        hs = ctl.barrier_terms(s, v, rt, obstacles) if barriers_on else []
+        if brake:  # a road user wholly behind the ego is its own follower's business: no barrier
+            c_psi, s_psi = math.cos(s.psi), math.sin(s.psi)
+            guard = [(a.x - s.x) * c_psi + (a.y - s.y) * s_psi > -(rear + 0.5 * a.length) for a in actors]
+        else:
+            guard = [True] * len(actors)
+        seen = [o for o, gd in zip(obstacles, guard, strict=True) if gd]
+        hs = ctl.barrier_terms(s, v, rt, seen) if barriers_on else []
         rows = hs
         if road is not None:
             pr = tr.proj
             rows = hs + list(barriers.road_edges(s, v, rt, True, pr.e_y_m, pr.psi_rad, pr.kappa_per_m,
                                                  road[0][pr.index] - side, road[1][pr.index] + side))  # fmt: skip
-        cmd = ctl.step(s, v, rt, tr.row, rows, v_des)
+        cmd = ctl.step(s, v, rt, tr.row, rows, v_des, len(rows) - len(hs))
         c1 = perf()
         if scripts.pending:  # crash scripts act on SUMO before its next step
             xy = {a.id: (a.x, a.y) for a in actors}
             for vid, st in scripts.due(t_s, tr.s_m, (s.x, s.y), v, xy, bridge.present()):
                 bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
         cx, cy = footprint_center(p, s.x, s.y, s.psi)
-        for i, a in enumerate(actors):
-            o = obstacles[i]
+        for a, o in zip(actors, obstacles, strict=True):
             # h of the true position (the controller may have seen a noisy one)
             h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - o.radius**2
             actor_rows.append(

@@ -17,7 +17,7 @@ def test_jobs_do_not_change_the_summary(workspace):
     assert cli.main(["batch", *files, "--out", str(workspace / "j2"), "--jobs", "2", "--quiet"]) == 0
     a = pd.read_csv(workspace / "j1" / "summary.csv").drop(columns=TIMING)
     b = pd.read_csv(workspace / "j2" / "summary.csv").drop(columns=TIMING)
-    assert list(a.scenario) == ["dynamic_obstacle", "dynamic_obstacle", "static_obstacle", "static_obstacle"]
+    assert list(a.scenario) == ["dynamic_obstacle"] * 3 + ["static_obstacle"] * 3
     pd.testing.assert_frame_equal(a, b)
 
 
@@ -39,9 +39,9 @@ def test_a_failing_run_is_isolated(workspace, capsys):
     )
     assert code == 1
     df = pd.read_csv(out / "summary.csv")
-    assert list(df.scenario) == ["broken", "path_tracking"]
+    assert list(df.scenario) == ["broken", "path_tracking", "path_tracking"]
     assert df.status[0].startswith("error: ") and "bogus: unknown key" in df.status[0]
-    assert df.status[1] == "ok" and (out / "path_tracking" / "hoclf" / "timeseries.csv").exists()
+    assert (df.status[1:] == "ok").all() and (out / "path_tracking" / "hoclf" / "timeseries.csv").exists()
     assert not (out / "broken").exists()
 
 
@@ -62,4 +62,4 @@ def test_bench_prints_one_json_object(workspace, capsys):
     data = json.loads(capsys.readouterr().out)
     for key in ("ticks", "controller_us_median", "step_us_median", "sumo_step_us_median", "realtime_factor"):
         assert data[key] > 0
-    assert data["ticks"] == 800
+    assert data["ticks"] == 1100
