@@ -20,9 +20,10 @@ PIQP's dense form is ``min 1/2 z'Pz + c'z  s.t.  G z <= h_u``: ``P`` is diagonal
 rows of ``G`` rather than variable bounds: PIQP is faster here without infinite bounds on the free
 slacks (measured: 10.6 us against 15.5 us for a three-row problem).
 
-Every solve is checked. For the steer-only controllers the hard rows constrain one variable, so their
-feasibility is an exact interval test, done before PIQP. When the hard QP is infeasible (or PIQP does
-not solve it), the *relaxed* QP runs: each barrier row gets its own slack ``xi_i >= 0`` with the large
+Every solve is checked. For the steer-only controllers every hard row but the HOCLF constrains the
+steer alone, so together they are one interval: an exact feasibility test, and PIQP solves the same
+QP with the interval as two rows (3 rows instead of 6 or more). When the hard QP is infeasible (or
+PIQP does not solve it), the *relaxed* QP runs: each barrier row gets its own slack ``xi_i >= 0`` with the large
 penalty ``relaxation_penalty`` (road edges 1000 times larger), the tracking slacks weigh next to
 nothing, and the braking controller brakes as hard as the limits allow (a linear cost on ``a`` drives
 it to its lower limit, friction permitting). The tick is counted (``relaxed``). If PIQP fails on that
@@ -165,17 +166,16 @@ class Command(NamedTuple):
     fallback: bool  # PIQP failed on the relaxed QP too: the input is the max-margin steer
 
 
-def _feasible(a: list[float], b: list[float], bound: float) -> bool:
-    """Whether some steer in [-bound, bound] meets every row ``a_i delta <= b_i``."""
-    lo, hi = -bound, bound
+def feasible_interval(a: list[float], b: list[float], lo: float, hi: float) -> tuple[float, float] | None:
+    """The steers in [lo, hi] that meet every row ``a_i delta <= b_i``, or None if there are none."""
     for ai, bi in zip(a, b, strict=True):
         if ai > 1e-12:
             hi = min(hi, bi / ai)
         elif ai < -1e-12:
             lo = max(lo, bi / ai)
         elif bi < 0.0:
-            return False
-    return lo <= hi
+            return None
+    return (lo, hi) if lo <= hi else None
 
 
 def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> float:
@@ -214,12 +214,16 @@ class Controller:
         self.nu = 2 if self.brake else 1  # inputs: steer (and acceleration)
         self.ns = 2 if self.brake else 1  # slacks: HOCLF (and speed CLF)
         self.n_fixed = 8 if self.brake else 5  # rows before the barrier rows
-        self._ws: dict[tuple[int, int, int], tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._ws: dict[tuple[int, int, int], tuple] = {}
         self.last_steer = 0.0
         self.n_road = 0  # road-edge rows at the end of the barrier rows (relaxed QP weights)
+        self._box: tuple | None = None  # workspace of the steer-only QP over one interval
+        self._lohi = (-limits.steer_max_rad, limits.steer_max_rad)  # this tick's steer interval
 
-    def _workspace(self, nb: int, nsoft: int) -> tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray]:
-        """Solver, P, G and h_u for ``nb`` barrier rows, preallocated with the entries that never change."""
+    def _workspace(
+        self, nb: int, nsoft: int
+    ) -> tuple[piqp.DenseSolver, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Solver, P, G, h_u and c for ``nb`` barrier rows (``nsoft`` relaxed), with the fixed entries set."""
         key = (nb, nsoft, min(self.n_road, nsoft))
         relaxed = nsoft > 0
         ws = self._ws.get(key)
@@ -251,7 +255,10 @@ class Controller:
         # 1e-6 instead of PIQP's 1e-8 / 1e-9: three fewer microseconds a tick, steer changes < 1e-6 rad
         sol.settings.eps_abs = 1e-6
         sol.settings.eps_rel = 1e-6
-        ws = self._ws[key] = (sol, P, G, np.zeros(rows))
+        c = np.zeros(nz)
+        if relaxed and self.brake:
+            c[1] = 10.0  # brake as hard as the limits allow: with w_a = 0.01 the optimum is a = -500 m/s^2
+        ws = self._ws[key] = (sol, P, G, np.zeros(rows), c)
         return ws
 
     def barrier_terms(self, s: State, v: float, rt: Rates, obstacles: list[Obstacle]) -> list[Terms]:
@@ -271,7 +278,7 @@ class Controller:
     def _fill(self, G: np.ndarray, hu: np.ndarray, s_v: float, v_des: float, rt: Rates, track: Terms,
               rows: list[Terms]) -> None:  # fmt: skip
         g, lim, nu = self.gains, self.limits, self.nu
-        lo, hi = self.steer_interval()
+        lo, hi = self._lohi
         G[0, 0] = track.gd
         hu[0] = track.b
         hu[1], hu[2] = hi, -lo
@@ -293,13 +300,27 @@ class Controller:
                 G[i, 1] = -h.lga
             hu[i] = h.lf2 + a3 * h.d1 + a4 * h.value
 
+    def _solve_box(self, track: ClfRow, box: tuple[float, float]) -> tuple[int, np.ndarray, float]:
+        """``min delta^2 + q slack^2`` s.t. the HOCLF row and ``box[0] <= delta <= box[1]``."""
+        ws = self._box
+        if ws is None:
+            sol = piqp.DenseSolver()
+            sol.settings.verbose = False
+            sol.settings.eps_abs = sol.settings.eps_rel = 1e-6
+            P = np.asfortranarray(np.diag([2.0, 2.0 * self.gains.slack_weight]))
+            G = np.asfortranarray(np.array([[0.0, -1.0], [1.0, 0.0], [-1.0, 0.0]]))
+            ws = self._box = (sol, P, G, np.zeros(3), np.zeros(2))
+        sol, P, G, hu, c = ws
+        G[0, 0] = track.gd
+        hu[0], hu[1], hu[2] = track.b, box[1], -box[0]
+        t0 = time.perf_counter_ns()
+        sol.setup(P, c, G=G, h_u=hu)
+        status = sol.solve()
+        return status, sol.result.x, (time.perf_counter_ns() - t0) * 1e-3
+
     def _solve(self, nb: int, nsoft: int, *fill_args) -> tuple[int, np.ndarray, float, np.ndarray, np.ndarray]:
-        relaxed = nsoft > 0
-        solver, P, G, hu = self._workspace(nb, nsoft)
+        solver, P, G, hu, c = self._workspace(nb, nsoft)
         self._fill(G, hu, *fill_args)
-        c = np.zeros(P.shape[0])
-        if relaxed and self.brake:
-            c[1] = 10.0  # brake as hard as the limits allow: with w_a = 0.01 the optimum is a = -500 m/s^2
         t0 = time.perf_counter_ns()
         solver.setup(P, c, G=G, h_u=hu)
         status = solver.solve()
@@ -314,25 +335,31 @@ class Controller:
         """
         nb, n0 = len(rows), self.n_fixed
         args = (v, v_des, rt, track, rows)
-        lo, hi = self.steer_interval()
+        lo, hi = self._lohi = self.steer_interval()
         solve_us = 0.0
-        hard_ok = True
-        if not self.brake:
-            a = [1.0, -1.0, v * rt.thd, -v * rt.thd] + [-h.lglf for h in rows]
-            amax = self.limits.lat_accel_max_mps2
-            b = [hi, -lo, amax - v * rt.thf, amax + v * rt.thf]
-            b += [h.lf2 + self.gains.cbf_a3 * h.d1 + self.gains.cbf_a4 * h.value for h in rows]
-            hard_ok = _feasible(a, b, math.inf)
         status = None
-        if hard_ok:
+        if not self.brake:
+            # every hard row but the HOCLF constrains the steer alone: together they are one interval, so
+            # the QP is min delta^2 + q slack^2 over that interval (the same optimum, three rows for PIQP)
+            g, amax = self.gains, self.limits.lat_accel_max_mps2
+            k, f = v * rt.thd, v * rt.thf
+            a = [k, -k, *(-h.lglf for h in rows)]
+            b = [amax - f, amax + f, *(h.lf2 + g.cbf_a3 * h.d1 + g.cbf_a4 * h.value for h in rows)]
+            box = feasible_interval(a, b, lo, hi)
+            if box is not None:
+                status, x, us = self._solve_box(track, box)
+                solve_us += us
+                if status == piqp.PIQP_SOLVED and math.isfinite(x[0] + x[1]):
+                    return self._command(x, v, "solved", solve_us, False, False)
+        else:
             status, x, us, G, hu = self._solve(nb, 0, *args)
             solve_us += us
-            if status == piqp.PIQP_SOLVED and all(map(math.isfinite, x)):
+            if status == piqp.PIQP_SOLVED and math.isfinite(float(x.sum())):
                 return self._command(x, v, "solved", solve_us, False, False)
         self.n_road = n_road
         status, x, us, G, hu = self._solve(nb, nb, *args)
         solve_us += us
-        if status == piqp.PIQP_SOLVED and all(map(math.isfinite, x)):
+        if status == piqp.PIQP_SOLVED and math.isfinite(float(x.sum())):
             return self._command(x, v, "relaxed", solve_us, True, False)
         # last resort: full braking, the steer within the rate and friction limits with the widest margin
         accel = self.accel_interval(v)[0] if self.brake else 0.0
@@ -362,7 +389,7 @@ class Controller:
         return d, d
 
     def _command(self, x: np.ndarray, v: float, status: str, solve_us: float, relaxed: bool, fb: bool) -> Command:
-        lo, hi = self.steer_interval()
+        lo, hi = self._lohi
         steer = min(max(float(x[0]), lo), hi)  # within the limits exactly, not to the solver's tolerance
         accel = 0.0
         if self.brake:

@@ -247,7 +247,7 @@ def _loop(
         delay.append((cmd.steer_rad, cmd.accel_mps2))
         steer, accel = delay.popleft()
         if brake:
-            s_next, v_next = step(s, v, steer, accel, p, dt, v_kin)
+            s_next, v_next = step(s, v, steer, accel, p, dt, v_kin, None if kinematic else coeffs)
         else:
             s_next, v_next = rk4_step(s, steer, coeffs, v, dt), v
         xf, yf = front_bumper(p, s_next.x, s_next.y, s_next.psi)

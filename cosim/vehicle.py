@@ -239,14 +239,22 @@ def kinematic_slip(p: VehicleParams, v: float, delta: float) -> tuple[float, flo
 
 
 def step(
-    s: State, v: float, delta: float, accel: float, p: VehicleParams, dt: float, v_kinematic: float
+    s: State,
+    v: float,
+    delta: float,
+    accel: float,
+    p: VehicleParams,
+    dt: float,
+    v_kinematic: float,
+    c: Coefficients | None = None,
 ) -> tuple[State, float]:
     """One RK4 step of the single-track model with speed ``v`` [m/s] as a state and ``accel`` as an input.
 
     At ``v >= v_kinematic`` the dynamic model of eq. (4) runs with its coefficients evaluated at the
     tick's speed, ``beta`` gaining ``-beta a / v``. Below it, where the 1/v terms blow up, the kinematic
     model runs: beta and r follow the steer (:func:`kinematic_slip`), position and yaw are integrated.
-    The speed never goes below 0 (the vehicle stops, it does not reverse).
+    The speed never goes below 0 (the vehicle stops, it does not reverse). ``c``: the coefficients at
+    ``v`` when the caller has them already.
     """
     if v < v_kinematic:
         ve = max(v + accel * dt, 0.0)
@@ -256,7 +264,7 @@ def step(
         th = s.psi + 0.5 * r * dt + b
         b_end, r_end = kinematic_slip(p, ve, delta)
         return State(b_end, r_end, s.x + vm * dt * math.cos(th), s.y + vm * dt * math.sin(th), psi), ve
-    c = coefficients(p, v)
+    c = c or coefficients(p, v)
     dt_eff = min(dt, v / -accel) if accel < 0.0 else dt  # braking to a stop: stop at the stopping time
 
     def f(b: float, r: float, psi: float, vv: float) -> tuple[float, float, float, float, float, float]:

@@ -1,0 +1,91 @@
+"""Beyond the paper, end to end: the braking controller in every scenario, its limits, the road edge,
+late and fast bicyclists, Euro NCAP cases, and the seeded robustness knobs."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from conftest import SCENARIOS
+
+from cosim import cli
+from cosim.vehicle import Limits
+
+STATIC_DEMO = "fars310_fast_static"  # shows where frozen-obstacle barriers fail: excluded below
+
+
+@pytest.fixture(scope="module")
+def summary(tmp_path_factory) -> pd.DataFrame:
+    out = tmp_path_factory.mktemp("all")
+    code = cli.main(["batch", str(SCENARIOS), "--out", str(out), "--jobs", "2", "--quiet"])
+    df = pd.read_csv(out / "summary.csv")
+    assert code == 0 and (df.status == "ok").all()
+    return df
+
+
+def test_braking_controller_never_collides_nor_leaves_the_road(summary):
+    brake = summary[(summary.controller == "hoclf-hocbf-brake") & (summary.scenario != STATIC_DEMO)]
+    assert len(brake) >= 12
+    for r in brake.itertuples():
+        assert not r.collided, r.scenario
+        assert r.offroad_ticks == 0, r.scenario
+
+
+def test_limits_hold_for_every_controller(summary):
+    lim = Limits()
+    assert (summary.max_abs_steer_rad <= lim.steer_max_rad + 1e-9).all()
+    assert (summary.max_steer_rate_radps <= lim.steer_rate_max_radps + 1e-6).all()
+    assert (summary.max_lat_accel_mps2 <= lim.lat_accel_max_mps2 + 1e-3).all()
+    assert (summary.max_decel_mps2 <= lim.decel_max_mps2 + 1e-9).all()
+
+
+def test_baseline_collides_in_every_crash_case(summary):
+    for name in ("fars210", "fars220", "fars310", "fars310_late", "ncap_cbna", "ncap_cbfa", "ncap_cbla"):
+        r = summary[(summary.scenario == name) & (summary.controller == "hoclf")].iloc[0]
+        assert r.collided, name
+
+
+def test_late_bicyclist_needs_braking(summary):
+    steer = summary[(summary.scenario == "fars310_late") & (summary.controller == "hoclf-hocbf")].iloc[0]
+    brake = summary[(summary.scenario == "fars310_late") & (summary.controller == "hoclf-hocbf-brake")].iloc[0]
+    assert steer.collided or steer.relaxed_ticks > 0
+    assert not brake.collided and brake.relaxed_ticks == 0 and brake.max_decel_mps2 > 3.0
+
+
+def test_frozen_obstacle_barriers_fail_on_a_fast_bicyclist(summary):
+    for c in ("hoclf-hocbf", "hoclf-hocbf-brake"):
+        moving = summary[(summary.scenario == "fars310_fast") & (summary.controller == c)].iloc[0]
+        static = summary[(summary.scenario == STATIC_DEMO) & (summary.controller == c)].iloc[0]
+        assert not moving.collided and static.collided, c
+
+
+def run_dynamic(tmp_path: Path, robustness: str, name: str) -> pd.DataFrame:
+    (tmp_path / "scenarios").mkdir(exist_ok=True)
+    if not (tmp_path / "networks").exists():
+        shutil.copytree(SCENARIOS.parent / "networks", tmp_path / "networks")
+    f = tmp_path / "scenarios" / f"{name}.toml"
+    f.write_text((SCENARIOS / "dynamic_obstacle.toml").read_text() + "\n[robustness]\n" + robustness)
+    out = tmp_path / "out"
+    assert cli.main(["run", str(f), "--controller", "hoclf-hocbf", "--out", str(out)]) == 0
+    return pd.read_csv(out / name / "hoclf-hocbf" / "timeseries.csv")
+
+
+def test_noise_is_seeded(tmp_path):
+    a = run_dynamic(tmp_path, "position_noise_m = 0.3\nvelocity_noise_mps = 0.5\nseed = 7\n", "a")
+    b = run_dynamic(tmp_path, "position_noise_m = 0.3\nvelocity_noise_mps = 0.5\nseed = 7\n", "b")
+    c = run_dynamic(tmp_path, "position_noise_m = 0.3\nvelocity_noise_mps = 0.5\nseed = 8\n", "c")
+    clean = run_dynamic(tmp_path, "", "clean")
+    assert a.steer_rad.equals(b.steer_rad)  # same seed, same run
+    assert not a.steer_rad.equals(c.steer_rad)
+    assert not a.steer_rad.equals(clean.steer_rad)
+
+
+def test_actuation_delay_shifts_the_steer(tmp_path):
+    clean = run_dynamic(tmp_path, "", "clean")
+    late = run_dynamic(tmp_path, "actuation_delay_s = 0.2\n", "late")
+    first = clean.index[clean.steer_rad.abs() > 1e-3][0]
+    first_late = late.index[late.steer_rad.abs() > 1e-3][0]
+    assert (late.steer_rad.iloc[:20] == 0.0).all()  # 20 ticks of 0.01 s in flight
+    assert first_late >= first + 20
