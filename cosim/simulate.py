@@ -219,12 +219,14 @@ def _loop(
                 obstacles.append(Obstacle(ox, oy, vx, vy, a.ax, a.ay, rad))
             else:
                 obstacles.append(Obstacle(ox, oy, 0.0, 0.0, 0.0, 0.0, rad))
+        seen = obstacles
         if brake:  # a road user wholly behind the ego is its own follower's business: no barrier
             c_psi, s_psi = math.cos(s.psi), math.sin(s.psi)
-            guard = [(a.x - s.x) * c_psi + (a.y - s.y) * s_psi > -(rear + 0.5 * a.length) for a in actors]
-        else:
-            guard = [True] * len(actors)
-        seen = [o for o, gd in zip(obstacles, guard, strict=True) if gd]
+            seen = [
+                o
+                for a, o in zip(actors, obstacles, strict=True)
+                if (a.x - s.x) * c_psi + (a.y - s.y) * s_psi > -(rear + 0.5 * a.length)
+            ]
         hs = ctl.barrier_terms(s, v, rt, seen) if barriers_on else []
         rows = hs
         if road is not None:
