@@ -275,7 +275,7 @@ class Controller:
         lim = self.limits
         return -min(lim.decel_max_mps2, v / self.dt), lim.accel_max_mps2
 
-    def _fill(self, G: np.ndarray, hu: np.ndarray, s_v: float, v_des: float, rt: Rates, track: Terms,
+    def _fill(self, G: np.ndarray, hu: np.ndarray, s_v: float, v_des: float, rt: Rates, track: ClfRow,
               rows: list[Terms]) -> None:  # fmt: skip
         g, lim, nu = self.gains, self.limits, self.nu
         lo, hi = self._lohi
