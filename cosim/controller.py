@@ -219,6 +219,22 @@ class Controller:
         self.n_road = 0  # road-edge rows at the end of the barrier rows (relaxed QP weights)
         self._box: tuple | None = None  # workspace of the steer-only QP over one interval
         self._lohi = (-limits.steer_max_rad, limits.steer_max_rad)  # this tick's steer interval
+        self.warm_up()
+
+    def warm_up(self, max_rows: int = 4) -> None:
+        """Build the workspaces of up to ``max_rows`` barrier rows and solve each once, before the tick loop.
+
+        A process's first PIQP setup takes about 11 ms and each new problem size's first about 0.1 ms:
+        paid here, not inside a tick.
+        """
+        zero = ClfRow(0.0, 0.0, 1.0)
+        flat = Terms(1.0, 0.0, 0.0, 0.0, 0.0)
+        rt = Rates(0.0, 1.0, 0.0)
+        if not self.brake:
+            self._solve_box(zero, (-0.1, 0.1))
+        for nb in range(max_rows + 1):
+            for nsoft in {0, nb}:
+                self._solve(nb, nsoft, 1.0, 1.0, rt, zero, [flat] * nb)
 
     def _workspace(
         self, nb: int, nsoft: int
@@ -343,24 +359,27 @@ class Controller:
             # the QP is min delta^2 + q slack^2 over that interval (the same optimum, three rows for PIQP)
             g, amax = self.gains, self.limits.lat_accel_max_mps2
             k, f = v * rt.thd, v * rt.thf
-            a = [k, -k, *(-h.lglf for h in rows)]
-            b = [amax - f, amax + f, *(h.lf2 + g.cbf_a3 * h.d1 + g.cbf_a4 * h.value for h in rows)]
-            box = feasible_interval(a, b, lo, hi)
+            box = feasible_interval([k, -k], [amax - f, amax + f], lo, hi)
+            if box is not None and rows:
+                a3, a4 = g.cbf_a3, g.cbf_a4
+                box = feasible_interval([-h.lglf for h in rows], [h.lf2 + a3 * h.d1 + a4 * h.value for h in rows], *box)
             if box is not None:
                 status, x, us = self._solve_box(track, box)
                 solve_us += us
-                if status == piqp.PIQP_SOLVED and math.isfinite(x[0] + x[1]):
-                    return self._command(x, v, "solved", solve_us, False, False)
+                if status == piqp.PIQP_SOLVED:
+                    xs = x.tolist()
+                    if math.isfinite(xs[0] + xs[1]):
+                        return self._command(xs, v, "solved", solve_us, False, False)
         else:
             status, x, us, G, hu = self._solve(nb, 0, *args)
             solve_us += us
             if status == piqp.PIQP_SOLVED and math.isfinite(float(x.sum())):
-                return self._command(x, v, "solved", solve_us, False, False)
+                return self._command(x.tolist(), v, "solved", solve_us, False, False)
         self.n_road = n_road
         status, x, us, G, hu = self._solve(nb, nb, *args)
         solve_us += us
         if status == piqp.PIQP_SOLVED and math.isfinite(float(x.sum())):
-            return self._command(x, v, "relaxed", solve_us, True, False)
+            return self._command(x.tolist(), v, "relaxed", solve_us, True, False)
         # last resort: full braking, the steer within the rate and friction limits with the widest margin
         accel = self.accel_interval(v)[0] if self.brake else 0.0
         lo, hi = self._friction_interval(v, rt, accel, lo, hi)
@@ -388,12 +407,12 @@ class Controller:
         d = hi if f_lo > hi else lo
         return d, d
 
-    def _command(self, x: np.ndarray, v: float, status: str, solve_us: float, relaxed: bool, fb: bool) -> Command:
+    def _command(self, x: list[float], v: float, status: str, solve_us: float, relaxed: bool, fb: bool) -> Command:
         lo, hi = self._lohi
-        steer = min(max(float(x[0]), lo), hi)  # within the limits exactly, not to the solver's tolerance
+        steer = min(max(x[0], lo), hi)  # within the limits exactly, not to the solver's tolerance
         accel = 0.0
         if self.brake:
             a_lo, a_hi = self.accel_interval(v)
-            accel = min(max(float(x[1]), a_lo), a_hi)
+            accel = min(max(x[1], a_lo), a_hi)
         self.last_steer = steer
-        return Command(steer, accel, float(x[self.nu]), status, solve_us, relaxed, fb)
+        return Command(steer, accel, x[self.nu], status, solve_us, relaxed, fb)

@@ -38,6 +38,9 @@ def rectangles(cx: np.ndarray, cy: np.ndarray, yaw: np.ndarray, length: np.ndarr
 def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(timeseries, actors) data frames of a run, actors with centre distance and footprint gap."""
     ts = pd.DataFrame.from_records(rec.ticks, columns=list(TIMESERIES_COLUMNS))
+    d = rec.params.cg_to_center_m  # footprint centre, computed here rather than in the tick loop
+    ts.insert(3, "ego_cx_m", ts["ego_x_m"] + d * np.cos(ts["ego_psi_rad"]))
+    ts.insert(4, "ego_cy_m", ts["ego_y_m"] + d * np.sin(ts["ego_psi_rad"]))
     ac = pd.DataFrame.from_records(rec.actors, columns=list(ACTOR_COLUMNS))
     if len(ac):
         ego = ts.set_index("t_s").loc[ac["t_s"]]

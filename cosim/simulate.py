@@ -36,7 +36,6 @@ from cosim.vehicle import (
     State,
     VehicleParams,
     coefficients,
-    footprint_center,
     front_bumper,
     lateral_accel,
     rates,
@@ -45,8 +44,9 @@ from cosim.vehicle import (
     sumo_angle_deg,
 )
 
+# recorded per tick; metrics.tables adds the footprint centre (ego_cx_m, ego_cy_m) after ego_y_m
 TIMESERIES_COLUMNS = (
-    "t_s", "ego_x_m", "ego_y_m", "ego_cx_m", "ego_cy_m", "ego_psi_rad", "ego_beta_rad", "ego_r_radps",
+    "t_s", "ego_x_m", "ego_y_m", "ego_psi_rad", "ego_beta_rad", "ego_r_radps",
     "ego_v_mps", "steer_rad", "slack", "lateral_error_m", "goal_distance_m", "qp_status", "fallback",
     "solve_us", "controller_us", "step_us", "sumo_step_us", "accel_mps2", "lat_accel_mps2", "relaxed",
     "kinematic",
@@ -239,7 +239,6 @@ def _loop(
             xy = {a.id: (a.x, a.y) for a in actors}
             for vid, st in scripts.due(t_s, tr.s_m, (s.x, s.y), v, xy, bridge.present()):
                 bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
-        cx, cy = footprint_center(p, s.x, s.y, s.psi)
         for a, o in zip(actors, obstacles, strict=True):
             # h of the true position (the controller may have seen a noisy one)
             h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - o.radius**2
@@ -258,7 +257,7 @@ def _loop(
         bridge.step()
         b1 = perf()
         ticks.append(
-            (t_s, s.x, s.y, cx, cy, s.psi, s.beta, s.r, v, steer, cmd.slack, tr.lateral_error_m, tr.goal_distance_m,
+            (t_s, s.x, s.y, s.psi, s.beta, s.r, v, steer, cmd.slack, tr.lateral_error_m, tr.goal_distance_m,
              cmd.status, cmd.fallback, cmd.solve_us, (c1 - c0) * 1e-3, (b1 - t0) * 1e-3, (b1 - b0) * 1e-3,
              accel, lateral_accel(rt, v, steer, accel), cmd.relaxed, kinematic)
         )  # fmt: skip

@@ -167,7 +167,8 @@ class SumoBridge:
             "--collision.mingap-factor": "0",
             "--default.speeddev": "0",
             "--fcd-output": fcd_file,
-            "--fcd-output.acceleration": "true",
+            # the attributes cosim reads back; SUMO's default set costs 2.3 us more a step
+            "--fcd-output.attributes": "x,y,angle,speed,acceleration",
         }
         if route_file:
             options["--route-files"] = route_file
