@@ -75,7 +75,7 @@ class ScriptRunner:
                 xy = actor_xy.get(p.actor)
                 go = xy is not None and math.hypot(xy[0] - ego_xy[0], xy[1] - ego_xy[1]) <= st.ego_distance_m
             else:
-                ttc = (p.conflict_s - ego_s_m) / v_ego
+                ttc = (p.conflict_s - ego_s_m) / v_ego if v_ego > 1e-6 else math.inf  # a stopped ego never arrives
                 go = 0.0 <= ttc <= st.ego_time_to_conflict_s
             if go:
                 out.append((p.actor, st))

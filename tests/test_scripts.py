@@ -44,3 +44,9 @@ def test_time_to_conflict_needs_crossing_paths():
     with pytest.raises(ValueError, match="never crosses"):
         ScriptRunner((actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)),), EGO,
                      {"bike": np.array([[0.0, 5.0], [100.0, 5.0]])})  # fmt: skip
+
+
+def test_a_stopped_ego_never_reaches_the_conflict():
+    run = ScriptRunner((actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)),), EGO, {"bike": CROSSING})
+    assert run.due(0.0, 55.0, (55.0, 0.0), 0.0, {}, {"bike"}) == []
+    assert len(run.pending) == 1
