@@ -60,11 +60,14 @@ def execute(sc: scenario.Scenario, controller: str, out: Path, bridge: SumoBridg
         error = str(e)
     except Exception as e:  # a bug must not take the rest of a batch with it
         error = f"{type(e).__name__}: {e}"
-    bridge.close()
-    for name in report.RUN_FILES:  # no stale results next to an error row
-        (folder / name).unlink(missing_ok=True)
-    for tmp in tmps:
-        tmp.unlink(missing_ok=True)
+    try:
+        bridge.close()
+        for name in report.RUN_FILES:  # no stale results next to an error row
+            (folder / name).unlink(missing_ok=True)
+        for tmp in tmps:
+            tmp.unlink(missing_ok=True)
+    except Exception:  # the error row matters more than the clean-up (e.g. --out names a file)
+        pass
     return metrics.failed_row(sc.name, controller, error.splitlines()[0] if error else "unknown error")
 
 
@@ -81,6 +84,8 @@ def _worker_run(task: Task, out: str) -> dict:
         sc = scenario.load(task.path)
     except InputError as e:
         return metrics.failed_row(task.name, task.controller, str(e))
+    except Exception as e:  # a bug must not take the rest of a batch with it
+        return metrics.failed_row(task.name, task.controller, f"{type(e).__name__}: {e}")
     return execute(sc, task.controller, Path(out), _bridge)
 
 
@@ -101,9 +106,13 @@ def plan(files: list[Path], only: str | None = None) -> tuple[list[Task], list[d
     """Tasks in a stable order and, in the same order, the failed rows of scenarios that did not load."""
     tasks: list[Task] = []
     rows: list[dict | None] = []
+    names: dict[str, Path] = {}
     for f in files:
         try:
             sc = prepare(f)
+            if sc.name in names:  # two runs writing into one folder would overwrite each other
+                raise InputError(f"{f}: name: {sc.name!r} is also the name of {names[sc.name]}")
+            names[sc.name] = f
         except InputError as e:
             tasks.append(Task(str(f), f.stem, only or "-"))
             rows.append(metrics.failed_row(f.stem, only or "-", str(e)))
@@ -130,12 +139,17 @@ def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick) ->
                 tick()
             except cf.process.BrokenProcessPool:
                 broken.append(i)
+            except Exception as e:  # anything else a worker raised: that run's row, the batch goes on
+                done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"{type(e).__name__}: {e}")
+                tick()
     for i in sorted(broken):
         with cf.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
             try:
                 done[i] = pool.submit(_worker_run, tasks[i], str(out)).result()
             except cf.process.BrokenProcessPool as e:
                 done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"worker process died: {e}")
+            except Exception as e:
+                done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"{type(e).__name__}: {e}")
         tick()
     return done
 

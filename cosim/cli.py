@@ -79,6 +79,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         df, out = write_report(folder)
     except FileNotFoundError as e:
         raise InputError(str(e)) from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, KeyError) as e:
+        raise InputError(f"{folder}: summary.csv is not a cosim summary ({type(e).__name__}: {e})") from None
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         for name, g in df.groupby("scenario", sort=False):
             print(f"== {name}")
@@ -91,6 +93,8 @@ def cmd_networks(args: argparse.Namespace) -> int:
     from cosim.network import Network, all_networks
 
     base = Path(args.dir)
+    if not base.is_dir():
+        raise InputError(f"{base}: no such networks folder")
     nets = [Network(args.name, base / args.name)] if args.name else all_networks(base)
     for n in nets:
         if not n.folder.is_dir():
@@ -105,8 +109,19 @@ def cmd_networks(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from cosim.bench import bench
+    from cosim.controller import CONTROLLERS
+    from cosim.sumo_bridge import SumoError
 
-    print(json.dumps(bench(args.scenario, args.controller, args.repeat), indent=None))
+    if args.controller not in CONTROLLERS:
+        raise InputError(
+            f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}"
+        )
+    try:
+        result = bench(args.scenario, args.controller, args.repeat)
+    except (SumoError, ValueError) as e:
+        print(f"cosim: bench failed: {str(e).splitlines()[0]}", file=sys.stderr)
+        return 1
+    print(json.dumps(result, indent=None))
     return 0
 
 

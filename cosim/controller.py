@@ -385,10 +385,12 @@ class Controller:
         lo, hi = self._friction_interval(v, rt, accel, lo, hi)
         steer = self.last_steer
         if nb:
-            steer = max_margin_steer(G[n0 : n0 + nb, 0].tolist(), hu[n0 : n0 + nb].tolist(), lo, hi)
+            b = hu[n0 : n0 + nb] - (G[n0 : n0 + nb, 1] * accel if self.brake else 0.0)  # margins at that braking
+            steer = max_margin_steer(G[n0 : n0 + nb, 0].tolist(), b.tolist(), lo, hi)
         steer = min(max(steer, lo), hi)
         self.last_steer = steer
-        return Command(steer, accel, math.nan, _STATUS.get(status, str(status)), solve_us, True, True)
+        name = "nonfinite" if status == piqp.PIQP_SOLVED else _STATUS.get(status, str(status))
+        return Command(steer, accel, math.nan, name, solve_us, True, True)
 
     def _friction_interval(self, v: float, rt: Rates, accel: float, lo: float, hi: float) -> tuple[float, float]:
         """The part of the steer interval [lo, hi] within the lateral-acceleration limit at ``accel``.

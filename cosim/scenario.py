@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 import types
 import typing
@@ -255,6 +256,8 @@ def load(path: str | Path) -> Scenario:
         raw = tomllib.loads(src.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"{src}: no such scenario file") from None
+    except OSError as e:
+        raise InputError(f"{src}: cannot read the scenario file ({e.strerror or e})") from None
     except UnicodeDecodeError as e:
         raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
     except tomllib.TOMLDecodeError as e:
@@ -275,9 +278,18 @@ def load(path: str | Path) -> Scenario:
     return sc
 
 
+NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
 def _check(sc: Scenario) -> None:
     src = sc.path
+    if not NAME_RE.match(sc.name):
+        raise InputError(f"{src}: name: expected letters, digits, '_', '.', '-' (a folder name), got {sc.name!r}")
     _positive(src, "dt_s", sc.dt_s)
+    if abs(sc.dt_s * 1000.0 - round(sc.dt_s * 1000.0)) > 1e-6:
+        raise InputError(f"{src}: dt_s: expected a whole number of ms (SUMO's time resolution), got {sc.dt_s}")
+    if not 0 <= sc.seed < 2**31:
+        raise InputError(f"{src}: seed: expected 0 .. 2^31 - 1, got {sc.seed}")
     _positive(src, "duration_s", sc.duration_s)
     if sc.duration_s < sc.dt_s:
         raise InputError(f"{src}: duration_s: expected at least dt_s = {sc.dt_s}, got {sc.duration_s}")
@@ -314,14 +326,24 @@ def _check(sc: Scenario) -> None:
             _positive(src, f"gains.{f.name}", v, allow_zero=f.name in zero_ok)
     for f in dataclasses.fields(Limits):
         _positive(src, f"limits.{f.name}", getattr(sc.limits, f.name))
+    if g.kinematic_below_mps < 0.5:
+        raise InputError(
+            f"{src}: gains.kinematic_below_mps: expected at least 0.5 (the dynamic model's 1/v terms are too stiff "
+            f"for RK4 below it), got {g.kinematic_below_mps}"
+        )
     rb = sc.robustness
     for name in ("actuation_delay_s", "position_noise_m", "velocity_noise_mps"):
         _positive(src, f"robustness.{name}", getattr(rb, name), allow_zero=True)
+    if rb.seed < 0:
+        raise InputError(f"{src}: robustness.seed: expected a non-negative integer, got {rb.seed}")
     _positive(src, "sumo.lateral_resolution_m", sc.sumo.lateral_resolution_m, allow_zero=True)
     _positive(src, "sumo.lanechange_duration_s", sc.sumo.lanechange_duration_s, allow_zero=True)
     for i, o in enumerate(sc.obstacles):
         _positive(src, f"obstacles[{i}].radius_m", o.radius_m)
     ids = [a.id for a in sc.actors] + [o.id for o in sc.obstacles]
+    for i, o in enumerate(sc.obstacles):
+        if ids.count(o.id) > 1:
+            raise InputError(f"{src}: obstacles[{i}].id: {o.id!r} is used twice")
     for i, a in enumerate(sc.actors):
         if a.vclass not in VCLASSES:
             raise InputError(
@@ -394,7 +416,15 @@ def _check_network(sc: Scenario) -> None:
         lane_ok(f"obstacles[{i}]", o.edge, o.lane, f"obstacles[{i}].pos_m", o.pos_m)
     for i, a in enumerate(sc.actors):
         route_ok(f"actors[{i}]", a.route, a.lane, a.depart_pos_m)
+        first = net.getEdge(a.route[0]).getLane(a.lane)
+        if not first.allows(a.vclass):
+            raise InputError(f"{src}: actors[{i}].lane: lane {first.getID()} does not allow vclass {a.vclass!r}")
+        most = max(len(net.getEdge(e).getLanes()) for e in a.route)
         for j, st in enumerate(a.script):
+            if st.lane is not None and not 0 <= st.lane < most:
+                raise InputError(
+                    f"{src}: actors[{i}].script[{j}].lane: the route's edges have lanes 0..{most - 1}, got {st.lane}"
+                )
             for k, e in enumerate(st.route or ()):
                 if not net.hasEdge(e):
                     raise InputError(

@@ -60,6 +60,10 @@ class ScriptRunner:
                                      "so ego_time_to_conflict_s cannot fire")  # fmt: skip
             self.pending += [_Pending(a.id, j, st, cs) for j, st in enumerate(a.script)]
 
+    def need_positions(self, present: set[str]) -> set[str]:
+        """Actors in SUMO whose pending steps wait for an ``ego_distance_m`` trigger."""
+        return {p.actor for p in self.pending if p.step.ego_distance_m is not None and p.actor in present}
+
     def due(self, t: float, ego_s_m: float, ego_xy: tuple[float, float], v_ego: float,
             actor_xy: dict[str, tuple[float, float]], present: set[str]) -> list[tuple[str, ScriptStep]]:  # fmt: skip
         """Steps whose trigger holds now (removed from the pending list)."""

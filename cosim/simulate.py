@@ -236,8 +236,11 @@ def _loop(
         cmd = ctl.step(s, v, rt, tr.row, rows, v_des, len(rows) - len(hs))
         c1 = perf()
         if scripts.pending:  # crash scripts act on SUMO before its next step
+            present = bridge.present()
             xy = {a.id: (a.x, a.y) for a in actors}
-            for vid, st in scripts.due(t_s, tr.s_m, (s.x, s.y), v, xy, bridge.present()):
+            for vid in scripts.need_positions(present) - xy.keys():  # beyond the sensing range
+                xy[vid] = bridge.centre(vid)
+            for vid, st in scripts.due(t_s, tr.s_m, (s.x, s.y), v, xy, present):
                 bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
         for a, o in zip(actors, obstacles, strict=True):
             # h of the true position (the controller may have seen a noisy one)

@@ -288,6 +288,13 @@ class SumoBridge:
         """Ids of the road users in the simulation now."""
         return set(libsumo.vehicle.getIDList())
 
+    def centre(self, vid: str) -> tuple[float, float]:
+        """Footprint centre [m] of road user ``vid``, sensed or not (for script triggers)."""
+        fx, fy = libsumo.vehicle.getPosition(vid)
+        yaw = math.radians(90.0 - libsumo.vehicle.getAngle(vid))
+        half = 0.5 * libsumo.vehicle.getLength(vid)
+        return fx - half * math.cos(yaw), fy - half * math.sin(yaw)
+
     def command(
         self,
         vid: str,

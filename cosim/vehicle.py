@@ -256,7 +256,7 @@ def step(
     The speed never goes below 0 (the vehicle stops, it does not reverse). ``c``: the coefficients at
     ``v`` when the caller has them already.
     """
-    if v < v_kinematic:
+    if v < v_kinematic or v + accel * dt < 0.5 * v_kinematic:  # a step that ends near standstill too
         ve = max(v + accel * dt, 0.0)
         vm = 0.5 * (v + ve)  # the exact mean speed of the step (constant acceleration)
         b, r = kinematic_slip(p, vm, delta)

@@ -63,3 +63,22 @@ def test_bench_prints_one_json_object(workspace, capsys):
     for key in ("ticks", "controller_us_median", "step_us_median", "sumo_step_us_median", "realtime_factor"):
         assert data[key] > 0
     assert data["ticks"] == 1100
+
+
+def test_duplicate_scenario_names_do_not_overwrite_each_other(workspace):
+    a = workspace / "scenarios" / "a.toml"
+    b = workspace / "scenarios" / "b.toml"
+    text = (workspace / "scenarios" / "path_tracking.toml").read_text()
+    a.write_text('name = "same"\n' + text)
+    b.write_text('name = "same"\n' + text)
+    out = workspace / "out"
+    assert cli.main(["batch", str(a), str(b), "--out", str(out), "--jobs", "1", "--quiet"]) == 1
+    df = pd.read_csv(out / "summary.csv")
+    assert list(df.status[:2]) == ["ok", "ok"] and "is also the name of" in df.status[2]
+
+
+def test_out_naming_a_file_is_a_failed_row_not_a_traceback(workspace):
+    f = workspace / "plain_file"
+    f.write_text("x")
+    code = cli.main(["run", str(workspace / "scenarios" / "path_tracking.toml"), "--out", str(f)])
+    assert code == 1

@@ -100,6 +100,20 @@ CASES = [
         "actors[0].vclass: unknown vclass",
     ),
     ("goal tracking without goal", lambda t: t + '[reference]\ntracking = "goal"\n', "reference.goal: missing"),
+    ("dt not whole ms", lambda t: t.replace("dt_s = 0.01", "dt_s = 0.0155"), "dt_s: expected a whole number of ms"),
+    ("bad name", lambda t: 'name = "../x"\n' + t, "name: expected letters"),
+    ("negative seed", lambda t: t + "[robustness]\nseed = -1\n", "robustness.seed: expected a non-negative"),
+    ("tiny kinematic switch", lambda t: t + "[gains]\nkinematic_below_mps = 0.05\n", "expected at least 0.5"),
+    (
+        "lane forbids vclass",
+        lambda t: t.replace("lane = 2\ndepart_pos_m = 40.0", "lane = 0\ndepart_pos_m = 40.0"),
+        "actors[0].lane: lane E0_0 does not allow vclass 'bicycle'",
+    ),
+    (
+        "script lane",
+        lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 7\n",
+        "actors[0].script[0].lane: the route's edges have lanes 0..3, got 7",
+    ),
 ]
 
 
@@ -124,6 +138,19 @@ def test_missing_file_and_bad_controller_option(workspace, capsys):
     assert cli.main(["run", str(good), "--controller", "mpc", "--out", str(workspace / "o")]) == 2
     assert "--controller: unknown controller 'mpc'" in capsys.readouterr().err
     assert not (workspace / "o").exists()
+
+
+def test_unreadable_inputs_exit_2(workspace, capsys):
+    assert cli.main(["run", str(workspace / "scenarios"), "--out", str(workspace / "o")]) == 2
+    assert "cannot read the scenario file" in capsys.readouterr().err
+    assert cli.main(["networks", "list", "--dir", str(workspace / "nowhere")]) == 2
+    assert "no such networks folder" in capsys.readouterr().err
+    assert cli.main(["bench", "--controller", "mpc"]) == 2
+    assert "--controller: unknown controller 'mpc'" in capsys.readouterr().err
+    (workspace / "res").mkdir()
+    (workspace / "res" / "summary.csv").write_text("")
+    assert cli.main(["report", str(workspace / "res")]) == 2
+    assert "not a cosim summary" in capsys.readouterr().err
 
 
 def test_every_shipped_scenario_loads():
