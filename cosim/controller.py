@@ -293,28 +293,24 @@ class Controller:
 
     def _fill(self, G: np.ndarray, hu: np.ndarray, s_v: float, v_des: float, rt: Rates, track: ClfRow,
               rows: list[Terms]) -> None:  # fmt: skip
-        g, lim, nu = self.gains, self.limits, self.nu
+        """The rows that change every tick, a column at a time (one numpy call each, not one per entry)."""
+        g = self.gains
         lo, hi = self._lohi
-        G[0, 0] = track.gd
-        hu[0] = track.b
-        hu[1], hu[2] = hi, -lo
-        amax = lim.lat_accel_max_mps2
-        G[3, 0], G[4, 0] = s_v * rt.thd, -s_v * rt.thd
-        hu[3], hu[4] = amax - s_v * rt.thf, amax + s_v * rt.thf
-        if self.brake:
-            G[0, 1] = track.ga
-            G[3, 1], G[4, 1] = s_v * rt.tha, -s_v * rt.tha
-            a_lo, a_hi = self.accel_interval(s_v)
-            hu[5], hu[6] = a_hi, -a_lo
-            ev = s_v - v_des
-            G[7, 1] = 2.0 * ev
-            hu[7] = -g.speed_clf_gain * ev * ev
+        amax = self.limits.lat_accel_max_mps2
+        k, f = s_v * rt.thd, s_v * rt.thf
         a3, a4 = g.cbf_a3, g.cbf_a4
-        for i, h in enumerate(rows, start=self.n_fixed):
-            G[i, 0] = -h.lglf
-            if nu == 2:
-                G[i, 1] = -h.lga
-            hu[i] = h.lf2 + a3 * h.d1 + a4 * h.value
+        n = self.n_fixed + len(rows)
+        bar = [h.lf2 + a3 * h.d1 + a4 * h.value for h in rows]
+        if self.brake:
+            ka = s_v * rt.tha
+            a_lo, a_hi = self.accel_interval(s_v)
+            ev = s_v - v_des
+            G[:n, 0] = [track.gd, 1.0, -1.0, k, -k, 0.0, 0.0, 0.0, *(-h.lglf for h in rows)]
+            G[:n, 1] = [track.ga, 0.0, 0.0, ka, -ka, 1.0, -1.0, 2.0 * ev, *(-h.lga for h in rows)]
+            hu[:n] = [track.b, hi, -lo, amax - f, amax + f, a_hi, -a_lo, -g.speed_clf_gain * ev * ev, *bar]
+        else:
+            G[:n, 0] = [track.gd, 1.0, -1.0, k, -k, *(-h.lglf for h in rows)]
+            hu[:n] = [track.b, hi, -lo, amax - f, amax + f, *bar]
 
     def _solve_box(self, track: ClfRow, box: tuple[float, float]) -> tuple[int, np.ndarray, float]:
         """``min delta^2 + q slack^2`` s.t. the HOCLF row and ``box[0] <= delta <= box[1]``."""
@@ -373,13 +369,17 @@ class Controller:
         else:
             status, x, us, G, hu = self._solve(nb, 0, *args)
             solve_us += us
-            if status == piqp.PIQP_SOLVED and math.isfinite(float(x.sum())):
-                return self._command(x.tolist(), v, "solved", solve_us, False, False)
+            if status == piqp.PIQP_SOLVED:
+                xs = x.tolist()
+                if math.isfinite(sum(xs)):
+                    return self._command(xs, v, "solved", solve_us, False, False)
         self.n_road = n_road
         status, x, us, G, hu = self._solve(nb, nb, *args)
         solve_us += us
-        if status == piqp.PIQP_SOLVED and math.isfinite(float(x.sum())):
-            return self._command(x.tolist(), v, "relaxed", solve_us, True, False)
+        if status == piqp.PIQP_SOLVED:
+            xs = x.tolist()
+            if math.isfinite(sum(xs)):
+                return self._command(xs, v, "relaxed", solve_us, True, False)
         # last resort: full braking, the steer within the rate and friction limits with the widest margin
         accel = self.accel_interval(v)[0] if self.brake else 0.0
         lo, hi = self._friction_interval(v, rt, accel, lo, hi)
