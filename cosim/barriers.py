@@ -141,35 +141,38 @@ def cross_track(s: State, c: Coefficients, v: float, e_y: float, psi_path: float
 
 
 def cross_track_rates(
-    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float
-) -> Terms:
-    """``V = e_y^2``: ``V' = 2 e e'``, ``V'' = 2 e'^2 + 2 e e''``."""
-    de, ddf, ddd, dda = lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
+    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float,
+    lat: tuple[float, float, float, float] | None = None,
+) -> Terms:  # fmt: skip
+    """``V = e_y^2``: ``V' = 2 e e'``, ``V'' = 2 e'^2 + 2 e e''``; ``lat``: :func:`lateral`, if computed already."""
+    de, ddf, ddd, dda = lat or lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
     return Terms(e_y * e_y, 2.0 * e_y * de, 2.0 * de * de + 2.0 * e_y * ddf, 2.0 * e_y * ddd, 2.0 * e_y * dda)
 
 
 def road_edges(
     s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float,
-    left_m: float, right_m: float,
+    left_m: float, right_m: float, lat: tuple[float, float, float, float] | None = None,
 ) -> tuple[Terms, Terms]:  # fmt: skip
     """Road-edge barriers ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0`` (offsets from the path [m]).
 
     ``left_m`` and ``right_m`` are where the ego's CG may go: the drivable edges less half its width
-    and a margin. The edges are taken as locally parallel to the path.
+    and a margin. The edges are taken as locally parallel to the path. ``lat``: :func:`lateral`, if
+    computed already (the tracker has it).
     """
-    de, ddf, ddd, dda = lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
+    de, ddf, ddd, dda = lat or lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
     return Terms(left_m - e_y, -de, -ddf, -ddd, -dda), Terms(e_y - right_m, de, ddf, ddd, dda)
 
 
 def sliding(
-    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float, lam: float
-) -> tuple[float, float, float, float, float]:
+    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float, lam: float,
+    lat: tuple[float, float, float, float] | None = None,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
     """CLF ``V = sigma^2`` on the sliding variable ``sigma = e_y' + lam e_y`` (beyond the paper).
 
     ``sigma`` is relative degree one in the steer, so ``V' = 2 sigma (e_y'' + lam e_y')`` holds the input
     wherever ``sigma != 0``; on ``sigma = 0`` the error decays as ``exp(-lam t)``. Returns
-    ``(V, L_f V, L_g V for delta, L_g V for a, sigma)``.
+    ``(V, L_f V, L_g V for delta, L_g V for a, sigma)``. ``lat``: :func:`lateral`, if computed already.
     """
-    de, ddf, ddd, dda = lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
+    de, ddf, ddd, dda = lat or lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
     sig = de + lam * e_y
     return sig * sig, 2.0 * sig * (ddf + lam * de), 2.0 * sig * ddd, 2.0 * sig * dda, sig

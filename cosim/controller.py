@@ -119,6 +119,7 @@ class Tracking(NamedTuple):
     s_m: float  # arc length of the projection on the path
     hint: int  # path segment, for the next projection
     proj: Projection  # the projection itself
+    lat: tuple[float, float, float, float] | None  # barriers.lateral at the projection (path trackers)
 
 
 class Tracker:
@@ -139,21 +140,24 @@ class Tracker:
         gx, gy = self.goal
         goal_dist = math.hypot(s.x - gx, s.y - gy)
         g = self.gains
+        lat = None
+        if self.kind in ("sliding", "cross_track"):
+            lat = barriers.lateral(s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m)
         if self.kind == "sliding":
             val, lfv, lgd, lga, _ = barriers.sliding(
-                s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, g.sliding_lambda
+                s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, g.sliding_lambda, lat
             )
             row = ClfRow(lgd, lga, -(lfv + g.sliding_rate * val))  # V' + c V <= slack
         else:
             if self.kind == "cross_track":
-                t = barriers.cross_track_rates(s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m)
+                t = barriers.cross_track_rates(s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, lat)
             else:
                 if self.kind == "lookahead":
                     gx, gy = self.path.point_at(pr.s_m + self.lookahead_m)
                 t = barriers.circle_rates(s, v, rt, accel_input, gx, gy, 0.0)
             val = t.value
             row = ClfRow(t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value))  # eq. 19
-        return Tracking(row, val, pr.e_y_m, goal_dist, pr.s_m, pr.index, pr)
+        return Tracking(row, val, pr.e_y_m, goal_dist, pr.s_m, pr.index, pr, lat)
 
 
 class Command(NamedTuple):

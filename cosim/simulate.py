@@ -231,8 +231,9 @@ def _loop(
         rows = hs
         if road is not None:
             pr = tr.proj
+            left, right = road[0][pr.index] - side, road[1][pr.index] + side
             rows = hs + list(barriers.road_edges(s, v, rt, True, pr.e_y_m, pr.psi_rad, pr.kappa_per_m,
-                                                 road[0][pr.index] - side, road[1][pr.index] + side))  # fmt: skip
+                                                 left, right, tr.lat))  # fmt: skip
         cmd = ctl.step(s, v, rt, tr.row, rows, v_des, len(rows) - len(hs))
         c1 = perf()
         if scripts.pending:  # crash scripts act on SUMO before its next step

@@ -30,11 +30,16 @@ def _central(phi, s: State, delta: float, v: float, h: float) -> tuple[float, fl
     return (pp - pm) / (2 * h), (pp - 2 * p0 + pm) / (h * h)
 
 
-def fd(phi, s: State, delta: float, v: float) -> tuple[float, float]:
-    """(phi', phi'') at t = 0 of phi(state(t), t): central differences, Richardson-extrapolated (O(h^4))."""
-    a1, a2 = _central(phi, s, delta, v, H)
-    b1, b2 = _central(phi, s, delta, v, H / 2)
+def richardson(central) -> tuple[float, float]:
+    """(phi', phi'') from central differences at steps H and H/2, Richardson-extrapolated (O(h^4))."""
+    a1, a2 = central(H)
+    b1, b2 = central(H / 2)
     return (4 * b1 - a1) / 3, (4 * b2 - a2) / 3
+
+
+def fd(phi, s: State, delta: float, v: float) -> tuple[float, float]:
+    """(phi', phi'') at t = 0 of phi(state(t), t) under the paper's constant-speed model."""
+    return richardson(lambda h: _central(phi, s, delta, v, h))
 
 
 def random_state(rng: random.Random) -> State:
@@ -179,15 +184,15 @@ def flow6(s: State, v: float, delta: float, a: float, t: float) -> tuple[State, 
 
 
 def fd6(phi, s: State, v: float, delta: float, a: float) -> tuple[float, float]:
+    """(phi', phi'') at t = 0 of phi(state(t), v(t), t) with the acceleration input ``a``."""
+
     def central(h: float) -> tuple[float, float]:
         sp, vp = flow6(s, v, delta, a, h)
         sm, vm = flow6(s, v, delta, a, -h)
         p0, pp, pm = phi(s, v, 0.0), phi(sp, vp, h), phi(sm, vm, -h)
         return (pp - pm) / (2 * h), (pp - 2 * p0 + pm) / (h * h)
 
-    a1, a2 = central(H)
-    b1, b2 = central(H / 2)
-    return (4 * b1 - a1) / 3, (4 * b2 - a2) / 3
+    return richardson(central)
 
 
 def check6(terms: barriers.Terms, phi, s: State, v: float) -> None:
