@@ -17,6 +17,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from cosim import metrics, report, scenario, simulate
+from cosim import scene as scenes
 from cosim.errors import InputError
 from cosim.sumo_bridge import SumoBridge, SumoError
 
@@ -42,14 +43,15 @@ def run_folder(out: Path, scenario_name: str, controller: str) -> Path:
     return out / scenario_name / controller
 
 
-def execute(sc: scenario.Scenario, controller: str, out: Path, bridge: SumoBridge) -> dict:
-    """Run one scenario with one controller and write its files; returns its summary row, never raises."""
+def execute(scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge) -> dict:
+    """Run one scene with one controller and write its files; returns its summary row, never raises."""
+    sc = scene.scenario
     folder = run_folder(out, sc.name, controller)
     sumo_files = [folder / n for n in report.SUMO_FILES]  # fcd.xml, sumo.log, actors.rou.xml
     tmps = [report.part_name(f) for f in sumo_files]
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        rec = simulate.run(sc, controller, bridge, *map(str, tmps))
+        rec = simulate.run(scene, controller, bridge, simulate.RunFiles(*map(str, tmps)))
         ts, ac = metrics.tables(rec)
         row = metrics.summarize(rec, ts, ac)
         for tmp, final in zip(tmps, sumo_files, strict=True):
@@ -73,7 +75,8 @@ def execute(sc: scenario.Scenario, controller: str, out: Path, bridge: SumoBridg
 
 # --- worker processes -----------------------------------------------------------------------------
 
-_bridge: SumoBridge | None = None
+_bridge: SumoBridge | None = None  # this process's SUMO (libsumo: one simulation per process)
+_last_scene: tuple[tuple[str, int], scenes.Scene] | None = None  # (file, mtime) of the last scene built here
 
 
 def _worker_run(task: Task, out: str) -> dict:
@@ -81,12 +84,21 @@ def _worker_run(task: Task, out: str) -> dict:
     if _bridge is None:
         _bridge = SumoBridge()
     try:
-        sc = scenario.load(task.path)
+        scene = _scene(task.path)
     except InputError as e:
         return metrics.failed_row(task.name, task.controller, str(e))
     except Exception as e:  # a bug must not take the rest of a batch with it
         return metrics.failed_row(task.name, task.controller, f"{type(e).__name__}: {e}")
-    return execute(sc, task.controller, Path(out), _bridge)
+    return execute(scene, task.controller, Path(out), _bridge)
+
+
+def _scene(path: str) -> scenes.Scene:
+    """The scene of a scenario file; a worker's tasks of one scenario (its controllers) share one."""
+    global _last_scene
+    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns)
+    if _last_scene is None or _last_scene[0] != key:
+        _last_scene = (key, scenes.build(scenario.load(path)))
+    return _last_scene[1]
 
 
 def scenario_files(paths: list[str]) -> list[Path]:

@@ -17,27 +17,27 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim import batch, simulate
+from cosim import batch, scene, simulate
 from cosim.sumo_bridge import SumoBridge
 
 
 def bench(scenario_path: str, controller: str, repeat: int = 3) -> dict:
     sc = batch.prepare(scenario_path)
+    sn = scene.build(sc)
     bridge = SumoBridge()
     ctl, step, sumo, solve = [], [], [], []
     sim_s = wall_s = 0.0
     with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
         for i in range(max(repeat, 1)):
             t0 = time.perf_counter()
-            rec = simulate.run(sc, controller, bridge, *(str(Path(tmp) / f"{n}{i}") for n in ("fcd", "log", "rou")))
+            files = simulate.RunFiles(*(str(Path(tmp) / f"{n}{i}") for n in ("fcd", "log", "rou")))
+            rec = simulate.run(sn, controller, bridge, files)
             wall = time.perf_counter() - t0
-            cols = list(zip(*rec.ticks, strict=True))
-            idx = {n: j for j, n in enumerate(simulate.TIMESERIES_COLUMNS)}
-            ctl += cols[idx["controller_us"]]
-            step += cols[idx["step_us"]]
-            sumo += cols[idx["sumo_step_us"]]
-            solve += cols[idx["solve_us"]]
-            loop_s = sum(cols[idx["step_us"]]) * 1e-6
+            ctl += [t.controller_us for t in rec.ticks]
+            step += [t.step_us for t in rec.ticks]
+            sumo += [t.sumo_step_us for t in rec.ticks]
+            solve += [t.solve_us for t in rec.ticks]
+            loop_s = sum(t.step_us for t in rec.ticks) * 1e-6
             sim_s += len(rec.ticks) * sc.dt_s
             wall_s += loop_s
             del wall  # start-up and file writing are not part of the tick loop

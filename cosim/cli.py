@@ -36,8 +36,8 @@ def _print_rows(rows: list[dict]) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from cosim import batch
-    from cosim.controller import CONTROLLERS
+    from cosim import batch, scene
+    from cosim.config import CONTROLLERS
     from cosim.sumo_bridge import SumoBridge
 
     if args.controller is not None and args.controller not in CONTROLLERS:
@@ -47,7 +47,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     sc = batch.prepare(args.scenario)
     controllers = [args.controller] if args.controller else list(sc.controllers)
     bridge = SumoBridge()
-    rows = [batch.execute(sc, c, Path(args.out), bridge) for c in controllers]
+    try:
+        sn = scene.build(sc)
+    except ValueError as e:  # a scene that cannot be built (e.g. a script whose route never meets the ego's)
+        from cosim import metrics
+
+        rows = [metrics.failed_row(sc.name, c, str(e)) for c in controllers]
+    else:
+        rows = [batch.execute(sn, c, Path(args.out), bridge) for c in controllers]
     _print_rows(rows)
     print(f"wrote {Path(args.out) / sc.name}/")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
@@ -109,7 +116,7 @@ def cmd_networks(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from cosim.bench import bench
-    from cosim.controller import CONTROLLERS
+    from cosim.config import CONTROLLERS
     from cosim.sumo_bridge import SumoError
 
     if args.controller not in CONTROLLERS:

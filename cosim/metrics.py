@@ -13,15 +13,8 @@ import numpy as np
 import pandas as pd
 import shapely
 
-from cosim.simulate import ACTOR_COLUMNS, TIMESERIES_COLUMNS, Record
-
-SUMMARY_COLUMNS = (
-    "scenario", "controller", "collided", "min_center_distance_m", "min_gap_m", "t_min_s", "closest_actor",
-    "max_lateral_error_m", "rms_lateral_error_m", "final_lateral_error_m", "final_goal_distance_m",
-    "qp_failed_ticks", "relaxed_ticks", "min_h_solved", "min_speed_mps", "max_lat_accel_mps2", "max_abs_steer_rad",
-    "max_steer_rate_radps", "max_decel_mps2", "offroad_ticks", "median_solve_us", "median_controller_us", "ticks",
-    "end_reason", "ego_length_m", "ego_width_m", "status",
-)  # fmt: skip
+from cosim.simulate import Record
+from cosim.tables import ACTORS_COLUMNS, TIMESERIES_COLUMNS, ActorRow, SummaryRow, TickRow
 
 
 def rectangles(cx: np.ndarray, cy: np.ndarray, yaw: np.ndarray, length: np.ndarray, width: np.ndarray) -> np.ndarray:
@@ -37,11 +30,12 @@ def rectangles(cx: np.ndarray, cy: np.ndarray, yaw: np.ndarray, length: np.ndarr
 
 def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(timeseries, actors) data frames of a run, actors with centre distance and footprint gap."""
-    ts = pd.DataFrame.from_records(rec.ticks, columns=list(TIMESERIES_COLUMNS))
+    ts = pd.DataFrame.from_records(rec.ticks, columns=list(TickRow._fields))
     d = rec.params.cg_to_center_m  # footprint centre, computed here rather than in the tick loop
-    ts.insert(3, "ego_cx_m", ts["ego_x_m"] + d * np.cos(ts["ego_psi_rad"]))
-    ts.insert(4, "ego_cy_m", ts["ego_y_m"] + d * np.sin(ts["ego_psi_rad"]))
-    ac = pd.DataFrame.from_records(rec.actors, columns=list(ACTOR_COLUMNS))
+    ts["ego_cx_m"] = ts["ego_x_m"] + d * np.cos(ts["ego_psi_rad"])
+    ts["ego_cy_m"] = ts["ego_y_m"] + d * np.sin(ts["ego_psi_rad"])
+    ts = ts[list(TIMESERIES_COLUMNS)]
+    ac = pd.DataFrame.from_records(rec.actors, columns=list(ActorRow._fields))
     if len(ac):
         ego = ts.set_index("t_s").loc[ac["t_s"]]
         p = rec.params
@@ -62,37 +56,31 @@ def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
         static = ac["kind"].to_numpy() == "static"
         for sid, shape in rec.static_shapes.items():
             act_poly[static & (ac["actor"].to_numpy() == sid)] = shapely.Polygon(shape)
-        ac.insert(
-            9,
-            "center_distance_m",
-            np.hypot(
-                ac["x_m"].to_numpy() - ego["ego_cx_m"].to_numpy(), ac["y_m"].to_numpy() - ego["ego_cy_m"].to_numpy()
-            ),
+        ac["center_distance_m"] = np.hypot(
+            ac["x_m"].to_numpy() - ego["ego_cx_m"].to_numpy(), ac["y_m"].to_numpy() - ego["ego_cy_m"].to_numpy()
         )
-        ac.insert(10, "gap_m", shapely.distance(ego_poly, act_poly))
+        ac["gap_m"] = shapely.distance(ego_poly, act_poly)
     else:
-        ac.insert(9, "center_distance_m", pd.Series(dtype=float))
-        ac.insert(10, "gap_m", pd.Series(dtype=float))
-    return ts, ac
+        ac["center_distance_m"] = pd.Series(dtype=float)
+        ac["gap_m"] = pd.Series(dtype=float)
+    return ts, ac[list(ACTORS_COLUMNS)]
 
 
 def offroad_ticks(rec: Record, ts: pd.DataFrame) -> int:
     """Ticks at which part of the ego's footprint (more than 0.01 m^2) is off the drivable road."""
-    if rec.drivable is None:
-        return 0
     p = rec.params
     n = len(ts)
     ego = rectangles(ts["ego_cx_m"].to_numpy(), ts["ego_cy_m"].to_numpy(), ts["ego_psi_rad"].to_numpy(),
                      np.full(n, p.length_m), np.full(n, p.width_m))  # fmt: skip
-    return int((shapely.area(shapely.difference(ego, rec.drivable)) > 0.01).sum())
+    return int((shapely.area(shapely.difference(ego, rec.scene.network.drivable)) > 0.01).sum())
 
 
 def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
-    """One summary row (SUMMARY_COLUMNS) of a run."""
+    """One summary row (:class:`cosim.tables.SummaryRow`, as a dict) of a run."""
     e = ts["lateral_error_m"].to_numpy()
     solved = ts["qp_status"].to_numpy() == "solved"
     row = {
-        "scenario": rec.scenario.name,
+        "scenario": rec.scene.scenario.name,
         "controller": rec.controller,
         "collided": False,
         "min_center_distance_m": math.nan,
@@ -110,7 +98,7 @@ def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
         "max_lat_accel_mps2": float(ts["lat_accel_mps2"].abs().max()),
         "max_abs_steer_rad": float(ts["steer_rad"].abs().max()),
         "max_steer_rate_radps": float(
-            np.abs(np.diff(ts["steer_rad"].to_numpy(), prepend=0.0)).max() / rec.scenario.dt_s
+            np.abs(np.diff(ts["steer_rad"].to_numpy(), prepend=0.0)).max() / rec.scene.scenario.dt_s
         ),
         "max_decel_mps2": float(max(0.0, -ts["accel_mps2"].min())),
         "offroad_ticks": offroad_ticks(rec, ts),
@@ -133,13 +121,9 @@ def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
         h_ok = ac.loc[ac["t_s"].isin(ok_t), "h"]
         if len(h_ok):
             row["min_h_solved"] = float(h_ok.min())
-    return row
+    return SummaryRow(**row).as_dict()
 
 
 def failed_row(scenario: str, controller: str, error: str) -> dict:
     """The summary row of a run that could not run: every metric empty, the error in ``status``."""
-    row = dict.fromkeys(SUMMARY_COLUMNS, math.nan)
-    row.update(
-        scenario=scenario, controller=controller, collided="", closest_actor="", end_reason="", status=f"error: {error}"
-    )
-    return row
+    return SummaryRow.failed(scenario, controller, error).as_dict()

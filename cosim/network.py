@@ -9,7 +9,7 @@ can save plain XML: File > Save plain XML) or delete the sources to make the net
 
 from __future__ import annotations
 
-import functools
+import collections
 import hashlib
 import math
 import os
@@ -100,7 +100,6 @@ class Network:
             raise InputError(f"{self.folder}: netconvert failed: {errors[0]}")
         os.replace(tmp, self.net_file)
         self.hash_file.write_text(self.source_hash() + "\n")
-        read_net.cache_clear()
 
 
 def find_network(name: str, search: list[Path]) -> Network | None:
@@ -116,10 +115,57 @@ def all_networks(base: Path) -> list[Network]:
     return [Network(p.name, p) for p in sorted(base.iterdir()) if p.is_dir() and not p.name.startswith(".")]
 
 
-@functools.lru_cache(maxsize=16)
-def read_net(net_file: str) -> sumolib.net.Net:
-    """The sumolib network with internal (junction) lanes, cached per file."""
-    return sumolib.net.readNet(net_file, withInternal=True)
+class NetworkData:
+    """A parsed network and what cosim derives from it, built once per network and process.
+
+    ``net``: the sumolib network with internal (junction) lanes; ``sha256``: the built net file's hash,
+    the cache key; ``drivable``: :func:`drivable_area` for passenger cars, computed on first use.
+    """
+
+    def __init__(self, net: sumolib.net.Net, sha256: str):
+        self.net = net
+        self.sha256 = sha256
+        self._drivable: shapely.Geometry | None = None
+
+    @property
+    def drivable(self) -> shapely.Geometry:
+        if self._drivable is None:
+            self._drivable = drivable_area(self.net)
+        return self._drivable
+
+
+_CACHE_SIZE = 16
+_by_hash: collections.OrderedDict[str, NetworkData] = collections.OrderedDict()
+_hash_of: dict[tuple[str, int, int], str] = {}  # (path, mtime_ns, size) -> sha256, so a file is hashed once
+PARSES: collections.Counter[str] = collections.Counter()  # net sha256 -> times parsed in this process
+
+
+def load_network(net_file: str | Path) -> NetworkData:
+    """The parsed network of ``net_file``, from this process's cache when a net of the same hash was read.
+
+    Scenes that share a network (and the variants of a batch or sweep in one worker) parse it once.
+    """
+    path = Path(net_file)
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    digest = _hash_of.get(key)
+    if digest is None:
+        digest = _hash_of[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+    data = _by_hash.get(digest)
+    if data is None:
+        PARSES[digest] += 1
+        data = NetworkData(sumolib.net.readNet(str(path), withInternal=True), digest)
+        _by_hash[digest] = data
+        if len(_by_hash) > _CACHE_SIZE:
+            _by_hash.popitem(last=False)
+    return data
+
+
+def clear_cache() -> None:
+    """Forget every parsed network (and the parse counts) of this process."""
+    _by_hash.clear()
+    _hash_of.clear()
+    PARSES.clear()
 
 
 def lane_position(

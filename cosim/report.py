@@ -18,8 +18,9 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 
-from cosim.metrics import SUMMARY_COLUMNS, rectangles  # noqa: E402
+from cosim.metrics import rectangles  # noqa: E402
 from cosim.simulate import Record  # noqa: E402
+from cosim.tables import SUMMARY_COLUMNS  # noqa: E402
 
 SUMO_FILES = ("fcd.xml", "sumo.log", "actors.rou.xml")  # written by (or for) SUMO during the run
 RUN_FILES = ("timeseries.csv", "actors.csv", "summary.csv", "trajectory.png", "distance.png", *SUMO_FILES)
@@ -82,9 +83,16 @@ def trajectory_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict
     pad = 6.0
     xr, yr = np.ptp(xs) + 2 * pad, np.ptp(ys) + 2 * pad
     fig, ax = plt.subplots(figsize=(11, float(np.clip(11 * yr / xr + 1.2, 3.2, 9.0))))
-    ax.plot(rec.reference[:, 0], rec.reference[:, 1], "--", color="tab:blue", lw=1.2, label="ego reference")
+    ax.plot(
+        rec.scene.reference_xy[:, 0],
+        rec.scene.reference_xy[:, 1],
+        "--",
+        color="tab:blue",
+        lw=1.2,
+        label="ego reference",
+    )
     ax.plot(ts["ego_x_m"], ts["ego_y_m"], "-", color="tab:red", lw=1.5, label=f"ego ({rec.controller})")
-    for aid, pts in rec.actor_paths.items():
+    for aid, pts in rec.scene.actor_paths.items():
         ax.plot(pts[:, 0], pts[:, 1], "--", color="tab:green", lw=1.0, label=f"{aid} reference")
     for aid, g in ac[ac["kind"] != "static"].groupby("actor", sort=False):
         ax.plot(g["x_m"], g["y_m"], "-", color="tab:purple", lw=1.2, label=f"{aid} driven")
@@ -116,7 +124,7 @@ def trajectory_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict
         )
         for poly in act:
             ax.add_patch(MplPolygon(np.asarray(poly.exterior.coords), closed=True, fc="none", ec="tab:purple", lw=0.8))
-    if rec.scenario.reference.tracking == "goal":
+    if rec.scene.scenario.reference.tracking == "goal":
         ax.plot(*rec.goal, "o", color="tab:green", ms=8, label="goal")
     ax.set_xlim(xs.min() - pad, xs.max() + pad)
     ax.set_ylim(ys.min() - pad, ys.max() + pad)
@@ -124,7 +132,7 @@ def trajectory_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict
     ax.set_xlabel("x [m] (SUMO network)")
     ax.set_ylabel("y [m]")
     status = "COLLISION" if row.get("collided") else f"min gap {row.get('min_gap_m', float('nan')):.2f} m"
-    ax.set_title(f"{rec.scenario.name} / {rec.controller}: {status}")
+    ax.set_title(f"{rec.scene.scenario.name} / {rec.controller}: {status}")
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -150,7 +158,7 @@ def distance_figure(rec: Record, ac: pd.DataFrame, row: dict) -> plt.Figure:
     ax.axhline(0.0, color="tab:red", lw=0.8)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("distance [m]")
-    ax.set_title(f"{rec.scenario.name} / {rec.controller}")
+    ax.set_title(f"{rec.scene.scenario.name} / {rec.controller}")
     ax.set_ylim(bottom=-0.5)
     top = ac["center_distance_m"].quantile(0.9) if len(ac) else 10.0
     ax.set_ylim(top=max(float(top), 10.0))

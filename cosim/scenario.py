@@ -11,15 +11,17 @@ A scenario (see README.md, "Writing a scenario") has top-level keys and tables::
     seed = 42                          # SUMO's random seed (optional)
     [ego]        route, lane, depart_pos_m, speed_mps, lateral_offset_m, heading_offset_deg
     [reference]  tracking, lookahead_m, lane_change = {start_m, length_m, to_lane}, goal = {edge, lane, pos_m, lat_m}
-    [gains]      any field of cosim.controller.Gains
+    [gains]      any field of cosim.config.Gains
     [[obstacles]] static circular obstacles: id, edge, lane, pos_m, lat_m, radius_m
     [[actors]]   SUMO road users: id, vclass, route, lane, depart_pos_m, depart_s, speed_mps, depart_lat_m
     [[actors.script]] steps of the actor above: one trigger, one or more actions (see ScriptStep)
     [sumo]       lateral_resolution_m (SUMO's sublane model; 0 = off), lanechange_duration_s
-    [limits]     any field of cosim.vehicle.Limits (steer angle and rate, acceleration, friction)
+    [limits]     any field of cosim.config.Limits (steer angle and rate, acceleration, friction)
     [robustness] actuation_delay_s, position_noise_m, velocity_noise_mps, seed
 
-Unknown keys are rejected. Lengths are metres, speeds metres per second, times seconds.
+Unknown keys are rejected. Lengths are metres, speeds metres per second, times seconds. Every type
+checks its own values when constructed (:class:`cosim.config.ConfigError`); the loader adds the file and
+the table to the message. What needs the network (edges, lanes, routes) is checked by the loader.
 """
 
 from __future__ import annotations
@@ -33,10 +35,19 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cosim.controller import BARRIER_MODELS, CONTROLLERS, TRACKING, Gains
+from cosim.config import (
+    CONTROLLERS,
+    TRACKING,
+    ConfigError,
+    Gains,
+    Limits,
+    Robustness,
+    SumoOptions,
+    check_choice,
+    check_number,
+)
 from cosim.errors import InputError
-from cosim.network import Network, find_network, read_net, route_polyline
-from cosim.vehicle import Limits
+from cosim.network import Network, find_network, load_network, route_polyline
 
 
 @dataclass(frozen=True)
@@ -48,12 +59,19 @@ class EgoSpec:
     lateral_offset_m: float = 0.0  # start offset to the left of the lane centre
     heading_offset_deg: float = 0.0  # start heading relative to the lane, counter-clockwise
 
+    def __post_init__(self) -> None:
+        check_number(self, "speed_mps")
+
 
 @dataclass(frozen=True)
 class LaneChange:
     start_m: float  # arc length along the route where the change begins
     length_m: float  # arc length over which it blends to the other lane
     to_lane: int  # lane index of the target lane (on every edge of the route)
+
+    def __post_init__(self) -> None:
+        check_number(self, "length_m")
+        check_number(self, "start_m", allow_low=True)
 
 
 @dataclass(frozen=True)
@@ -72,15 +90,27 @@ class ReferenceSpec:
     goal: LanePoint | None = None  # for tracking = "goal"; the run ends on reaching it
     goal_tolerance_m: float = 0.5
 
+    def __post_init__(self) -> None:
+        check_choice(self, "tracking", TRACKING)
+        if self.tracking == "goal" and self.goal is None:
+            raise ConfigError("goal", 'missing required key (tracking = "goal" needs a goal)')
+        check_number(self, "lookahead_m")
+        check_number(self, "goal_tolerance_m")
+
 
 @dataclass(frozen=True)
-class StaticObstacle:
+class ObstacleSpec:
+    """A static circular obstacle, added to SUMO as a polygon."""
+
     id: str
     edge: str
     lane: int
     pos_m: float
     radius_m: float
     lat_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_number(self, "radius_m")
 
 
 TRIGGERS = ("at_s", "ego_distance_m", "ego_time_to_conflict_s")
@@ -107,6 +137,20 @@ class ScriptStep:
     lane_change_duration_s: float = 2.0
     route: tuple[str, ...] | None = None
 
+    def __post_init__(self) -> None:
+        trig = [t for t in TRIGGERS if getattr(self, t) is not None]
+        if len(trig) != 1:
+            raise ConfigError("", f"expected exactly one trigger of {', '.join(TRIGGERS)}, got {len(trig)}")
+        check_number(self, trig[0], allow_low=True)
+        if all(getattr(self, x) is None for x in ACTIONS):
+            raise ConfigError("", f"expected at least one action of {', '.join(ACTIONS)}")
+        check_number(self, "lane_change_duration_s", allow_low=True)
+        if self.speed_mode is not None and not 0 <= self.speed_mode < 256:
+            raise ConfigError("speed_mode", f"expected a bit set 0..255, got {self.speed_mode}")
+
+
+VCLASSES = ("bicycle", "passenger")  # SUMO vehicle classes an actor may have
+
 
 @dataclass(frozen=True)
 class ActorSpec:
@@ -122,26 +166,20 @@ class ActorSpec:
     depart_speed_mps: float | None = None  # default: speed_mps
     script: tuple[ScriptStep, ...] = ()  # [[actors.script]] tables
 
+    def __post_init__(self) -> None:
+        if self.id == "ego":
+            raise ConfigError("id", "'ego' is the reserved id of the ego vehicle")
+        if self.vclass not in VCLASSES:
+            raise ConfigError("vclass", f"unknown vclass {self.vclass!r}, expected one of {', '.join(VCLASSES)}")
+        check_number(self, "speed_mps")
+        check_number(self, "depart_s", allow_low=True)
+        if self.depart_speed_mps is not None:
+            check_number(self, "depart_speed_mps", allow_low=True)
+        if self.accel_mps2 is not None:
+            check_number(self, "accel_mps2")
 
-VCLASSES = ("bicycle", "passenger")  # SUMO vehicle classes an actor may have
 
-
-@dataclass(frozen=True)
-class SumoSpec:
-    """SUMO options a scenario may set."""
-
-    lateral_resolution_m: float = 0.0  # > 0 turns SUMO's sublane model on (gradual lateral moves); 0: off
-    lanechange_duration_s: float = 0.0  # > 0: lane changes take this long (continuous model); 0: instant
-
-
-@dataclass(frozen=True)
-class Robustness:
-    """Seeded disturbances (all off by default)."""
-
-    actuation_delay_s: float = 0.0  # commands take effect this much later (rounded to ticks)
-    position_noise_m: float = 0.0  # std. dev. of Gaussian noise on each road user's position as sensed
-    velocity_noise_mps: float = 0.0  # std. dev. of Gaussian noise on each road user's velocity as sensed
-    seed: int = 1
+NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
 @dataclass(frozen=True)
@@ -155,13 +193,39 @@ class Scenario:
     ego: EgoSpec
     reference: ReferenceSpec = field(default_factory=ReferenceSpec)
     gains: Gains = field(default_factory=Gains)
-    obstacles: tuple[StaticObstacle, ...] = ()
+    obstacles: tuple[ObstacleSpec, ...] = ()
     actors: tuple[ActorSpec, ...] = ()
-    sumo: SumoSpec = field(default_factory=SumoSpec)
+    sumo: SumoOptions = field(default_factory=SumoOptions)
     limits: Limits = field(default_factory=Limits)
     robustness: Robustness = field(default_factory=Robustness)
     description: str = ""
     seed: int = 42
+
+    def __post_init__(self) -> None:
+        if not NAME_RE.match(self.name):
+            raise ConfigError("name", f"expected letters, digits, '_', '.', '-' (a folder name), got {self.name!r}")
+        check_number(self, "dt_s")
+        if abs(self.dt_s * 1000.0 - round(self.dt_s * 1000.0)) > 1e-6:
+            raise ConfigError("dt_s", f"expected a whole number of ms (SUMO's time resolution), got {self.dt_s}")
+        if not 0 <= self.seed < 2**31:
+            raise ConfigError("seed", f"expected 0 .. 2^31 - 1, got {self.seed}")
+        check_number(self, "duration_s")
+        if self.duration_s < self.dt_s:
+            raise ConfigError("duration_s", f"expected at least dt_s = {self.dt_s}, got {self.duration_s}")
+        if not self.controllers:
+            raise ConfigError("controllers", f"expected at least one of {', '.join(CONTROLLERS)}")
+        for i, c in enumerate(self.controllers):
+            if c not in CONTROLLERS:
+                raise ConfigError(
+                    f"controllers[{i}]", f"unknown controller {c!r}, expected one of {', '.join(CONTROLLERS)}"
+                )
+        ids = [a.id for a in self.actors] + [o.id for o in self.obstacles]
+        for i, o in enumerate(self.obstacles):
+            if ids.count(o.id) > 1:
+                raise ConfigError(f"obstacles[{i}].id", f"{o.id!r} is used twice")
+        for i, a in enumerate(self.actors):
+            if ids.count(a.id) > 1:
+                raise ConfigError(f"actors[{i}].id", f"{a.id!r} is used twice")
 
     @property
     def ticks(self) -> int:
@@ -196,9 +260,15 @@ def _convert(value: object, tp: object, where: str, src: Path) -> object:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise InputError(f"{src}: {where}: expected a number, got {value!r}")
-        if not math.isfinite(value):
+        try:
+            number = float(value)
+        except OverflowError:
+            raise InputError(
+                f"{src}: {where}: expected a finite number, got an integer too large for a float"
+            ) from None
+        if not math.isfinite(number):
             raise InputError(f"{src}: {where}: expected a finite number, got {value!r}")
-        return float(value)
+        return number
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{src}: {where}: expected an integer, got {value!r}")
@@ -232,17 +302,14 @@ def _build(cls: type, table: dict, where: str, src: Path, extra: dict | None = N
             kwargs[f.name] = _convert(table[f.name], hints[f.name], prefix + f.name, src)
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise InputError(f"{src}: {prefix}{f.name}: missing required key")
-    return cls(**kwargs, **extra)
+    try:
+        return cls(**kwargs, **extra)
+    except ConfigError as e:  # the type's own check: add the file and where the table sits
+        where_field = ".".join(x for x in (where, e.field) if x)
+        raise InputError(f"{src}: {where_field}: {e.reason}") from None
 
 
-# --- semantic checks ------------------------------------------------------------------------------
-
-
-def _positive(src: Path, where: str, value: float, allow_zero: bool = False) -> None:
-    if value < 0 or (value == 0 and not allow_zero):
-        raise InputError(
-            f"{src}: {where}: expected a {'non-negative' if allow_zero else 'positive'} value, got {value}"
-        )
+# --- loading ---------------------------------------------------------------------------------------
 
 
 def _network_search(src: Path) -> list[Path]:
@@ -274,103 +341,8 @@ def load(path: str | Path) -> Scenario:
             f"{src}: network: no network folder {net_name!r} in {', '.join(map(str, _network_search(src)))}"
         )
     sc = _build(Scenario, raw, "", src, extra={"path": src, "network": network})
-    _check(sc)
-    return sc
-
-
-NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-
-
-def _check(sc: Scenario) -> None:
-    src = sc.path
-    if not NAME_RE.match(sc.name):
-        raise InputError(f"{src}: name: expected letters, digits, '_', '.', '-' (a folder name), got {sc.name!r}")
-    _positive(src, "dt_s", sc.dt_s)
-    if abs(sc.dt_s * 1000.0 - round(sc.dt_s * 1000.0)) > 1e-6:
-        raise InputError(f"{src}: dt_s: expected a whole number of ms (SUMO's time resolution), got {sc.dt_s}")
-    if not 0 <= sc.seed < 2**31:
-        raise InputError(f"{src}: seed: expected 0 .. 2^31 - 1, got {sc.seed}")
-    _positive(src, "duration_s", sc.duration_s)
-    if sc.duration_s < sc.dt_s:
-        raise InputError(f"{src}: duration_s: expected at least dt_s = {sc.dt_s}, got {sc.duration_s}")
-    if not sc.controllers:
-        raise InputError(f"{src}: controllers: expected at least one of {', '.join(CONTROLLERS)}")
-    for i, c in enumerate(sc.controllers):
-        if c not in CONTROLLERS:
-            raise InputError(
-                f"{src}: controllers[{i}]: unknown controller {c!r}, expected one of {', '.join(CONTROLLERS)}"
-            )
-    _positive(src, "ego.speed_mps", sc.ego.speed_mps)
-    ref = sc.reference
-    if ref.tracking not in TRACKING:
-        raise InputError(
-            f"{src}: reference.tracking: unknown tracking {ref.tracking!r}, expected one of {', '.join(TRACKING)}"
-        )
-    if ref.tracking == "goal" and ref.goal is None:
-        raise InputError(f'{src}: reference.goal: missing required key (tracking = "goal" needs a goal)')
-    _positive(src, "reference.lookahead_m", ref.lookahead_m)
-    _positive(src, "reference.goal_tolerance_m", ref.goal_tolerance_m)
-    if ref.lane_change is not None:
-        _positive(src, "reference.lane_change.length_m", ref.lane_change.length_m)
-        _positive(src, "reference.lane_change.start_m", ref.lane_change.start_m, allow_zero=True)
-    g = sc.gains
-    if g.barrier_model not in BARRIER_MODELS:
-        raise InputError(
-            f"{src}: gains.barrier_model: unknown model {g.barrier_model!r}, "
-            f"expected one of {', '.join(BARRIER_MODELS)}"
-        )
-    zero_ok = ("barrier_margin_m", "barrier_radius_m", "road_margin_m", "accel_weight", "kinematic_below_mps")
-    for f in dataclasses.fields(Gains):
-        v = getattr(g, f.name)
-        if isinstance(v, float):
-            _positive(src, f"gains.{f.name}", v, allow_zero=f.name in zero_ok)
-    for f in dataclasses.fields(Limits):
-        _positive(src, f"limits.{f.name}", getattr(sc.limits, f.name))
-    if g.kinematic_below_mps < 0.5:
-        raise InputError(
-            f"{src}: gains.kinematic_below_mps: expected at least 0.5 (the dynamic model's 1/v terms are too stiff "
-            f"for RK4 below it), got {g.kinematic_below_mps}"
-        )
-    rb = sc.robustness
-    for name in ("actuation_delay_s", "position_noise_m", "velocity_noise_mps"):
-        _positive(src, f"robustness.{name}", getattr(rb, name), allow_zero=True)
-    if rb.seed < 0:
-        raise InputError(f"{src}: robustness.seed: expected a non-negative integer, got {rb.seed}")
-    _positive(src, "sumo.lateral_resolution_m", sc.sumo.lateral_resolution_m, allow_zero=True)
-    _positive(src, "sumo.lanechange_duration_s", sc.sumo.lanechange_duration_s, allow_zero=True)
-    for i, o in enumerate(sc.obstacles):
-        _positive(src, f"obstacles[{i}].radius_m", o.radius_m)
-    ids = [a.id for a in sc.actors] + [o.id for o in sc.obstacles]
-    for i, o in enumerate(sc.obstacles):
-        if ids.count(o.id) > 1:
-            raise InputError(f"{src}: obstacles[{i}].id: {o.id!r} is used twice")
-    for i, a in enumerate(sc.actors):
-        if a.vclass not in VCLASSES:
-            raise InputError(
-                f"{src}: actors[{i}].vclass: unknown vclass {a.vclass!r}, expected one of {', '.join(VCLASSES)}"
-            )
-        _positive(src, f"actors[{i}].speed_mps", a.speed_mps)
-        _positive(src, f"actors[{i}].depart_s", a.depart_s, allow_zero=True)
-        if a.depart_speed_mps is not None:
-            _positive(src, f"actors[{i}].depart_speed_mps", a.depart_speed_mps, allow_zero=True)
-        if a.accel_mps2 is not None:
-            _positive(src, f"actors[{i}].accel_mps2", a.accel_mps2)
-        for j, st in enumerate(a.script):
-            where = f"actors[{i}].script[{j}]"
-            trig = [t for t in TRIGGERS if getattr(st, t) is not None]
-            if len(trig) != 1:
-                raise InputError(
-                    f"{src}: {where}: expected exactly one trigger of {', '.join(TRIGGERS)}, got {len(trig)}"
-                )
-            _positive(src, f"{where}.{trig[0]}", getattr(st, trig[0]), allow_zero=True)
-            if all(getattr(st, x) is None for x in ACTIONS):
-                raise InputError(f"{src}: {where}: expected at least one action of {', '.join(ACTIONS)}")
-            _positive(src, f"{where}.lane_change_duration_s", st.lane_change_duration_s, allow_zero=True)
-            if st.speed_mode is not None and not 0 <= st.speed_mode < 256:
-                raise InputError(f"{src}: {where}.speed_mode: expected a bit set 0..255, got {st.speed_mode}")
-        if a.id == "ego" or ids.count(a.id) > 1:
-            raise InputError(f"{src}: actors[{i}].id: {a.id!r} is used twice (or is the reserved id 'ego')")
     _check_network(sc)
+    return sc
 
 
 def _check_network(sc: Scenario) -> None:
@@ -380,7 +352,7 @@ def _check_network(sc: Scenario) -> None:
     if sc.network.is_stale():
         return  # built (and checked again) by the runner; a failed build is reported there
     try:
-        net = read_net(str(sc.network.net_file))
+        net = load_network(sc.network.net_file).net
     except Exception as e:  # sumolib raises the XML parser's errors
         raise InputError(f"{src}: network: cannot read {sc.network.net_file}: {e}") from None
 

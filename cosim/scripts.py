@@ -45,20 +45,32 @@ class _Pending:
     conflict_s: float | None
 
 
-class ScriptRunner:
-    """The steps of every actor's script still to fire."""
+def conflicts(
+    actors: tuple[ActorSpec, ...], ego_path: ReferencePath, actor_paths: dict[str, np.ndarray]
+) -> dict[str, float]:
+    """Conflict arc length [m] on the ego's path of every actor whose script waits for the ego's time to it."""
+    out = {}
+    for a in actors:
+        if any(st.ego_time_to_conflict_s is not None for st in a.script):
+            cs = conflict_arc_length(ego_path, actor_paths[a.id])
+            if cs is None:
+                raise ValueError(f"actor {a.id}: its route never crosses the ego's reference path, "
+                                 "so ego_time_to_conflict_s cannot fire")  # fmt: skip
+            out[a.id] = cs
+    return out
 
-    def __init__(self, actors: tuple[ActorSpec, ...], ego_path: ReferencePath, actor_paths: dict[str, np.ndarray]):
+
+class ScriptRunner:
+    """The steps of every actor's script still to fire (``pending``), and those fired (``fired``).
+
+    ``conflict_s``: per actor, the arc length of its conflict point on the ego's path (:func:`conflicts`).
+    """
+
+    def __init__(self, actors: tuple[ActorSpec, ...], conflict_s: dict[str, float]):
         self.pending: list[_Pending] = []
         self.fired: list[tuple[float, str, int]] = []  # (t [s], actor, step index)
         for a in actors:
-            cs = None
-            if any(st.ego_time_to_conflict_s is not None for st in a.script):
-                cs = conflict_arc_length(ego_path, actor_paths[a.id])
-                if cs is None:
-                    raise ValueError(f"actor {a.id}: its route never crosses the ego's reference path, "
-                                     "so ego_time_to_conflict_s cannot fire")  # fmt: skip
-            self.pending += [_Pending(a.id, j, st, cs) for j, st in enumerate(a.script)]
+            self.pending += [_Pending(a.id, j, st, conflict_s.get(a.id)) for j, st in enumerate(a.script)]
 
     def need_positions(self, present: set[str]) -> set[str]:
         """Actors in SUMO whose pending steps wait for an ``ego_distance_m`` trigger."""

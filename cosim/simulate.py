@@ -1,274 +1,311 @@
-"""The co-simulation tick loop: SUMO actors -> barriers -> QP -> single-track step -> SUMO.
+"""The co-simulation tick loop, as named stages.
 
 Tick k is time ``t_k = k dt``, the label SUMO gives the state it reached in its step at ``t_k`` (its
 outputs such as fcd.xml use the same label; ``libsumo.simulation.getTime()`` is then already
-``t_k + dt``). SUMO's first step, at t = 0, inserts the vehicles and places the ego at s_0:
+``t_k + dt``). SUMO's first step, at t = 0, inserts the vehicles and places the ego at s_0. Each tick:
 
-    actors   = bridge.actors()                        # SUMO's state at t_k, ego included at s_k
-    track    = tracker(s_k)                           # HOCLF terms, lateral error
-    hs       = barrier terms per actor                # HOCBF terms (barrier controllers)
-    cmd      = controller.step(s_k, track, hs)        # PIQP
-    s_{k+1}  = rk4_step(s_k, cmd.steer)               # single-track model
-    bridge.place_ego(front bumper of s_{k+1}); bridge.step()   # SUMO advances to t_{k+1}
+    sensed   = sense(...)          # SUMO's road users at t_k near the ego, and as the sensor model sees them
+    rows     = constrain(...)      # tracking row, one HOCBF per road user, road edges (what the design plugs in)
+    cmd      = controller.step()   # the QP in PIQP: hard, relaxed, last resort
+    applied  = act(...)            # actuation delay; crash scripts send their SUMO commands
+    nxt      = plant.step(...)     # s_{k+1}: the single-track model
+    advance(...)                   # moveToXY of s_{k+1}'s front bumper, simulationStep: SUMO reaches t_{k+1}
+    record(...)                    # one TickRow, one ActorRow per road user
 
 The loop ends after the scenario's ticks, when a goal is reached, or when the ego runs off the end of
-its reference path.
+its reference path. State carried across ticks lives in the :class:`Loop`'s objects, each documented:
+the plant's state (:class:`Ego`), the tracker's segment hint, the controller's previous steer, the
+sensor's random generator, the commands in flight, the scripts still pending.
 """
 
 from __future__ import annotations
 
 import gc
-import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
-from cosim import barriers
-from cosim.controller import Controller, Obstacle, Tracker
-from cosim.network import drivable_area, lane_position, read_net, route_polyline
-from cosim.reference import ReferencePath, blend, lateral_bounds
-from cosim.scenario import Scenario
+from cosim import constraints, frames
+from cosim.barriers import Terms
+from cosim.config import Robustness, VehicleParams
+from cosim.controller import DESIGNS, Command, Controller, Design
+from cosim.scene import Scene
 from cosim.scripts import ScriptRunner
-from cosim.sumo_bridge import ActorRoute, SumoBridge, write_routes
-from cosim.vehicle import (
-    State,
-    VehicleParams,
-    coefficients,
-    front_bumper,
-    lateral_accel,
-    rates,
-    rk4_step,
-    step,
-    sumo_angle_deg,
-)
+from cosim.sumo_bridge import Actor, SumoBridge, write_routes
+from cosim.tables import ActorRow, TickRow
+from cosim.tracking import Tracker, Tracking
+from cosim.vehicle import ConstantSpeed, Rates, State, Step, VariableSpeed, lateral_accel
 
-# recorded per tick; metrics.tables adds the footprint centre (ego_cx_m, ego_cy_m) after ego_y_m
-TIMESERIES_COLUMNS = (
-    "t_s", "ego_x_m", "ego_y_m", "ego_psi_rad", "ego_beta_rad", "ego_r_radps",
-    "ego_v_mps", "steer_rad", "slack", "lateral_error_m", "goal_distance_m", "qp_status", "fallback",
-    "solve_us", "controller_us", "step_us", "sumo_step_us", "accel_mps2", "lat_accel_mps2", "relaxed",
-    "kinematic",
-)  # fmt: skip
-ACTOR_COLUMNS = (
-    "t_s", "actor", "kind", "x_m", "y_m", "heading_rad", "length_m", "width_m", "speed_mps",
-    "vx_mps", "vy_mps", "barrier_radius_m", "h",
-)  # fmt: skip
+
+@dataclass(frozen=True)
+class RunFiles:
+    """The files SUMO reads and writes during a run."""
+
+    fcd: str  # SUMO's FCD output
+    log: str  # SUMO's log
+    routes: str  # the actors' route file, written before SUMO starts
 
 
 @dataclass
 class Record:
-    """What one run produced, as rows of plain tuples (the tick loop appends, metrics reads)."""
+    """What one run produced: the rows of its tables and what happened (the tick loop appends)."""
 
-    scenario: Scenario
+    scene: Scene
     controller: str
-    params: VehicleParams
-    reference: np.ndarray  # (N, 2) reference path [m]
-    goal: tuple[float, float]
-    ticks: list[tuple] = field(default_factory=list)  # TIMESERIES_COLUMNS
-    actors: list[tuple] = field(default_factory=list)  # ACTOR_COLUMNS
-    static_shapes: dict[str, tuple] = field(default_factory=dict)  # obstacle id -> polygon
+    goal: tuple[float, float]  # the point goal_distance_m is measured to [m]
+    ticks: list[TickRow] = field(default_factory=list)
+    actors: list[ActorRow] = field(default_factory=list)
+    static_shapes: dict[str, tuple] = field(default_factory=dict)  # obstacle id -> polygon, as SUMO has it
     script_log: list[tuple[float, str, int]] = field(default_factory=list)  # (t [s], actor, step) fired
-    drivable: object = None  # shapely geometry of the drivable road
-    actor_paths: dict[str, np.ndarray] = field(default_factory=dict)  # actor id -> route centre line
     end_reason: str = "duration"
 
-
-def circle_shape(x: float, y: float, r: float, n: int = 16) -> list[tuple[float, float]]:
-    return [(x + r * math.cos(2 * math.pi * i / n), y + r * math.sin(2 * math.pi * i / n)) for i in range(n)]
-
-
-def build_reference(sc: Scenario) -> np.ndarray:
-    """The ego's reference polyline (N, 2) [m]: its route's lanes, with the scenario's lane change."""
-    net = read_net(str(sc.network.net_file))
-    pts = route_polyline(net, list(sc.ego.route), sc.ego.lane)
-    lc = sc.reference.lane_change
-    if lc is not None:
-        pts = blend(pts, route_polyline(net, list(sc.ego.route), lc.to_lane), lc.start_m, lc.length_m)
-    return pts
+    @property
+    def params(self) -> VehicleParams:
+        return self.scene.params
 
 
-def initial_state(sc: Scenario, p: VehicleParams) -> State:
-    net = read_net(str(sc.network.net_file))
-    xf, yf, yaw = lane_position(net, sc.ego.route[0], sc.ego.lane, sc.ego.depart_pos_m, sc.ego.lateral_offset_m)
-    psi = yaw + math.radians(sc.ego.heading_offset_deg)
-    d = p.cg_to_front_m
-    return State(0.0, 0.0, xf - d * math.cos(psi), yf - d * math.sin(psi), psi)
+class Ego(NamedTuple):
+    """The plant's state at one tick."""
+
+    state: State  # single-track state (CG, yaw, side slip, yaw rate)
+    speed_mps: float
 
 
-def run(
-    sc: Scenario,
-    kind: str,
-    bridge: SumoBridge,
-    fcd_file: str,
-    log_file: str,
-    route_file: str,
-    params: VehicleParams | None = None,
-) -> Record:
-    """Run scenario ``sc`` with controller ``kind`` through ``bridge``.
+class Sensed(NamedTuple):
+    truth: list[Actor]  # road users and static obstacles as SUMO has them
+    seen: list[Actor]  # the same as the controller senses them (with the sensor model's noise)
 
-    SUMO reads the scene's road users from ``route_file`` (written here) and writes ``fcd_file`` and
-    ``log_file``.
+
+class Rows(NamedTuple):
+    """What the QP of one tick is made of."""
+
+    rates: Rates  # heading-rate terms of the plant's design model at the ego's state
+    tracking: Tracking
+    obstacles: list[Terms]  # HOCBF terms of the road users the design gives a barrier
+    road: list[Terms]  # road-edge HOCBF terms
+    radii: list[float]  # barrier radius of every sensed actor, in the order of Sensed.truth [m]
+
+
+class SensorModel:
+    """Seeded Gaussian noise on every road user's position and velocity as the controller senses it.
+
+    State across ticks: ``rng``, the random generator (seeded by ``[robustness] seed``).
     """
-    p = params or VehicleParams()
-    net = read_net(str(sc.network.net_file))
-    ref_pts = build_reference(sc)
-    path = ReferencePath(ref_pts)
-    goal = None
-    if sc.reference.goal is not None:
-        gp = sc.reference.goal
-        gx, gy, _ = lane_position(net, gp.edge, gp.lane, gp.pos_m, gp.lat_m)
-        goal = (gx, gy)
-    tracker = Tracker(path, sc.reference.tracking, sc.reference.lookahead_m, goal, sc.gains)
-    ctl = Controller(kind, sc.gains, sc.limits, sc.dt_s)
-    rec = Record(sc, kind, p, ref_pts, tracker.goal)
-    rec.drivable = drivable_area(net)
-    routes = [
-        ActorRoute(a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m,
-                   a.accel_mps2, a.depart_speed_mps)
-        for a in sc.actors
-    ]  # fmt: skip
-    write_routes(route_file, routes)
-    rec.actor_paths = {a.id: route_polyline(net, list(a.route), a.lane) for a in sc.actors}
-    extra: tuple[str, ...] = ()
-    if sc.sumo.lateral_resolution_m > 0:
-        extra += ("--lateral-resolution", repr(sc.sumo.lateral_resolution_m))
-    if sc.sumo.lanechange_duration_s > 0:
-        extra += ("--lanechange.duration", repr(sc.sumo.lanechange_duration_s))
-    scripts = ScriptRunner(sc.actors, path, rec.actor_paths)
-    road = lateral_bounds(path, rec.drivable) if ctl.brake else None
-    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, fcd_file, log_file, route_file, extra)
+
+    def __init__(self, rb: Robustness):
+        self.position_sd_m, self.velocity_sd_mps = rb.position_noise_m, rb.velocity_noise_mps
+        self.noisy = rb.position_noise_m > 0 or rb.velocity_noise_mps > 0
+        self.rng = np.random.default_rng(rb.seed)
+
+    def __call__(self, actors: list[Actor]) -> list[Actor]:
+        if not self.noisy:
+            return actors
+        return [a if a.kind == "static" else self._perturb(a) for a in actors]
+
+    def _perturb(self, a: Actor) -> Actor:
+        p, w, n = self.position_sd_m, self.velocity_sd_mps, self.rng.standard_normal
+        x, y = a.x + p * n(), a.y + p * n()
+        return a._replace(x=x, y=y, vx=a.vx + w * n(), vy=a.vy + w * n())
+
+
+class ActuationDelay:
+    """Commands in flight: a command takes effect ``ticks`` ticks after it was given (zero before).
+
+    State across ticks: ``queue``, the (steer [rad], accel [m/s^2]) commands given but not yet applied.
+    """
+
+    def __init__(self, ticks: int):
+        self.queue: deque[tuple[float, float]] = deque([(0.0, 0.0)] * ticks)
+
+    def __call__(self, steer_rad: float, accel_mps2: float) -> tuple[float, float]:
+        self.queue.append((steer_rad, accel_mps2))
+        return self.queue.popleft()
+
+
+@dataclass
+class Loop:
+    """The objects the ticks of one run share."""
+
+    scene: Scene
+    design: Design
+    bridge: SumoBridge
+    plant: ConstantSpeed | VariableSpeed
+    tracker: Tracker
+    controller: Controller
+    obstacle_rows: constraints.ObstacleRows
+    road_rows: constraints.RoadRows
+    sensor: SensorModel
+    delay: ActuationDelay
+    scripts: ScriptRunner
+    record: Record
+    end_s_m: float  # the run ends when the ego's projection passes this arc length (path tracking)
+
+
+def row_sources(design: Design, scene: Scene) -> tuple[constraints.ObstacleRows, constraints.RoadRows]:
+    """The barrier-row sources a design plugs in, chosen once before the loop."""
+    g, p = scene.scenario.gains, scene.params
+    obstacle_rows = constraints.no_obstacle_rows
+    road_rows = constraints.no_road_rows
+    if design.actor_barriers:
+        obstacle_rows = constraints.RoadUserBarriers(p, g, design.accel_input, design.behind_exempt)
+    if design.road_edges:
+        road_rows = constraints.RoadEdgeBarriers(scene.road_bounds, p, g, design.accel_input)
+    return obstacle_rows, road_rows
+
+
+def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
+    """Run ``scene`` with controller ``kind`` through ``bridge``; SUMO writes ``files.fcd`` and ``files.log``."""
+    lp = _setup(scene, DESIGNS[kind], bridge)
+    write_routes(files.routes, list(scene.actor_routes))
+    sc = scene.scenario
+    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files.fcd, files.log, files.routes, sc.sumo.arguments())
     try:
-        bridge.sensing_range_m = sc.gains.sensing_range_m
-        bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m)
-        for o in sc.obstacles:
-            ox, oy, _ = lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)
-            bridge.add_obstacle(o.id, circle_shape(ox, oy, o.radius_m))
-        s = initial_state(sc, p)
-        xf, yf = front_bumper(p, s.x, s.y, s.psi)
-        bridge.insert(xf, yf, sumo_angle_deg(s.psi))
-        rec.static_shapes = {o.actor.id: o.shape for o in bridge.static}
+        ego = _insert(lp)
         # the loop allocates only acyclic tuples: the cyclic collector's pauses would only add jitter
         gc_was_on = gc.isenabled()
         gc.disable()
         try:
-            _loop(sc, bridge, ctl, tracker, p, s, rec, scripts, road)
+            k0 = round(bridge.time_s() / sc.dt_s) - 1  # label of the state SUMO reached in its last step
+            for k in range(sc.ticks):
+                ego, end = tick(lp, (k + k0) * sc.dt_s, ego)
+                if end:
+                    lp.record.end_reason = end
+                    break
         finally:
             if gc_was_on:
                 gc.enable()
-            rec.script_log = scripts.fired
+            lp.record.script_log = lp.scripts.fired
     finally:
         bridge.close()
-    return rec
+    return lp.record
 
 
-def _loop(
-    sc: Scenario,
-    bridge: SumoBridge,
-    ctl: Controller,
-    tracker: Tracker,
-    p: VehicleParams,
-    s: State,
-    rec: Record,
-    scripts: ScriptRunner,
-    road: tuple[np.ndarray, np.ndarray] | None,
-) -> None:
-    g, rb = sc.gains, sc.robustness
-    dt = sc.dt_s
-    v = v_des = sc.ego.speed_mps
-    ego_r = p.circumradius_m
-    fixed_r = g.barrier_radius_m
-    margin = g.barrier_margin_m
-    barriers_on, brake = ctl.use_barriers, ctl.brake
-    moving = g.barrier_model == "moving"
-    v_kin = g.kinematic_below_mps if brake else 0.0
-    side = 0.5 * p.width_m + g.road_margin_m  # the CG keeps this far inside the drivable edges
-    rear = 0.5 * p.length_m - p.cg_to_center_m  # CG to rear bumper [m]
-    goal_mode = sc.reference.tracking == "goal"
-    goal_tol = sc.reference.goal_tolerance_m
-    end_s = tracker.path.length_m - p.cg_to_front_m - 0.5
-    rng = np.random.default_rng(rb.seed)
-    pos_sd, vel_sd = rb.position_noise_m, rb.velocity_noise_mps
-    noisy = pos_sd > 0 or vel_sd > 0
-    delay = deque([(0.0, 0.0)] * round(rb.actuation_delay_s / dt))  # commands in flight
+def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
+    sc, p = scene.scenario, scene.params
+    v0 = sc.ego.speed_mps
+    plant = VariableSpeed(p, sc.gains.kinematic_below_mps) if design.accel_input else ConstantSpeed(p, v0)
+    ref = sc.reference
+    tracker = Tracker(scene.path, ref.tracking, ref.lookahead_m, scene.goal_xy, sc.gains)
+    obstacle_rows, road_rows = row_sources(design, scene)
+    return Loop(
+        scene=scene,
+        design=design,
+        bridge=bridge,
+        plant=plant,
+        tracker=tracker,
+        controller=Controller(design, sc.gains, sc.limits, sc.dt_s),
+        obstacle_rows=obstacle_rows,
+        road_rows=road_rows,
+        sensor=SensorModel(sc.robustness),
+        delay=ActuationDelay(round(sc.robustness.actuation_delay_s / sc.dt_s)),
+        scripts=ScriptRunner(sc.actors, scene.conflict_s),
+        record=Record(scene, design.name, tracker.goal),
+        end_s_m=scene.path.length_m - p.cg_to_front_m - 0.5,
+    )
+
+
+def _insert(lp: Loop) -> Ego:
+    """The ego, the static obstacles and the first SUMO step; the ego's state at the first tick."""
+    scene, bridge = lp.scene, lp.bridge
+    sc, p = scene.scenario, scene.params
+    bridge.sensing_range_m = sc.gains.sensing_range_m
+    bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m)
+    for oid, shape in scene.obstacle_shapes.items():
+        bridge.add_obstacle(oid, shape)
+    s = scene.start
+    bridge.insert(*frames.front_from_cg(p, s.x, s.y, s.psi), s.psi)
+    lp.record.static_shapes = {o.actor.id: o.shape for o in bridge.static}
+    return Ego(s, sc.ego.speed_mps)
+
+
+def tick(lp: Loop, t_s: float, ego: Ego) -> tuple[Ego, str | None]:
+    """One tick at time label ``t_s`` [s]: the ego's state at the next tick, and why the run ends (or None)."""
     perf = time.perf_counter_ns
-    ticks, actor_rows = rec.ticks, rec.actors
-    hint = -1
-    k0 = round(bridge.time_s() / dt) - 1  # label of the state SUMO reached in its last step
-    coeffs = coefficients(p, v)
-    for k in range(sc.ticks):
-        t0 = perf()
-        t_s = (k + k0) * dt
-        actors = bridge.actors()
-        c0 = perf()
-        kinematic = v < v_kin
-        if brake and not kinematic:
-            coeffs = coefficients(p, v)  # the single-track coefficients at the current speed
-        rt = rates(s, coeffs, v, p, kinematic)
-        tr = tracker(s, v, rt, brake, hint)
-        hint = tr.hint
-        obstacles = []
-        for a in actors:
-            rad = fixed_r if fixed_r > 0 else ego_r + a.radius + margin
-            ox, oy, vx, vy = a.x, a.y, a.vx, a.vy
-            if noisy and a.kind != "static":
-                ox, oy = ox + pos_sd * rng.standard_normal(), oy + pos_sd * rng.standard_normal()
-                vx, vy = vx + vel_sd * rng.standard_normal(), vy + vel_sd * rng.standard_normal()
-            if moving:
-                obstacles.append(Obstacle(ox, oy, vx, vy, a.ax, a.ay, rad))
-            else:
-                obstacles.append(Obstacle(ox, oy, 0.0, 0.0, 0.0, 0.0, rad))
-        seen = obstacles
-        if brake:  # a road user wholly behind the ego is its own follower's business: no barrier
-            c_psi, s_psi = math.cos(s.psi), math.sin(s.psi)
-            seen = [
-                o
-                for a, o in zip(actors, obstacles, strict=True)
-                if (a.x - s.x) * c_psi + (a.y - s.y) * s_psi > -(rear + 0.5 * a.length)
-            ]
-        hs = ctl.barrier_terms(s, v, rt, seen) if barriers_on else []
-        rows = hs
-        if road is not None:
-            pr = tr.proj
-            left, right = road[0][pr.index] - side, road[1][pr.index] + side
-            rows = hs + list(barriers.road_edges(s, v, rt, True, pr.e_y_m, pr.psi_rad, pr.kappa_per_m,
-                                                 left, right, tr.lat))  # fmt: skip
-        cmd = ctl.step(s, v, rt, tr.row, rows, v_des, len(rows) - len(hs))
-        c1 = perf()
-        if scripts.pending:  # crash scripts act on SUMO before its next step
-            present = bridge.present()
-            xy = {a.id: (a.x, a.y) for a in actors}
-            for vid in scripts.need_positions(present) - xy.keys():  # beyond the sensing range
-                xy[vid] = bridge.centre(vid)
-            for vid, st in scripts.due(t_s, tr.s_m, (s.x, s.y), v, xy, present):
-                bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
-        for a, o in zip(actors, obstacles, strict=True):
-            # h of the true position (the controller may have seen a noisy one)
-            h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - o.radius**2
-            actor_rows.append(
-                (t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy, o.radius, h)
-            )
-        delay.append((cmd.steer_rad, cmd.accel_mps2))
-        steer, accel = delay.popleft()
-        if brake:
-            s_next, v_next = step(s, v, steer, accel, p, dt, v_kin, None if kinematic else coeffs)
-        else:
-            s_next, v_next = rk4_step(s, steer, coeffs, v, dt), v
-        xf, yf = front_bumper(p, s_next.x, s_next.y, s_next.psi)
-        bridge.place_ego(xf, yf, sumo_angle_deg(s_next.psi))
-        b0 = perf()
-        bridge.step()
-        b1 = perf()
-        ticks.append(
-            (t_s, s.x, s.y, s.psi, s.beta, s.r, v, steer, cmd.slack, tr.lateral_error_m, tr.goal_distance_m,
-             cmd.status, cmd.fallback, cmd.solve_us, (c1 - c0) * 1e-3, (b1 - t0) * 1e-3, (b1 - b0) * 1e-3,
-             accel, lateral_accel(rt, v, steer, accel), cmd.relaxed, kinematic)
-        )  # fmt: skip
-        s, v = s_next, v_next
-        if goal_mode and tr.goal_distance_m <= goal_tol:
-            rec.end_reason = "goal"
-            break
-        if not goal_mode and tr.s_m >= end_s:
-            rec.end_reason = "end_of_path"
-            break
+    t0 = perf()
+    sensed = sense(lp)
+    c0 = perf()
+    rows = constrain(lp, ego, sensed)
+    cmd = lp.controller.step(ego.speed_mps, rows.rates, rows.tracking.row, rows.obstacles, rows.road,
+                             lp.scene.scenario.ego.speed_mps)  # fmt: skip
+    c1 = perf()
+    steer, accel = act(lp, t_s, ego, sensed, rows, cmd)
+    nxt = lp.plant.step(ego.state, ego.speed_mps, steer, accel, lp.scene.scenario.dt_s)
+    b0 = perf()
+    advance(lp, nxt)
+    b1 = perf()
+    timing = (cmd.solve_us, (c1 - c0) * 1e-3, (b1 - t0) * 1e-3, (b1 - b0) * 1e-3)
+    record(lp, t_s, ego, sensed, rows, cmd, (steer, accel), nxt, timing)
+    return Ego(nxt.state, nxt.speed_mps), end_reason(lp, rows.tracking)
+
+
+def sense(lp: Loop) -> Sensed:
+    """SUMO's road users within the sensing range and the static obstacles, true and as sensed."""
+    truth = lp.bridge.actors()
+    return Sensed(truth, lp.sensor(truth))
+
+
+def constrain(lp: Loop, ego: Ego, sensed: Sensed) -> Rows:
+    """The tracking row and the barrier rows the design plugs in, at the ego's state."""
+    s, v = ego
+    rt = lp.plant.rates(s, v)
+    tr = lp.tracker(s, v, rt, lp.design.accel_input)
+    g = lp.scene.scenario.gains
+    ego_r = lp.scene.params.circumradius_m
+    radii = [constraints.barrier_radius(g, ego_r, a) for a in sensed.seen]
+    return Rows(rt, tr, lp.obstacle_rows(s, v, rt, sensed.seen, radii), lp.road_rows(s, v, rt, tr.proj, tr.lat), radii)
+
+
+def act(lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, cmd: Command) -> tuple[float, float]:
+    """Crash scripts whose trigger holds send their SUMO commands; the inputs that take effect now."""
+    scripts, bridge = lp.scripts, lp.bridge
+    if scripts.pending:  # crash scripts act on SUMO before its next step
+        present = bridge.present()
+        xy = {a.id: (a.x, a.y) for a in sensed.truth}
+        for vid in scripts.need_positions(present) - xy.keys():  # beyond the sensing range
+            xy[vid] = bridge.centre(vid)
+        s = ego.state
+        for vid, st in scripts.due(t_s, rows.tracking.s_m, (s.x, s.y), ego.speed_mps, xy, present):
+            bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
+    return lp.delay(cmd.steer_rad, cmd.accel_mps2)
+
+
+def advance(lp: Loop, nxt: Step) -> None:
+    """Place the ego's front bumper at its next state and let SUMO take its step."""
+    s = nxt.state
+    lp.bridge.place_ego(*frames.front_from_cg(lp.scene.params, s.x, s.y, s.psi), s.psi)
+    lp.bridge.step()
+
+
+def record(
+    lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, cmd: Command, applied: tuple[float, float],
+    nxt: Step, timing: tuple[float, float, float, float],
+) -> None:  # fmt: skip
+    """One TickRow of the ego at ``t_s`` and one ActorRow per road user (h at the true positions)."""
+    s, v = ego
+    steer, accel = applied
+    for a, rad in zip(sensed.truth, rows.radii, strict=True):
+        h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - rad**2
+        lp.record.actors.append(
+            ActorRow(t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy, rad, h)
+        )
+    tr = rows.tracking
+    solve_us, controller_us, step_us, sumo_us = timing
+    lp.record.ticks.append(
+        TickRow(
+            t_s=t_s, ego_x_m=s.x, ego_y_m=s.y, ego_psi_rad=s.psi, ego_beta_rad=s.beta, ego_r_radps=s.r,
+            ego_v_mps=v, steer_rad=steer, slack=cmd.slack, lateral_error_m=tr.lateral_error_m,
+            goal_distance_m=tr.goal_distance_m, qp_status=cmd.status, fallback=cmd.fallback, solve_us=solve_us,
+            controller_us=controller_us, step_us=step_us, sumo_step_us=sumo_us, accel_mps2=accel,
+            lat_accel_mps2=lateral_accel(rows.rates, v, steer, accel), relaxed=cmd.relaxed, kinematic=nxt.kinematic,
+        )
+    )  # fmt: skip
+
+
+def end_reason(lp: Loop, tr: Tracking) -> str | None:
+    """``goal`` when a goal point is reached, ``end_of_path`` at the path's end, else None."""
+    if lp.scene.scenario.reference.tracking == "goal":
+        return "goal" if tr.goal_distance_m <= lp.scene.scenario.reference.goal_tolerance_m else None
+    return "end_of_path" if tr.s_m >= lp.end_s_m else None

@@ -22,6 +22,8 @@ from typing import NamedTuple
 import libsumo
 from libsumo import constants as tc
 
+from cosim import frames
+
 EGO = "ego"
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
 _VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION)  # read every step
@@ -242,18 +244,18 @@ class SumoBridge:
 
     # --- per tick ----------------------------------------------------------------------------------
 
-    def insert(self, xf: float, yf: float, angle_deg: float) -> None:
+    def insert(self, xf: float, yf: float, yaw_rad: float) -> None:
         """Place the ego, run SUMO's first step (which inserts the vehicles), subscribe around the ego."""
-        self.place_ego(xf, yf, angle_deg)
+        self.place_ego(xf, yf, yaw_rad)
         self.step()
         if EGO not in libsumo.vehicle.getIDList():
             raise SumoError("SUMO did not insert the ego vehicle")
         libsumo.vehicle.subscribeContext(EGO, tc.CMD_GET_VEHICLE_VARIABLE, self.sensing_range_m, _VARS)
         self.read_static()
 
-    def place_ego(self, xf: float, yf: float, angle_deg: float) -> None:
-        """Move the ego's front bumper to (xf, yf) [m] with SUMO angle ``angle_deg``; takes effect next step."""
-        libsumo.vehicle.moveToXY(EGO, "", 0, xf, yf, angle_deg, 3)
+    def place_ego(self, xf: float, yf: float, yaw_rad: float) -> None:
+        """Move the ego's front bumper to (xf, yf) [m] with yaw ``yaw_rad``; takes effect at the next step."""
+        libsumo.vehicle.moveToXY(EGO, "", 0, xf, yf, frames.sumo_angle(yaw_rad), 3)
 
     def step(self) -> None:
         libsumo.simulationStep()
@@ -273,14 +275,11 @@ class SumoBridge:
                 ln, wd = libsumo.vehicle.getLength(vid), libsumo.vehicle.getWidth(vid)
                 d = dims[vid] = (ln, wd, libsumo.vehicle.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
             ln, wd, vcl, rad = d
-            fx, fy = v[_POS]
             spd, acc = v[_SPD], v[_ACC]
-            yaw = math.radians(90.0 - v[_ANG])  # navigational degrees -> yaw (any branch of 2 pi)
+            yaw = frames.yaw_from_sumo(v[_ANG])
+            x, y = frames.center_from_front(*v[_POS], yaw, ln)
             c, s = math.cos(yaw), math.sin(yaw)
-            out.append(
-                Actor(vid, vcl, fx - 0.5 * ln * c, fy - 0.5 * ln * s, yaw, ln, wd, spd, spd * c, spd * s,
-                      acc * c, acc * s, rad)
-            )  # fmt: skip
+            out.append(Actor(vid, vcl, x, y, yaw, ln, wd, spd, spd * c, spd * s, acc * c, acc * s, rad))
         out.extend(o.actor for o in self.static)
         return out
 
@@ -290,10 +289,8 @@ class SumoBridge:
 
     def centre(self, vid: str) -> tuple[float, float]:
         """Footprint centre [m] of road user ``vid``, sensed or not (for script triggers)."""
-        fx, fy = libsumo.vehicle.getPosition(vid)
-        yaw = math.radians(90.0 - libsumo.vehicle.getAngle(vid))
-        half = 0.5 * libsumo.vehicle.getLength(vid)
-        return fx - half * math.cos(yaw), fy - half * math.sin(yaw)
+        yaw = frames.yaw_from_sumo(libsumo.vehicle.getAngle(vid))
+        return frames.center_from_front(*libsumo.vehicle.getPosition(vid), yaw, libsumo.vehicle.getLength(vid))
 
     def command(
         self,

@@ -12,52 +12,18 @@ Input: front steer angle ``delta`` [rad]. Speed ``v`` [m/s] is constant along a 
     A21 = (Cr lr - Cf lf)/Iz      A22 = -(Cf lf^2 + Cr lr^2)/(Iz v)
     B1  = Cf/(m v)                B2  = Cf lf/Iz
 
-Cf and Cr are whole-axle cornering stiffnesses. The footprint is a rectangle; SUMO places a vehicle by
-its front bumper and uses navigational angles (0 = north, clockwise), so this module also converts
-between the centre of gravity, the footprint centre and the front bumper.
+Cf and Cr are whole-axle cornering stiffnesses (:class:`cosim.config.VehicleParams`). Beyond the
+paper, :func:`step` makes the speed a state with the acceleration as a second input, and switches to the
+kinematic single-track model near standstill. :class:`ConstantSpeed` and :class:`VariableSpeed` are the
+two plants a controller kind plugs into the tick loop.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
-
-@dataclass(frozen=True)
-class VehicleParams:
-    """Passenger-car parameters.
-
-    Dynamics: the mid-size passenger car of the MathWorks lane-keeping MPC example
-    (m = 1575 kg, Iz = 2875 kg m^2, lf = 1.2 m, lr = 1.6 m, 19000 / 33000 N/rad per tyre, i.e.
-    38000 / 66000 N/rad per axle). Footprint: CommonRoad vehicle 2 (BMW 320i), 4.508 m x 1.610 m.
-    The front overhang splits the remaining length (4.508 - 2.8 m) evenly between front and rear.
-    """
-
-    mass_kg: float = 1575.0
-    yaw_inertia_kgm2: float = 2875.0
-    lf_m: float = 1.2  # CG to front axle
-    lr_m: float = 1.6  # CG to rear axle
-    cf_n_per_rad: float = 38000.0  # front axle cornering stiffness
-    cr_n_per_rad: float = 66000.0  # rear axle cornering stiffness
-    length_m: float = 4.508
-    width_m: float = 1.610
-    front_overhang_m: float = 0.854  # front axle to front bumper
-
-    @property
-    def cg_to_front_m(self) -> float:
-        """Distance from the centre of gravity forward to the front bumper [m]."""
-        return self.lf_m + self.front_overhang_m
-
-    @property
-    def cg_to_center_m(self) -> float:
-        """Signed distance from the CG forward to the footprint centre [m] (negative: centre behind)."""
-        return self.cg_to_front_m - 0.5 * self.length_m
-
-    @property
-    def circumradius_m(self) -> float:
-        """Radius of the smallest CG-centred circle that holds the footprint [m]."""
-        return math.hypot(0.5 * self.length_m + abs(self.cg_to_center_m), 0.5 * self.width_m)
+from cosim.config import VehicleParams
 
 
 class Coefficients(NamedTuple):
@@ -94,18 +60,6 @@ class State(NamedTuple):
     x: float  # CG east [m]
     y: float  # CG north [m]
     psi: float  # yaw [rad]
-
-
-def derivative(s: State, delta: float, c: Coefficients, v: float) -> tuple[float, ...]:
-    """Right-hand side of eq. (4): ``f(s) + g(s) delta``."""
-    th = s.beta + s.psi
-    return (
-        c.a11 * s.beta + c.a12 * s.r + c.b1 * delta,
-        c.a21 * s.beta + c.a22 * s.r + c.b2 * delta,
-        v * math.cos(th),
-        v * math.sin(th),
-        s.r,
-    )
 
 
 def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> State:
@@ -151,59 +105,7 @@ def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> St
     )
 
 
-def front_bumper(p: VehicleParams, x: float, y: float, psi: float) -> tuple[float, float]:
-    """Front-bumper centre [m] of a vehicle whose CG is at (x, y) with yaw ``psi``."""
-    d = p.cg_to_front_m
-    return x + d * math.cos(psi), y + d * math.sin(psi)
-
-
-def footprint_center(p: VehicleParams, x: float, y: float, psi: float) -> tuple[float, float]:
-    """Footprint (rectangle) centre [m] of a vehicle whose CG is at (x, y) with yaw ``psi``."""
-    d = p.cg_to_center_m
-    return x + d * math.cos(psi), y + d * math.sin(psi)
-
-
-def cg_from_front(p: VehicleParams, xf: float, yf: float, psi: float) -> tuple[float, float]:
-    """CG [m] of a vehicle whose front bumper is at (xf, yf) with yaw ``psi``."""
-    d = p.cg_to_front_m
-    return xf - d * math.cos(psi), yf - d * math.sin(psi)
-
-
-def sumo_angle_deg(psi: float) -> float:
-    """SUMO's navigational angle [deg] (0 = north, clockwise, in [0, 360)) of a yaw ``psi`` [rad]."""
-    return (90.0 - math.degrees(psi)) % 360.0
-
-
-def yaw_from_sumo(angle_deg: float) -> float:
-    """Yaw [rad] in (-pi, pi] from SUMO's navigational angle [deg]."""
-    a = math.radians(90.0 - angle_deg)
-    return math.atan2(math.sin(a), math.cos(a))
-
-
-# --- beyond the paper: speed as a state, acceleration as an input, limits ---------------------------
-
-G_MPS2 = 9.81
-
-
-@dataclass(frozen=True)
-class Limits:
-    """What the tyres and actuators allow; every field can be set in a scenario's ``[limits]`` table.
-
-    Steer angle: a passenger car's front wheels turn about 0.5-0.6 rad. Steer rate: a steering-wheel
-    rate of about 700 deg/s through a 15:1 ratio gives 0.8 rad/s at the wheels. Deceleration: emergency
-    braking on dry asphalt, about mu g. Friction: mu = 0.9 (dry asphalt); the lateral acceleration
-    ``v (beta' + r)`` stays within ``mu g``.
-    """
-
-    steer_max_rad: float = 0.5
-    steer_rate_max_radps: float = 0.8
-    accel_max_mps2: float = 2.0
-    decel_max_mps2: float = 8.0
-    friction_mu: float = 0.9
-
-    @property
-    def lat_accel_max_mps2(self) -> float:
-        return self.friction_mu * G_MPS2
+# --- beyond the paper: speed as a state, acceleration as an input ----------------------------------
 
 
 class Rates(NamedTuple):
@@ -214,10 +116,6 @@ class Rates(NamedTuple):
     tha: float  # per m/s^2 of acceleration [s/m]
 
 
-def wheelbase(p: VehicleParams) -> float:
-    return p.lf_m + p.lr_m
-
-
 def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool) -> Rates:
     """``theta'`` of the single-track model (eq. 4, plus ``-beta a / v`` when the speed changes).
 
@@ -225,8 +123,13 @@ def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool
     kinematic model (low speed) ``theta' = v delta / L`` (beta and r follow the steer, see :func:`step`).
     """
     if kinematic:
-        return Rates(0.0, v / wheelbase(p), 0.0)
+        return kinematic_rates(p, v)
     return Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, -s.beta / v)
+
+
+def kinematic_rates(p: VehicleParams, v: float) -> Rates:
+    """``theta' = v delta / L`` of the kinematic single-track model (wheelbase ``L``)."""
+    return Rates(0.0, v / p.wheelbase_m, 0.0)
 
 
 def kinematic_slip(p: VehicleParams, v: float, delta: float) -> tuple[float, float]:
@@ -234,8 +137,13 @@ def kinematic_slip(p: VehicleParams, v: float, delta: float) -> tuple[float, flo
 
     ``beta = atan(lr tan(delta) / L)``, ``r = v cos(beta) tan(delta) / L`` with wheelbase ``L``.
     """
-    b = math.atan(p.lr_m * math.tan(delta) / wheelbase(p))
-    return b, v * math.cos(b) * math.tan(delta) / wheelbase(p)
+    b = math.atan(p.lr_m * math.tan(delta) / p.wheelbase_m)
+    return b, v * math.cos(b) * math.tan(delta) / p.wheelbase_m
+
+
+def integrates_kinematic(v: float, accel: float, dt: float, v_kinematic: float) -> bool:
+    """Whether :func:`step` runs the kinematic model: below ``v_kinematic``, or ending near standstill."""
+    return v < v_kinematic or v + accel * dt < 0.5 * v_kinematic
 
 
 def step(
@@ -256,7 +164,7 @@ def step(
     The speed never goes below 0 (the vehicle stops, it does not reverse). ``c``: the coefficients at
     ``v`` when the caller has them already.
     """
-    if v < v_kinematic or v + accel * dt < 0.5 * v_kinematic:  # a step that ends near standstill too
+    if integrates_kinematic(v, accel, dt, v_kinematic):
         ve = max(v + accel * dt, 0.0)
         vm = 0.5 * (v + ve)  # the exact mean speed of the step (constant acceleration)
         b, r = kinematic_slip(p, vm, delta)
@@ -295,3 +203,60 @@ def step(
 def lateral_accel(rt: Rates, v: float, delta: float, accel: float) -> float:
     """``a_y = v (beta' + r) = v theta'`` [m/s^2], linear in steer and acceleration."""
     return v * (rt.thf + rt.thd * delta + rt.tha * accel)
+
+
+class Step(NamedTuple):
+    """What a plant's step produced: the state and speed at the next tick, and the model it integrated."""
+
+    state: State
+    speed_mps: float
+    kinematic: bool  # the kinematic single-track model ran this step
+
+
+class ConstantSpeed:
+    """The paper's plant: eq. (4) at the constant speed ``speed_mps``, RK4, steer the only input."""
+
+    accel_input = False
+
+    def __init__(self, p: VehicleParams, speed_mps: float):
+        self.params = p
+        self.coefficients = coefficients(p, speed_mps)
+
+    def rates(self, s: State, v: float) -> Rates:
+        return rates(s, self.coefficients, v, self.params, False)
+
+    def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> Step:
+        return Step(rk4_step(s, steer, self.coefficients, v, dt), v, False)
+
+
+class VariableSpeed:
+    """Beyond the paper: speed a state, acceleration an input, the kinematic model below ``v_kinematic``.
+
+    The single-track coefficients are evaluated at each tick's speed; ``rates`` and ``step`` of one tick
+    share them through ``_at`` (the last speed asked for and its coefficients).
+    """
+
+    accel_input = True
+
+    def __init__(self, p: VehicleParams, v_kinematic_mps: float):
+        self.params = p
+        self.v_kinematic_mps = v_kinematic_mps
+        self._at: tuple[float, Coefficients] | None = None
+
+    def _coefficients(self, v: float) -> Coefficients:
+        if self._at is None or self._at[0] != v:
+            self._at = (v, coefficients(self.params, v))
+        return self._at[1]
+
+    def rates(self, s: State, v: float) -> Rates:
+        """``theta'`` of the model the controller designs with: kinematic below ``v_kinematic``."""
+        if v < self.v_kinematic_mps:
+            return kinematic_rates(self.params, v)
+        return rates(s, self._coefficients(v), v, self.params, False)
+
+    def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> Step:
+        vk = self.v_kinematic_mps
+        kin = integrates_kinematic(v, accel, dt, vk)
+        c = None if kin else self._coefficients(v)
+        s_next, v_next = step(s, v, steer, accel, self.params, dt, vk, c)
+        return Step(s_next, v_next, kin)

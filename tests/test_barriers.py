@@ -8,7 +8,8 @@ import random
 import pytest
 
 from cosim import barriers
-from cosim.vehicle import State, VehicleParams, coefficients, rk4_step
+from cosim.config import VehicleParams
+from cosim.vehicle import State, coefficients, rk4_step
 
 P = VehicleParams()
 H = 1e-3  # [s] finite-difference step

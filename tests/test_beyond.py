@@ -11,7 +11,7 @@ import pytest
 from conftest import SCENARIOS
 
 from cosim import cli
-from cosim.vehicle import Limits
+from cosim.config import Limits
 
 STATIC_DEMO = "fars310_fast_static"  # shows where frozen-obstacle barriers fail: excluded below
 

@@ -8,9 +8,12 @@ import numpy as np
 import pytest
 
 from cosim import barriers
-from cosim.controller import ClfRow, Controller, Gains, Obstacle, Tracker, max_margin_steer
+from cosim.config import Gains, Limits, VehicleParams
+from cosim.constraints import Obstacle
+from cosim.controller import DESIGNS, Controller, max_margin_steer
 from cosim.reference import ReferencePath
-from cosim.vehicle import Limits, State, VehicleParams, coefficients, lateral_accel, rates, rk4_step, step
+from cosim.tracking import ClfRow, Tracker
+from cosim.vehicle import State, coefficients, lateral_accel, rates, rk4_step, step
 
 P = VehicleParams()
 V = 10.0
@@ -20,17 +23,16 @@ PATH = ReferencePath(np.array([[0.0, 0.0], [300.0, 0.0]]))
 
 
 def controller(kind: str = "hoclf-hocbf", limits: Limits | None = None, **gains) -> Controller:
-    return Controller(kind, Gains(**gains), limits or Limits(), DT)
+    return Controller(DESIGNS[kind], Gains(**gains), limits or Limits(), DT)
 
 
 def track(s: State, v: float = V, accel: bool = False, kind: str = "sliding") -> ClfRow:
     rt = rates(s, coefficients(P, v), v, P, False)
-    return Tracker(PATH, kind, 5.0, None, Gains())(s, v, rt, accel, -1).row
+    return Tracker(PATH, kind, 5.0, None, Gains())(s, v, rt, accel).row
 
 
-def test_unknown_controller_is_rejected():
-    with pytest.raises(ValueError, match="unknown controller"):
-        controller("pid")
+def terms(s: State, v: float, rt, obstacles: list[Obstacle], accel: bool = False) -> list[barriers.Terms]:
+    return [barriers.circle_rates(s, v, rt, accel, o.x, o.y, o.radius, o.vx, o.vy, o.ax, o.ay) for o in obstacles]
 
 
 def test_solution_meets_every_row():
@@ -39,9 +41,9 @@ def test_solution_meets_every_row():
     s = State(0.0, 0.0, 0.0, 0.2, 0.02)
     rt = rates(s, C, V, P, False)
     obs = [Obstacle(25.0, 1.0, 0.0, 0.0, 0.0, 0.0, 3.5), Obstacle(30.0, -3.0, -2, 0, 0, 0, 3.0)]
-    hs = ctl.barrier_terms(s, V, rt, obs)
+    hs = terms(s, V, rt, obs)
     row = track(s)
-    cmd = ctl.step(s, V, rt, row, hs)
+    cmd = ctl.step(V, rt, row, hs, [])
     assert cmd.status == "solved" and not cmd.relaxed and not cmd.fallback
     assert abs(cmd.steer_rad) <= lim.steer_rate_max_radps * DT + 1e-12  # from 0, one tick of rate
     assert row.gd * cmd.steer_rad <= row.b + cmd.slack + 1e-5
@@ -53,7 +55,7 @@ def test_solution_meets_every_row():
 def test_tracking_only_steers_back_towards_the_path():
     ctl = controller("hoclf")
     s = State(0.0, 0.0, 0.0, 1.0, 0.0)  # 1 m left of the x-axis path
-    cmd = ctl.step(s, V, rates(s, C, V, P, False), track(s), [])
+    cmd = ctl.step(V, rates(s, C, V, P, False), track(s), [], [])
     assert cmd.status == "solved" and cmd.steer_rad < 0  # steer right, towards the path
 
 
@@ -66,12 +68,12 @@ def test_steer_angle_rate_and_lateral_acceleration_limits_hold(kind):
     prev = 0.0
     for _ in range(300):
         rt = rates(s, c, v, P, False)
-        cmd = ctl.step(s, v, rt, track(s, v, ctl.brake), [], v)
+        cmd = ctl.step(v, rt, track(s, v, ctl.accel_input), [], [], v)
         assert abs(cmd.steer_rad) <= lim.steer_max_rad
         assert abs(cmd.steer_rad - prev) <= lim.steer_rate_max_radps * DT + 1e-12
         assert abs(lateral_accel(rt, v, cmd.steer_rad, cmd.accel_mps2)) <= lim.lat_accel_max_mps2 + 1e-4
         prev = cmd.steer_rad
-        if ctl.brake:
+        if ctl.accel_input:
             s, v = step(s, v, cmd.steer_rad, cmd.accel_mps2, P, DT, 3.0)
             c = coefficients(P, v)
         else:
@@ -85,13 +87,13 @@ def test_acceleration_limits_and_no_reversing():
     s = State(0.0, 0.0, 0.0, 0.0, 0.0)
     rt = rates(s, C, V, P, False)
     # desired speed far above: accelerate at most 1.5
-    assert ctl.step(s, V, rt, track(s, V, True), [], 30.0).accel_mps2 == pytest.approx(1.5, abs=1e-6)
+    assert ctl.step(V, rt, track(s, V, True), [], [], 30.0).accel_mps2 == pytest.approx(1.5, abs=1e-6)
     # an obstacle just ahead: brake, at most 6
-    hs = ctl.barrier_terms(s, V, rt, [Obstacle(12.0, 0.0, 0, 0, 0, 0, 3.0)])
-    cmd = ctl.step(s, V, rt, track(s, V, True), hs, V)
+    hs = terms(s, V, rt, [Obstacle(12.0, 0.0, 0, 0, 0, 0, 3.0)], True)
+    cmd = ctl.step(V, rt, track(s, V, True), hs, [], V)
     assert -6.0 - 1e-9 <= cmd.accel_mps2 < 0.0
     # almost stopped: no deceleration beyond v / dt
-    cmd = ctl.step(s, 0.02, rates(s, C, 0.02, P, True), track(s, 0.02, True), hs, V)
+    cmd = ctl.step(0.02, rates(s, C, 0.02, P, True), track(s, 0.02, True), hs, [], V)
     assert cmd.accel_mps2 >= -0.02 / DT - 1e-9
 
 
@@ -100,8 +102,8 @@ def test_infeasible_hard_qp_uses_the_relaxed_one():
     ctl = controller(limits=Limits(steer_max_rad=0.1))
     s = State(0.0, 0.0, 0.0, 0.0, 0.0)
     rt = rates(s, C, V, P, False)
-    hs = ctl.barrier_terms(s, V, rt, [Obstacle(6.0, 1.2, 0, 0, 0, 0, 3.0), Obstacle(6.0, -1.2, 0, 0, 0, 0, 3.0)])
-    cmd = ctl.step(s, V, rt, track(s), hs)
+    hs = terms(s, V, rt, [Obstacle(6.0, 1.2, 0, 0, 0, 0, 3.0), Obstacle(6.0, -1.2, 0, 0, 0, 0, 3.0)])
+    cmd = ctl.step(V, rt, track(s), hs, [])
     assert cmd.relaxed and cmd.status == "relaxed" and not cmd.fallback
     assert math.isfinite(cmd.steer_rad)
 
@@ -112,8 +114,8 @@ def test_braking_controller_brakes_hard_when_relaxed():
     s = State(0.0, 0.0, 0.0, 0.0, 0.0)
     rt = rates(s, C, V, P, False)
     # 0.1 m outside the circle at 10 m/s: stopping in time needs 13 m/s^2, more than the limit
-    hs = ctl.barrier_terms(s, V, rt, [Obstacle(6.0, 0.0, 0, 0, 0, 0, 5.9)])
-    cmd = ctl.step(s, V, rt, track(s, V, True), hs, V)
+    hs = terms(s, V, rt, [Obstacle(6.0, 0.0, 0, 0, 0, 0, 5.9)], True)
+    cmd = ctl.step(V, rt, track(s, V, True), hs, [], V)
     assert cmd.relaxed and cmd.accel_mps2 == pytest.approx(-lim.decel_max_mps2, abs=1e-4)
 
 
@@ -128,9 +130,9 @@ def test_tracker_kinds():
     s = State(0.0, 0.0, 10.0, 0.5, 0.0)
     rt = rates(s, C, V, P, False)
     for kind, value in (("sliding", 0.25), ("cross_track", 0.25), ("lookahead", 5.0**2 + 0.5**2)):
-        tk = Tracker(PATH, kind, 5.0, None, Gains())(s, V, rt, False, -1)
+        tk = Tracker(PATH, kind, 5.0, None, Gains())(s, V, rt, False)
         assert tk.lateral_error_m == pytest.approx(0.5) and tk.value == pytest.approx(value)
-    gl = Tracker(PATH, "goal", 5.0, (40.0, 0.5), Gains())(s, V, rt, False, -1)
+    gl = Tracker(PATH, "goal", 5.0, (40.0, 0.5), Gains())(s, V, rt, False)
     assert gl.goal_distance_m == pytest.approx(30.0)
     with pytest.raises(ValueError, match="goal"):
         Tracker(PATH, "goal", 5.0, None, Gains())
@@ -139,16 +141,15 @@ def test_tracker_kinds():
 def test_barrier_holds_in_closed_loop_against_a_crossing_obstacle():
     """Pure-Python loop (no SUMO): h >= 0 at every solved tick while an obstacle crosses the path."""
     ctl, tr = controller(), Tracker(PATH, "sliding", 5.0, None, Gains())
-    s, hint = State(0.0, 0.0, 0.0, 0.0, 0.0), -1
+    s = State(0.0, 0.0, 0.0, 0.0, 0.0)
     hmin = math.inf
     for k in range(600):
         t = k * DT
         rt = rates(s, C, V, P, False)
         ob = Obstacle(40.0, -8.0 + 2.0 * t, 0.0, 2.0, 0.0, 0.0, 3.5)
-        tk = tr(s, V, rt, False, hint)
-        hint = tk.hint
-        hs = ctl.barrier_terms(s, V, rt, [ob])
-        cmd = ctl.step(s, V, rt, tk.row, hs)
+        tk = tr(s, V, rt, False)
+        hs = terms(s, V, rt, [ob])
+        cmd = ctl.step(V, rt, tk.row, hs, [])
         if cmd.status == "solved":
             hmin = min(hmin, hs[0].value)
         s = rk4_step(s, cmd.steer_rad, C, V, DT)
@@ -159,16 +160,15 @@ def test_road_edge_barrier_keeps_the_ego_between_the_edges():
     """A goal far to the left pulls the ego towards the edge; the road barrier stops it at the edge."""
     ctl = controller("hoclf-hocbf-brake")
     tr = Tracker(PATH, "goal", 5.0, (200.0, 30.0), Gains(clf_a1=1.0, clf_a2=0.5))
-    s, v, hint = State(0.0, 0.0, 0.0, 0.0, 0.0), V, -1
+    s, v = State(0.0, 0.0, 0.0, 0.0, 0.0), V
     left, right = 3.0, -3.0
     ys = []
     for _ in range(1500):
         rt = rates(s, coefficients(P, max(v, 3.0)), v, P, v < 3.0)
-        tk = tr(s, v, rt, True, hint)
-        hint = tk.hint
+        tk = tr(s, v, rt, True)
         pr = tk.proj
         rows = list(barriers.road_edges(s, v, rt, True, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, left, right))
-        cmd = ctl.step(s, v, rt, tk.row, rows, V)
+        cmd = ctl.step(v, rt, tk.row, [], rows, V)
         s, v = step(s, v, cmd.steer_rad, cmd.accel_mps2, P, DT, 3.0)
         ys.append(s.y)
     # it went to the edge, not past it (but for the discrete-time overshoot of a 0.01 s tick)

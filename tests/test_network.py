@@ -8,7 +8,7 @@ import pytest
 
 from cosim import cli
 from cosim.errors import InputError
-from cosim.network import Network, lane_position, read_net, route_polyline
+from cosim.network import Network, lane_position, load_network, route_polyline
 
 
 def test_shipped_networks_are_up_to_date():
@@ -34,7 +34,7 @@ def test_edit_marks_stale_and_run_rebuilds(workspace, capsys):
     assert code == 0
     assert "network urban_straight: sources changed, rebuilding" in capsys.readouterr().err
     assert not net.is_stale()
-    lane = read_net(str(net.net_file)).getEdge("E0").getLane(2)
+    lane = load_network(net.net_file).net.getEdge("E0").getLane(2)
     assert lane.getSpeed() == pytest.approx(11.11)
 
 
@@ -58,7 +58,7 @@ def test_networks_command(workspace, capsys):
 def test_lane_geometry_from_sumolib():
     from conftest import NETWORKS
 
-    net = read_net(str(NETWORKS / "urban_straight" / "urban_straight.net.xml"))
+    net = load_network(NETWORKS / "urban_straight" / "urban_straight.net.xml").net
     x, y, yaw = lane_position(net, "E0", 2, 100.0, 0.5)
     assert (x, y, yaw) == pytest.approx((100.0, -4.8 + 0.5, 0.0))
     pts = route_polyline(net, ["E0"], 3)

@@ -7,7 +7,7 @@ import pytest
 
 from cosim.reference import ReferencePath
 from cosim.scenario import ActorSpec, ScriptStep
-from cosim.scripts import ScriptRunner, conflict_arc_length
+from cosim.scripts import ScriptRunner, conflict_arc_length, conflicts
 
 EGO = ReferencePath(np.array([[0.0, 0.0], [100.0, 0.0]]))
 CROSSING = np.array([[60.0, -20.0], [60.0, 20.0]])
@@ -17,13 +17,17 @@ def actor(*steps: ScriptStep) -> ActorSpec:
     return ActorSpec("bike", ("E",), 0, 0.0, 5.0, script=steps)
 
 
+def runner(*actors: ActorSpec, paths: dict | None = None) -> ScriptRunner:
+    return ScriptRunner(actors, conflicts(actors, EGO, paths or {"bike": CROSSING}))
+
+
 def test_conflict_point_is_the_first_crossing():
     assert conflict_arc_length(EGO, CROSSING) == pytest.approx(60.0)
     assert conflict_arc_length(EGO, np.array([[0.0, 5.0], [100.0, 5.0]])) is None
 
 
 def test_time_to_conflict_trigger_fires_once_at_the_right_moment():
-    run = ScriptRunner((actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)),), EGO, {"bike": CROSSING})
+    run = runner(actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)))
     present = {"bike"}
     assert run.due(0.0, 30.0, (30.0, 0.0), 10.0, {}, present) == []  # 3 s away
     fired = run.due(1.0, 40.0, (40.0, 0.0), 10.0, {}, present)  # 2 s away
@@ -33,8 +37,7 @@ def test_time_to_conflict_trigger_fires_once_at_the_right_moment():
 
 
 def test_time_and_distance_triggers_wait_for_the_actor():
-    run = ScriptRunner((actor(ScriptStep(at_s=0.5, speed_mps=0.0), ScriptStep(ego_distance_m=10.0, lane=2)),),
-                       EGO, {"bike": CROSSING})  # fmt: skip
+    run = runner(actor(ScriptStep(at_s=0.5, speed_mps=0.0), ScriptStep(ego_distance_m=10.0, lane=2)))
     assert run.due(1.0, 0.0, (0.0, 0.0), 10.0, {}, set()) == []  # not in SUMO yet
     assert len(run.due(1.0, 0.0, (0.0, 0.0), 10.0, {"bike": (50.0, 0.0)}, {"bike"})) == 1
     assert run.due(2.0, 0.0, (42.0, 0.0), 10.0, {"bike": (50.0, 0.0)}, {"bike"})[0][1].lane == 2
@@ -42,11 +45,13 @@ def test_time_and_distance_triggers_wait_for_the_actor():
 
 def test_time_to_conflict_needs_crossing_paths():
     with pytest.raises(ValueError, match="never crosses"):
-        ScriptRunner((actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)),), EGO,
-                     {"bike": np.array([[0.0, 5.0], [100.0, 5.0]])})  # fmt: skip
+        runner(
+            actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)),
+            paths={"bike": np.array([[0.0, 5.0], [100.0, 5.0]])},
+        )
 
 
 def test_a_stopped_ego_never_reaches_the_conflict():
-    run = ScriptRunner((actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)),), EGO, {"bike": CROSSING})
+    run = runner(actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)))
     assert run.due(0.0, 55.0, (55.0, 0.0), 0.0, {}, {"bike"}) == []
     assert len(run.pending) == 1

@@ -11,7 +11,7 @@ import pytest
 from conftest import SCENARIOS
 
 from cosim import cli
-from cosim.vehicle import VehicleParams
+from cosim.config import VehicleParams
 
 PAPER = ["path_tracking", "static_obstacle", "static_obstacles_goal", "dynamic_obstacle"]
 

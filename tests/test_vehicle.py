@@ -6,17 +6,9 @@ import math
 
 import pytest
 
-from cosim.vehicle import (
-    State,
-    VehicleParams,
-    cg_from_front,
-    coefficients,
-    footprint_center,
-    front_bumper,
-    rk4_step,
-    sumo_angle_deg,
-    yaw_from_sumo,
-)
+from cosim.config import VehicleParams
+from cosim.frames import center_from_cg, cg_from_front, front_from_cg, sumo_angle, yaw_from_sumo
+from cosim.vehicle import State, coefficients, rk4_step
 
 P = VehicleParams()
 
@@ -76,10 +68,10 @@ def test_rk4_is_fourth_order():
 
 def test_front_bumper_and_centre_conversions():
     x, y, psi = 10.0, -3.0, math.radians(120)
-    xf, yf = front_bumper(P, x, y, psi)
+    xf, yf = front_from_cg(P, x, y, psi)
     assert math.hypot(xf - x, yf - y) == pytest.approx(P.lf_m + P.front_overhang_m)
     assert cg_from_front(P, xf, yf, psi) == pytest.approx((x, y))
-    cx, cy = footprint_center(P, x, y, psi)
+    cx, cy = center_from_cg(P, x, y, psi)
     # the footprint centre is half a length behind the front bumper
     assert math.hypot(xf - cx, yf - cy) == pytest.approx(P.length_m / 2)
     assert P.circumradius_m >= math.hypot(P.length_m / 2, P.width_m / 2)
@@ -87,7 +79,7 @@ def test_front_bumper_and_centre_conversions():
 
 @pytest.mark.parametrize(("psi_deg", "sumo_deg"), [(0, 90), (90, 0), (180, 270), (-90, 180), (45, 45)])
 def test_sumo_angle_is_navigational(psi_deg, sumo_deg):
-    assert sumo_angle_deg(math.radians(psi_deg)) == pytest.approx(sumo_deg)
+    assert sumo_angle(math.radians(psi_deg)) == pytest.approx(sumo_deg)
     back = yaw_from_sumo(sumo_deg)
     assert math.cos(back) == pytest.approx(math.cos(math.radians(psi_deg)), abs=1e-12)
     assert math.sin(back) == pytest.approx(math.sin(math.radians(psi_deg)), abs=1e-12)

@@ -1,0 +1,204 @@
+"""Configuration: the vehicle, its limits, the controller gains, the disturbances and SUMO's options.
+
+Every type here is a frozen dataclass that validates itself when constructed, so code that builds one
+directly gets the same errors as a scenario file: :class:`ConfigError` names the field, what was got
+and what was expected. The scenario loader adds the file and the table (``gains.cbf_a3: ...``).
+Units are in the field names (SI throughout).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+G_MPS2 = 9.81  # gravitational acceleration [m/s^2]
+
+CONTROLLERS = ("hoclf", "hoclf-hocbf", "hoclf-hocbf-brake")  # implemented in cosim.controller
+TRACKING = ("sliding", "cross_track", "lookahead", "goal")  # the HOCLF targets of cosim.tracking
+BARRIER_MODELS = ("moving", "static")
+
+
+class ConfigError(ValueError):
+    """An impossible configuration value: ``field`` names it, ``reason`` says what was expected."""
+
+    def __init__(self, field: str, reason: str):
+        super().__init__(f"{field}: {reason}")
+        self.field = field
+        self.reason = reason
+
+
+def check_number(obj: object, name: str, *, low: float = 0.0, allow_low: bool = False, high: float = math.inf) -> None:
+    """Field ``name`` of ``obj`` is a finite number above ``low`` (or equal, with ``allow_low``) and <= ``high``."""
+    value = getattr(obj, name)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigError(name, f"expected a finite number, got {value!r}")
+    if value < low or (value == low and not allow_low) or value > high:
+        if low == 0.0 and high == math.inf:
+            raise ConfigError(name, f"expected a {'non-negative' if allow_low else 'positive'} value, got {value}")
+        lo = f"at least {low:g}" if allow_low else f"more than {low:g}"
+        hi = f" and at most {high:g}" if high < math.inf else ""
+        raise ConfigError(name, f"expected {lo}{hi}, got {value}")
+
+
+def check_choice(obj: object, name: str, choices: tuple[str, ...]) -> None:
+    value = getattr(obj, name)
+    if value not in choices:
+        raise ConfigError(name, f"unknown value {value!r}, expected one of {', '.join(choices)}")
+
+
+def check_positive_fields(obj: object, zero_ok: tuple[str, ...] = ()) -> None:
+    """Every float field of dataclass ``obj`` is positive (non-negative for the names in ``zero_ok``)."""
+    for f in dataclasses.fields(obj):  # type: ignore[arg-type]
+        if f.type in ("float", float):
+            check_number(obj, f.name, allow_low=f.name in zero_ok)
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Passenger-car parameters.
+
+    Dynamics: the mid-size passenger car of the MathWorks lane-keeping MPC example
+    (m = 1575 kg, Iz = 2875 kg m^2, lf = 1.2 m, lr = 1.6 m, 19000 / 33000 N/rad per tyre, i.e.
+    38000 / 66000 N/rad per axle). Footprint: CommonRoad vehicle 2 (BMW 320i), 4.508 m x 1.610 m.
+    The front overhang splits the remaining length (4.508 - 2.8 m) evenly between front and rear.
+    """
+
+    mass_kg: float = 1575.0
+    yaw_inertia_kgm2: float = 2875.0
+    lf_m: float = 1.2  # CG to front axle
+    lr_m: float = 1.6  # CG to rear axle
+    cf_n_per_rad: float = 38000.0  # front axle cornering stiffness
+    cr_n_per_rad: float = 66000.0  # rear axle cornering stiffness
+    length_m: float = 4.508
+    width_m: float = 1.610
+    front_overhang_m: float = 0.854  # front axle to front bumper
+
+    def __post_init__(self) -> None:
+        check_positive_fields(self, zero_ok=("front_overhang_m",))
+        body = self.lf_m + self.lr_m + self.front_overhang_m  # front bumper to rear axle
+        if body > self.length_m:
+            raise ConfigError(
+                "length_m",
+                f"expected at least lf_m + lr_m + front_overhang_m = {body:g} (axles inside), got {self.length_m}",
+            )
+
+    @property
+    def wheelbase_m(self) -> float:
+        return self.lf_m + self.lr_m
+
+    @property
+    def cg_to_front_m(self) -> float:
+        """Distance from the centre of gravity forward to the front bumper [m]."""
+        return self.lf_m + self.front_overhang_m
+
+    @property
+    def cg_to_center_m(self) -> float:
+        """Signed distance from the CG forward to the footprint centre [m] (negative: centre behind)."""
+        return self.cg_to_front_m - 0.5 * self.length_m
+
+    @property
+    def cg_to_rear_m(self) -> float:
+        """Distance from the CG back to the rear bumper [m]."""
+        return self.length_m - self.cg_to_front_m
+
+    @property
+    def circumradius_m(self) -> float:
+        """Radius of the smallest CG-centred circle that holds the footprint [m]."""
+        return math.hypot(0.5 * self.length_m + abs(self.cg_to_center_m), 0.5 * self.width_m)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What the tyres and actuators allow; every field can be set in a scenario's ``[limits]`` table.
+
+    Steer angle: a passenger car's front wheels turn about 0.5-0.6 rad. Steer rate: a steering-wheel
+    rate of about 700 deg/s through a 15:1 ratio gives 0.8 rad/s at the wheels. Deceleration: emergency
+    braking on dry asphalt, about mu g. Friction: mu = 0.9 (dry asphalt); the lateral acceleration
+    ``v (beta' + r)`` stays within ``mu g``.
+    """
+
+    steer_max_rad: float = 0.5
+    steer_rate_max_radps: float = 0.8
+    accel_max_mps2: float = 2.0
+    decel_max_mps2: float = 8.0
+    friction_mu: float = 0.9
+
+    def __post_init__(self) -> None:
+        check_positive_fields(self)
+        check_number(self, "steer_max_rad", high=0.5 * math.pi)
+
+    @property
+    def lat_accel_max_mps2(self) -> float:
+        return self.friction_mu * G_MPS2
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Controller gains; every field can be set in a scenario's ``[gains]`` table.
+
+    The class-K functions of eq. (19) and (24) are linear gains. For the barrier, ``a3 = p1 + p2`` and
+    ``a4 = p1 p2`` of the cascaded form ``psi1 = h' + p1 h``; a3 = 3, a4 = 2.25 puts both roots at 1.5 1/s.
+    For the cross-track HOCLF, ``V'' + a1 V' + a2 V = 2 e'^2 + 2 e (e'' + a1 e' + a2/2 e)``: a1 = 2 w and
+    a2 = 2 w^2 give critically damped error dynamics of natural frequency w (here w = 2.5 rad/s).
+    """
+
+    clf_a1: float = 6.0  # [1/s]
+    clf_a2: float = 4.0  # [1/s^2]
+    cbf_a3: float = 3.0  # [1/s]
+    cbf_a4: float = 2.25  # [1/s^2]
+    slack_weight: float = 1.0e4  # q of eq. (25) [rad^2 per slack^2]
+    barrier_margin_m: float = 0.5  # added to the footprint circumradii for the barrier radius
+    barrier_radius_m: float = 0.0  # > 0 overrides the radius computed from the footprints
+    sensing_range_m: float = 40.0  # road users farther from the ego get no barrier
+    sliding_lambda: float = 1.0  # [1/s] tracking = "sliding": the error decays as exp(-lambda t) on sigma = 0
+    sliding_rate: float = 2.0  # [1/s] c of V' + c V <= slack for tracking = "sliding"
+    barrier_model: str = "moving"  # moving: obstacle velocity and acceleration from SUMO; static: frozen
+    relaxation_penalty: float = 1.0e6  # weight of each barrier slack in the relaxed QP
+    # hoclf-hocbf-brake only
+    accel_weight: float = 0.01  # w_a [rad^2 per (m/s^2)^2]: 1 m/s^2 costs as much as 0.1 rad of steer
+    speed_clf_gain: float = 1.0  # c_v [1/s]
+    speed_slack_weight: float = 1.0  # q_v
+    road_margin_m: float = 0.3  # kept between the footprint's side and the drivable edge
+    kinematic_below_mps: float = 3.0  # below this speed the kinematic single-track model runs
+
+    def __post_init__(self) -> None:
+        check_positive_fields(self, zero_ok=("barrier_margin_m", "barrier_radius_m", "road_margin_m", "accel_weight"))
+        check_choice(self, "barrier_model", BARRIER_MODELS)
+        # below it the dynamic model's 1/v terms are too stiff for RK4 at a 0.01 s tick
+        check_number(self, "kinematic_below_mps", low=0.5, allow_low=True)
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """Seeded disturbances (all off by default)."""
+
+    actuation_delay_s: float = 0.0  # commands take effect this much later (rounded to ticks)
+    position_noise_m: float = 0.0  # std. dev. of Gaussian noise on each road user's position as sensed
+    velocity_noise_mps: float = 0.0  # std. dev. of Gaussian noise on each road user's velocity as sensed
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        check_positive_fields(self, zero_ok=("actuation_delay_s", "position_noise_m", "velocity_noise_mps"))
+        if self.seed < 0:
+            raise ConfigError("seed", f"expected a non-negative integer, got {self.seed}")
+
+
+@dataclass(frozen=True)
+class SumoOptions:
+    """SUMO options a scenario may set (``[sumo]``)."""
+
+    lateral_resolution_m: float = 0.0  # > 0 turns SUMO's sublane model on (gradual lateral moves); 0: off
+    lanechange_duration_s: float = 0.0  # > 0: lane changes take this long (continuous model); 0: instant
+
+    def __post_init__(self) -> None:
+        check_positive_fields(self, zero_ok=("lateral_resolution_m", "lanechange_duration_s"))
+
+    def arguments(self) -> tuple[str, ...]:
+        """SUMO command-line arguments for these options."""
+        args: tuple[str, ...] = ()
+        if self.lateral_resolution_m > 0:
+            args += ("--lateral-resolution", repr(self.lateral_resolution_m))
+        if self.lanechange_duration_s > 0:
+            args += ("--lanechange.duration", repr(self.lanechange_duration_s))
+        return args

@@ -1,0 +1,109 @@
+"""The barrier rows a controller kind plugs into its QP each tick: one HOCBF per road user, road edges.
+
+Road users (paper eq. 20-24): a circle about each road user's footprint centre, of radius
+``ego circumradius about its CG + road user's circumradius + barrier_margin_m`` (or the fixed
+``barrier_radius_m``), so that ``h >= 0`` means the two footprints cannot touch. With
+``barrier_model = "moving"`` the barrier uses the road user's velocity and acceleration as sensed;
+``"static"`` freezes it within each tick, as the paper's eq. 21-23 do.
+
+Road edges (beyond the paper): ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0``, the lateral
+offsets from the reference path where the CG may go (the drivable road less half the ego's width and
+``road_margin_m``), from :attr:`cosim.scene.Scene.road_bounds`.
+
+Which of these a controller kind uses is fixed before the tick loop (:func:`cosim.simulate.row_sources`);
+the tick calls both sources and stacks what they give.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import NamedTuple
+
+from cosim import barriers
+from cosim.barriers import Terms
+from cosim.config import Gains, VehicleParams
+from cosim.reference import Projection
+from cosim.sumo_bridge import Actor
+from cosim.vehicle import Rates, State
+
+
+class Obstacle(NamedTuple):
+    """A barrier circle: centre [m], velocity [m/s], acceleration [m/s^2], radius [m]."""
+
+    x: float
+    y: float
+    vx: float
+    vy: float
+    ax: float
+    ay: float
+    radius: float
+
+
+def barrier_radius(gains: Gains, ego_radius_m: float, actor: Actor) -> float:
+    """The radius [m] of a road user's barrier circle about the ego's CG."""
+    if gains.barrier_radius_m > 0:
+        return gains.barrier_radius_m
+    return ego_radius_m + actor.radius + gains.barrier_margin_m
+
+
+def circle_of(actor: Actor, radius_m: float, moving: bool) -> Obstacle:
+    """The barrier circle of a road user as sensed; ``moving = False`` freezes it (paper eq. 21-23)."""
+    if moving:
+        return Obstacle(actor.x, actor.y, actor.vx, actor.vy, actor.ax, actor.ay, radius_m)
+    return Obstacle(actor.x, actor.y, 0.0, 0.0, 0.0, 0.0, radius_m)
+
+
+def wholly_behind(s: State, cg_to_rear_m: float, actor: Actor) -> bool:
+    """The road user's footprint lies behind the ego's rear bumper, along the ego's heading."""
+    ahead = (actor.x - s.x) * math.cos(s.psi) + (actor.y - s.y) * math.sin(s.psi)
+    return ahead <= -(cg_to_rear_m + 0.5 * actor.length)
+
+
+ObstacleRows = Callable[[State, float, Rates, list[Actor], list[float]], list[Terms]]
+RoadRows = Callable[[State, float, Rates, Projection, tuple[float, float, float, float]], list[Terms]]
+
+
+class RoadUserBarriers:
+    """One HOCBF per sensed road user; with ``behind_exempt``, none for those wholly behind the ego."""
+
+    def __init__(self, params: VehicleParams, gains: Gains, accel_input: bool, behind_exempt: bool):
+        self.accel_input = accel_input
+        self.moving = gains.barrier_model == "moving"
+        # a road user wholly behind is its own follower's business: with a barrier, the braking QP
+        # accelerated towards the obstacle ahead to keep off a car approaching from behind
+        self.rear_m = params.cg_to_rear_m if behind_exempt else math.inf
+
+    def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
+        rows = []
+        for a, rad in zip(seen, radii, strict=True):
+            if wholly_behind(s, self.rear_m, a):
+                continue
+            o = circle_of(a, rad, self.moving)
+            rows.append(barriers.circle_rates(s, v, rt, self.accel_input, o.x, o.y, o.radius, o.vx, o.vy, o.ax, o.ay))
+        return rows
+
+
+class RoadEdgeBarriers:
+    """The two road-edge HOCBFs at the ego's projection on its reference path."""
+
+    def __init__(self, bounds: tuple[list[float], list[float]], params: VehicleParams, gains: Gains, accel_input: bool):
+        self.left, self.right = bounds  # lateral offsets of the drivable edges per path vertex [m]
+        self.side_m = 0.5 * params.width_m + gains.road_margin_m  # the CG keeps this far inside the edges
+        self.accel_input = accel_input
+
+    def __call__(
+        self, s: State, v: float, rt: Rates, pr: Projection, lat: tuple[float, float, float, float]
+    ) -> list[Terms]:
+        left, right = self.left[pr.index] - self.side_m, self.right[pr.index] + self.side_m
+        return list(
+            barriers.road_edges(s, v, rt, self.accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, left, right, lat)
+        )
+
+
+def no_obstacle_rows(s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
+    return []
+
+
+def no_road_rows(s: State, v: float, rt: Rates, pr: Projection, lat: tuple[float, float, float, float]) -> list[Terms]:
+    return []

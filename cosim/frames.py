@@ -1,0 +1,58 @@
+"""Frame conversions, one implementation each: reference points on a vehicle, and SUMO's angles.
+
+cosim works with mathematical yaw (0 = east, counter-clockwise, radians) and with the centre of gravity
+(the single-track model) or the footprint centre (everyone else). SUMO places and reports a vehicle
+by its FRONT BUMPER centre and uses navigational angles (0 = north, clockwise, degrees). Points on one
+vehicle differ by a distance along its heading:
+
+    front bumper = CG + cg_to_front (cos yaw, sin yaw)
+    footprint centre = front bumper - length / 2 (cos yaw, sin yaw)
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from cosim.config import VehicleParams
+
+
+def along(x: float, y: float, yaw_rad: float, distance_m: float) -> tuple[float, float]:
+    """The point ``distance_m`` ahead of (x, y) [m] along heading ``yaw_rad`` (behind when negative)."""
+    return x + distance_m * math.cos(yaw_rad), y + distance_m * math.sin(yaw_rad)
+
+
+def center_from_front(xf: float, yf: float, yaw_rad: float, length_m: float) -> tuple[float, float]:
+    """Footprint centre [m] of a vehicle of ``length_m`` whose front bumper is at (xf, yf)."""
+    return along(xf, yf, yaw_rad, -0.5 * length_m)
+
+
+def front_from_cg(p: VehicleParams, x: float, y: float, yaw_rad: float) -> tuple[float, float]:
+    """Front-bumper centre [m] of the ego whose CG is at (x, y)."""
+    return along(x, y, yaw_rad, p.cg_to_front_m)
+
+
+def cg_from_front(p: VehicleParams, xf: float, yf: float, yaw_rad: float) -> tuple[float, float]:
+    """CG [m] of the ego whose front bumper is at (xf, yf)."""
+    return along(xf, yf, yaw_rad, -p.cg_to_front_m)
+
+
+def center_from_cg(p: VehicleParams, x: float, y: float, yaw_rad: float) -> tuple[float, float]:
+    """Footprint centre [m] of the ego whose CG is at (x, y)."""
+    return along(x, y, yaw_rad, p.cg_to_center_m)
+
+
+def yaw_from_sumo(angle_deg: float) -> float:
+    """Yaw [rad] of SUMO's navigational angle [deg]: ``radians(90 - angle)``, not wrapped (any branch of 2 pi)."""
+    return math.radians(90.0 - angle_deg)
+
+
+def sumo_angle(yaw_rad: float) -> float:
+    """SUMO's navigational angle [deg] (0 = north, clockwise, in [0, 360)) of a yaw [rad]."""
+    return (90.0 - math.degrees(yaw_rad)) % 360.0
+
+
+def wrap_angle(a_rad: float) -> float:
+    """An angle [rad] wrapped into (-pi, pi]."""
+    return math.atan2(math.sin(a_rad), math.cos(a_rad))

@@ -1,0 +1,154 @@
+"""The QP's layout, in one place: named column and row blocks, and the PIQP workspace of each shape.
+
+PIQP's dense form is ``min 1/2 z'Pz + c'z  s.t.  G z <= h_u``. A :class:`Layout` names the blocks of
+``z`` (columns) and of the rows, with offsets derived from the block sizes; nothing else in cosim
+knows a row or column index. The controllers' layout (:func:`controller_layout`), in order:
+
+    columns  steer (1) | accel (1 with an acceleration input) | track_slack (1) |
+             speed_slack (1 with an acceleration input) | relax (one per relaxed barrier row)
+    rows     tracking (1): the HOCLF row, with -1 on track_slack
+             steer (2): the steer interval, upper then lower
+             friction (2): |v theta'| <= mu g, upper then lower
+             accel (2, with an acceleration input): the acceleration interval, upper then lower
+             speed_clf (1, with an acceleration input): the speed CLF, with -1 on speed_slack
+             barriers (nb): the HOCBF rows (road users, then road edges), -1 on relax where relaxed
+             relax_nonneg (one per relaxed row): relax_j >= 0
+
+Limits are rows of ``G`` rather than variable bounds: PIQP is faster here without infinite bounds on
+the free slacks (measured: 10.6 us against 15.5 us for a three-row problem).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+import piqp
+
+STATUS = {
+    piqp.PIQP_SOLVED: "solved",
+    piqp.PIQP_MAX_ITER_REACHED: "max_iter",
+    piqp.PIQP_PRIMAL_INFEASIBLE: "primal_infeasible",
+    piqp.PIQP_DUAL_INFEASIBLE: "dual_infeasible",
+    piqp.PIQP_NUMERICS: "numerics",
+    piqp.PIQP_UNSOLVED: "unsolved",
+    piqp.PIQP_INVALID_SETTINGS: "invalid_settings",
+}
+INPUTS = ("steer", "accel")  # the columns whose coefficients change every tick
+# 1e-6 instead of PIQP's 1e-8 / 1e-9: three fewer microseconds a tick, steer changes < 1e-6 rad
+TOLERANCE = 1e-6
+
+
+def status_name(code: int) -> str:
+    return STATUS.get(code, str(code))
+
+
+class Layout:
+    """Named blocks of columns and rows; ``col[name]`` and ``row[name]`` are slices, sizes may be 0."""
+
+    def __init__(self, columns: Sequence[tuple[str, int]], rows: Sequence[tuple[str, int]]):
+        self.col = _slices(columns)
+        self.row = _slices(rows)
+        self.n_cols = sum(n for _, n in columns)
+        self.n_rows = sum(n for _, n in rows)
+        self.row_names = tuple(name for name, _ in rows)
+
+    def rows(self, block: str) -> int:
+        """Number of rows of a row block."""
+        return self.row[block].stop - self.row[block].start
+
+    def cols(self, block: str) -> int:
+        """Number of columns of a column block."""
+        return self.col[block].stop - self.col[block].start
+
+
+def _slices(blocks: Sequence[tuple[str, int]]) -> dict[str, slice]:
+    out, at = {}, 0
+    for name, n in blocks:
+        out[name] = slice(at, at + n)
+        at += n
+    return out
+
+
+def controller_layout(accel_input: bool, n_barriers: int, n_relaxed: int) -> Layout:
+    """The layout above for ``n_barriers`` barrier rows, the first ``n_relaxed`` of them relaxed."""
+    a = 1 if accel_input else 0
+    return Layout(
+        columns=[("steer", 1), ("accel", a), ("track_slack", 1), ("speed_slack", a), ("relax", n_relaxed)],
+        rows=[
+            ("tracking", 1), ("steer", 2), ("friction", 2), ("accel", 2 * a), ("speed_clf", a),
+            ("barriers", n_barriers), ("relax_nonneg", n_relaxed),
+        ],
+    )  # fmt: skip
+
+
+def box_layout() -> Layout:
+    """The steer-only QP over one exact interval: tracking row and the interval, upper then lower."""
+    return Layout(columns=[("steer", 1), ("track_slack", 1)], rows=[("tracking", 1), ("steer", 2)])
+
+
+class Rows(NamedTuple):
+    """One row block's changing entries: ``steer_i delta + accel_i a (+ fixed slack terms) <= bound_i``."""
+
+    steer: list[float]
+    accel: list[float]  # empty where acceleration is not an input
+    bound: list[float]
+
+
+class Solution(NamedTuple):
+    status: int  # PIQP's status code
+    x: list[float]  # z, in the layout's column order
+    solve_us: float  # setup + solve wall time [us]
+    layout: Layout
+
+    def value(self, column: str) -> float:
+        """The solution's value of a single-column block (``steer``, ``accel``, ``track_slack``, ...)."""
+        return self.x[self.layout.col[column].start]
+
+
+class Workspace:
+    """A PIQP solver and its matrices for one layout; the fixed entries (slack columns, P, c) set once."""
+
+    def __init__(self, layout: Layout, weights: dict[str, float | list[float]], linear: dict[str, float] | None = None):
+        """``weights``: the diagonal of ``P`` per column block; ``linear``: ``c`` per single column."""
+        self.layout = layout
+        diag = np.zeros(layout.n_cols)
+        for name, w in weights.items():
+            diag[layout.col[name]] = w
+        self.P = np.asfortranarray(np.diag(diag))
+        self.c = np.zeros(layout.n_cols)
+        for name, value in (linear or {}).items():
+            self.c[layout.col[name]] = value
+        self.G = np.zeros((layout.n_rows, layout.n_cols), order="F")
+        self.h_u = np.zeros(layout.n_rows)
+        self._filled = [name for name in layout.row_names if name != "relax_nonneg" and layout.rows(name)]
+        self._n = sum(layout.rows(name) for name in self._filled)
+        self._inputs = [(layout.col[name].start, name) for name in INPUTS if name in layout.col and layout.cols(name)]
+        self.solver = piqp.DenseSolver()
+        self.solver.settings.verbose = False
+        self.solver.settings.eps_abs = TOLERANCE
+        self.solver.settings.eps_rel = TOLERANCE
+
+    def set_slack(self, row_block: str, col_block: str) -> None:
+        """``-1`` on the diagonal of (row block, column block): the slack enters ``row - slack <= bound``."""
+        rows, cols = self.layout.row[row_block], self.layout.col[col_block]
+        for r, c in zip(range(rows.start, rows.stop), range(cols.start, cols.stop), strict=False):
+            self.G[r, c] = -1.0
+
+    def fill(self, blocks: dict[str, Rows]) -> None:
+        """The entries that change every tick, a column at a time (one numpy call each, not one per entry).
+
+        ``blocks`` holds every non-empty row block of the layout but ``relax_nonneg`` (which is fixed).
+        """
+        n, names = self._n, self._filled
+        for col, name in self._inputs:
+            self.G[:n, col] = [x for b in names for x in getattr(blocks[b], name)]
+        self.h_u[:n] = [x for b in names for x in blocks[b].bound]
+
+    def solve(self) -> Solution:
+        t0 = time.perf_counter_ns()
+        self.solver.setup(self.P, self.c, G=self.G, h_u=self.h_u)
+        status = self.solver.solve()
+        return Solution(status, self.solver.result.x.tolist(), (time.perf_counter_ns() - t0) * 1e-3, self.layout)

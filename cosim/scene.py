@@ -1,0 +1,104 @@
+"""The scene: everything a run needs that does not change during the run, built once per scenario.
+
+A :class:`Scene` holds the scenario, its parsed network (shared by every scene on the same network in
+this process, see :func:`cosim.network.load_network`), the ego's reference path and start state, the
+actors' route centre lines and route-file entries, the static obstacles, the conflict points of the
+crash scripts, and, for the braking controller, the drivable road's edges along the reference path.
+Every controller of a scenario runs on the same scene.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim import frames, scripts
+from cosim.config import VehicleParams
+from cosim.network import NetworkData, lane_position, load_network, route_polyline
+from cosim.reference import ReferencePath, blend, lateral_bounds
+from cosim.scenario import Scenario
+from cosim.sumo_bridge import ActorRoute
+from cosim.vehicle import State
+
+OBSTACLE_VERTICES = 16  # a static obstacle's circle as a SUMO polygon
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """What every run of one scenario shares. Positions are SUMO network coordinates [m]."""
+
+    scenario: Scenario
+    network: NetworkData
+    params: VehicleParams
+    reference_xy: np.ndarray  # (N, 2) the ego's route with its lane change, before resampling
+    path: ReferencePath  # the reference path the tracker and the road edges use
+    goal_xy: tuple[float, float] | None  # the goal point of tracking = "goal" (else None)
+    start: State  # the ego's state at t = 0 (CG)
+    actor_paths: dict[str, np.ndarray]  # actor id -> (M, 2) route centre line
+    actor_routes: tuple[ActorRoute, ...]  # the actors as written into the run's route file
+    obstacle_shapes: dict[str, list[tuple[float, float]]]  # the scenario's static obstacles as polygons
+    conflict_s: dict[str, float]  # actor id -> arc length of its conflict point on the path (scripts)
+
+    @functools.cached_property
+    def road_bounds(self) -> tuple[list[float], list[float]]:
+        """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each."""
+        left, right = lateral_bounds(self.path, self.network.drivable)
+        return left.tolist(), right.tolist()
+
+
+def build(sc: Scenario, params: VehicleParams | None = None) -> Scene:
+    """The scene of scenario ``sc`` (its network must be built)."""
+    p = params or VehicleParams()
+    nd = load_network(sc.network.net_file)
+    net = nd.net
+    ref = route_polyline(net, list(sc.ego.route), sc.ego.lane)
+    lc = sc.reference.lane_change
+    if lc is not None:
+        ref = blend(ref, route_polyline(net, list(sc.ego.route), lc.to_lane), lc.start_m, lc.length_m)
+    path = ReferencePath(ref)
+    goal = None
+    if sc.reference.goal is not None:
+        gp = sc.reference.goal
+        goal = lane_position(net, gp.edge, gp.lane, gp.pos_m, gp.lat_m)[:2]
+    actor_paths = {a.id: route_polyline(net, list(a.route), a.lane) for a in sc.actors}
+    return Scene(
+        scenario=sc,
+        network=nd,
+        params=p,
+        reference_xy=ref,
+        path=path,
+        goal_xy=goal,
+        start=start_state(sc, p, nd),
+        actor_paths=actor_paths,
+        actor_routes=tuple(actor_routes(sc)),
+        obstacle_shapes={
+            o.id: circle_shape(*lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)[:2], o.radius_m)
+            for o in sc.obstacles
+        },  # fmt: skip
+        conflict_s=scripts.conflicts(sc.actors, path, actor_paths),
+    )
+
+
+def start_state(sc: Scenario, p: VehicleParams, nd: NetworkData) -> State:
+    """The ego at rest in its lane: front bumper at ``depart_pos_m``, with the scenario's offsets."""
+    e = sc.ego
+    xf, yf, yaw = lane_position(nd.net, e.route[0], e.lane, e.depart_pos_m, e.lateral_offset_m)
+    psi = yaw + math.radians(e.heading_offset_deg)
+    x, y = frames.cg_from_front(p, xf, yf, psi)
+    return State(0.0, 0.0, x, y, psi)
+
+
+def actor_routes(sc: Scenario) -> list[ActorRoute]:
+    return [
+        ActorRoute(a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m,
+                   a.accel_mps2, a.depart_speed_mps)
+        for a in sc.actors
+    ]  # fmt: skip
+
+
+def circle_shape(x: float, y: float, r: float, n: int = OBSTACLE_VERTICES) -> list[tuple[float, float]]:
+    """A circle of radius ``r`` [m] about (x, y) as an ``n``-gon."""
+    return [(x + r * math.cos(2 * math.pi * i / n), y + r * math.sin(2 * math.pi * i / n)) for i in range(n)]

@@ -1,0 +1,115 @@
+"""The output tables, one typed definition each: the tick loop records these rows, the CSV columns and
+every reader (metrics, report, bench) derive from them.
+
+- :class:`TickRow`: ``timeseries.csv``, one row per tick; the footprint centre (``ego_cx_m``,
+  ``ego_cy_m``) is derived after the run (:data:`TIMESERIES_DERIVED`).
+- :class:`ActorRow`: ``actors.csv``, one row per tick per road user or static obstacle; the centre
+  distance and footprint gap are derived after the run (:data:`ACTORS_DERIVED`).
+- :class:`SummaryRow`: ``summary.csv``, one row per run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+
+class TickRow(NamedTuple):
+    """One tick of a run: the ego's state at ``t_s`` and what the controller did with it."""
+
+    t_s: float  # tick label k dt [s]
+    ego_x_m: float  # CG [m]
+    ego_y_m: float
+    ego_psi_rad: float  # yaw
+    ego_beta_rad: float  # side-slip angle
+    ego_r_radps: float  # yaw rate
+    ego_v_mps: float  # speed
+    steer_rad: float  # front steer applied this tick (after the actuation delay)
+    slack: float  # tracking slack of the QP (NaN on a last-resort tick: no QP solution)
+    lateral_error_m: float  # signed offset from the reference path, left positive
+    goal_distance_m: float  # distance of the CG to the goal point (the path's end unless a goal is set)
+    qp_status: str  # "solved", "relaxed", or the status of the failed solve of a last-resort tick
+    fallback: bool  # the last-resort steer and braking ran
+    solve_us: float  # PIQP setup + solve wall time [us], all solves of the tick
+    controller_us: float  # tracking + barrier terms + QP assembly + PIQP [us]
+    step_us: float  # the whole tick [us]
+    sumo_step_us: float  # libsumo.simulationStep alone [us]
+    accel_mps2: float  # longitudinal acceleration applied (0 for the constant-speed plant)
+    lat_accel_mps2: float  # v theta' at the applied inputs
+    relaxed: bool  # the relaxed QP ran (the hard one was infeasible or unsolved)
+    kinematic: bool  # the plant integrated the kinematic single-track model this tick
+
+
+TIMESERIES_DERIVED = ("ego_cx_m", "ego_cy_m")  # footprint centre [m], from the CG and the yaw
+TIMESERIES_COLUMNS = (*TickRow._fields[:3], *TIMESERIES_DERIVED, *TickRow._fields[3:])
+
+
+class ActorRow(NamedTuple):
+    """One road user (or static obstacle) at one tick, as SUMO has it (true, not as sensed)."""
+
+    t_s: float
+    actor: str  # SUMO id
+    kind: str  # SUMO vClass, or "static"
+    x_m: float  # footprint centre [m]
+    y_m: float
+    heading_rad: float  # yaw
+    length_m: float
+    width_m: float
+    speed_mps: float
+    vx_mps: float
+    vy_mps: float
+    barrier_radius_m: float  # radius of its barrier circle about the ego's CG
+    h: float  # barrier value at the true positions: |p_ego - p_actor|^2 - radius^2 [m^2]
+
+
+ACTORS_DERIVED = ("center_distance_m", "gap_m")  # ego to actor: centres, footprints (0 on overlap) [m]
+ACTORS_COLUMNS = (*ActorRow._fields[:9], *ACTORS_DERIVED, *ActorRow._fields[9:])
+
+
+@dataclass(frozen=True)
+class SummaryRow:
+    """One run. A run that could not run has ``status = "error: ..."`` and every metric empty."""
+
+    scenario: str
+    controller: str
+    collided: bool | str  # any footprint overlap ("" for a failed run)
+    min_center_distance_m: float
+    min_gap_m: float
+    t_min_s: float  # when the minimum gap occurred
+    closest_actor: str
+    max_lateral_error_m: float
+    rms_lateral_error_m: float
+    final_lateral_error_m: float
+    final_goal_distance_m: float
+    qp_failed_ticks: int  # ticks whose hard QP was not solved (relaxed or last resort)
+    relaxed_ticks: int
+    min_h_solved: float  # smallest h at a tick whose hard QP was solved
+    min_speed_mps: float
+    max_lat_accel_mps2: float
+    max_abs_steer_rad: float
+    max_steer_rate_radps: float
+    max_decel_mps2: float
+    offroad_ticks: int  # ticks with more than 0.01 m^2 of the footprint off the drivable road
+    median_solve_us: float
+    median_controller_us: float
+    ticks: int
+    end_reason: str  # duration | goal | end_of_path
+    ego_length_m: float
+    ego_width_m: float
+    status: str  # "ok" or "error: <one line>"
+
+    @classmethod
+    def failed(cls, scenario: str, controller: str, error: str) -> SummaryRow:
+        """The row of a run that could not run: every metric empty, the error in ``status``."""
+        nan = dict.fromkeys(SUMMARY_COLUMNS, math.nan)
+        nan.update(scenario=scenario, controller=controller, collided="", closest_actor="", end_reason="")
+        return cls(**{**nan, "status": f"error: {error}"})
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+SUMMARY_COLUMNS = tuple(f.name for f in dataclasses.fields(SummaryRow))
+TIMING_COLUMNS = ("median_solve_us", "median_controller_us")  # differ between runs of the same input
