@@ -1,7 +1,7 @@
 """HOCLF and HOCBF terms for the single-track model (pure functions, no SUMO).
 
-Every function returns ``Terms(value, d1, lf2, lglf)`` of a relative-degree-two function ``phi`` of the
-state of :mod:`cosim.vehicle` (eq. 4), so that along the dynamics
+Every function returns ``Terms(value, d1, lf2, lglf, lga)`` of a relative-degree-two function ``phi`` of
+the state of :mod:`cosim.vehicle` (eq. 4), so that along the dynamics
 
     phi'' = lf2 + lglf * delta,        phi' = d1  (delta does not enter phi').
 
@@ -39,9 +39,12 @@ The constraint rows built from these terms (eq. 19 and 24) are
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from cosim.vehicle import Coefficients, Rates, State
+
+if TYPE_CHECKING:
+    from cosim.reference import Projection
 
 
 class Terms(NamedTuple):
@@ -54,55 +57,57 @@ class Terms(NamedTuple):
     lga: float = 0.0  # coefficient of the acceleration input in phi'' (0 at constant speed)
 
 
-def circle(
-    s: State,
-    c: Coefficients,
-    v: float,
-    ox: float,
-    oy: float,
-    radius: float,
-    wx: float = 0.0,
-    wy: float = 0.0,
-    ax: float = 0.0,
-    ay: float = 0.0,
-) -> Terms:
-    """``h = |p - o|^2 - radius^2`` for a circle centred at ``o`` [m] moving with ``w`` [m/s], ``alpha`` [m/s^2].
+class Circle(NamedTuple):
+    """A barrier circle: centre [m], velocity [m/s], acceleration [m/s^2], radius [m]."""
 
-    Eq. (20)-(23) with the moving-obstacle terms; with ``w = alpha = 0`` it is eq. (20)-(23) exactly.
-    Constant speed (the paper's model); :func:`circle_rates` is the general form.
+    x: float
+    y: float
+    vx: float = 0.0
+    vy: float = 0.0
+    ax: float = 0.0
+    ay: float = 0.0
+    radius: float = 0.0
+
+
+class Lateral(NamedTuple):
+    """The lateral offset ``e_y`` from a path and its derivatives, ``e_y'' = drift + per_steer delta + per_accel a``."""
+
+    e_y: float  # [m], left positive
+    rate: float  # e_y' [m/s]
+    drift: float  # [m/s^2]
+    per_steer: float  # [m/s^2 per rad]
+    per_accel: float  # [1 per m/s^2 of acceleration]
+
+
+def paper_rates(s: State, c: Coefficients) -> Rates:
+    """``theta'`` of eq. (4) at constant speed: ``A11 beta + (A12 + 1) r + B1 delta``."""
+    return Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0)
+
+
+def circle(s: State, c: Coefficients, v: float, o: Circle) -> Terms:
+    """``h = |p - o|^2 - R^2`` for circle ``o``, eq. (20)-(23) with the moving-obstacle terms.
+
+    With ``o``'s velocity and acceleration zero it is eq. (20)-(23) exactly. Constant speed (the paper's
+    model); :func:`circle_rates` is the general form.
     """
-    return circle_rates(
-        s, v, Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0), False, ox, oy, radius, wx, wy, ax, ay
-    )
+    return circle_rates(s, v, paper_rates(s, c), False, o)
 
 
-def circle_rates(
-    s: State,
-    v: float,
-    rt: Rates,
-    accel_input: bool,
-    ox: float,
-    oy: float,
-    radius: float,
-    wx: float = 0.0,
-    wy: float = 0.0,
-    ax: float = 0.0,
-    ay: float = 0.0,
-) -> Terms:
+def circle_rates(s: State, v: float, rt: Rates, accel_input: bool, o: Circle) -> Terms:
     """The circle barrier for ``theta' = thf + thd delta + tha a`` and, when ``accel_input``, ``v' = a``.
 
     ``h'' = 2 e.e + 2 d.(a t + v theta' n - alpha)`` with ``t = (cos theta, sin theta)``, ``n = (-sin, cos)``.
     """
     th = s.beta + s.psi
     ct, st = math.cos(th), math.sin(th)
-    dx, dy = s.x - ox, s.y - oy
-    ex, ey = v * ct - wx, v * st - wy
+    dx, dy = s.x - o.x, s.y - o.y
+    ex, ey = v * ct - o.vx, v * st - o.vy
     cross = -dx * st + dy * ct  # d . n
     along = dx * ct + dy * st  # d . t
     return Terms(
-        value=dx * dx + dy * dy - radius * radius,
+        value=dx * dx + dy * dy - o.radius * o.radius,
         d1=2.0 * (dx * ex + dy * ey),
-        lf2=2.0 * (ex * ex + ey * ey) + 2.0 * (v * rt.thf * cross - dx * ax - dy * ay),
+        lf2=2.0 * (ex * ex + ey * ey) + 2.0 * (v * rt.thf * cross - dx * o.ax - dy * o.ay),
         lglf=2.0 * v * rt.thd * cross,
         lga=(2.0 * along if accel_input else 0.0) + 2.0 * v * rt.tha * cross,
     )
@@ -110,20 +115,18 @@ def circle_rates(
 
 def goal_point(s: State, c: Coefficients, v: float, gx: float, gy: float) -> Terms:
     """HOCLF ``V = (x - xg)^2 + (y - yg)^2`` of eq. (15)-(18) for a fixed goal ``(gx, gy)`` [m]."""
-    return circle(s, c, v, gx, gy, 0.0)
+    return circle(s, c, v, Circle(gx, gy))
 
 
-def lateral(
-    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float
-) -> tuple[float, float, float, float]:
-    """Derivatives of the lateral offset ``e_y`` [m]: (e_y', drift of e_y'', per steer, per acceleration).
-
-    ``e_y' = v sin chi``, ``e_y'' = a sin chi + v cos chi (theta' - psi_p')``, chi = theta - psi_p.
+def lateral(s: State, v: float, rt: Rates, accel_input: bool, pr: Projection) -> Lateral:
+    """Derivatives of the lateral offset ``pr.e_y_m`` [m] from a path (heading ``pr.psi_rad``, curvature
+    ``pr.kappa_per_m``): ``e_y' = v sin chi``, ``e_y'' = a sin chi + v cos chi (theta' - psi_p')``, chi = theta - psi_p.
     """
-    chi = s.beta + s.psi - psi_path
+    chi = s.beta + s.psi - pr.psi_rad
     sc, cc = math.sin(chi), math.cos(chi)
-    psi_path_rate = kappa * v * cc / (1.0 - kappa * e_y)
-    return (
+    psi_path_rate = pr.kappa_per_m * v * cc / (1.0 - pr.kappa_per_m * pr.e_y_m)
+    return Lateral(
+        pr.e_y_m,
         v * sc,
         v * cc * (rt.thf - psi_path_rate),
         v * cc * rt.thd,
@@ -131,48 +134,45 @@ def lateral(
     )
 
 
-def cross_track(s: State, c: Coefficients, v: float, e_y: float, psi_path: float, kappa: float) -> Terms:
-    """HOCLF ``V = e_y^2`` on the lateral error ``e_y`` [m] from a path of heading ``psi_path`` [rad].
+def cross_track(s: State, c: Coefficients, v: float, pr: Projection) -> Terms:
+    """HOCLF ``V = e_y^2`` on the lateral error from a path (``pr``: the projection on it).
 
-    ``kappa`` [1/m] is the path curvature at the projection point (positive: turning left). Constant
-    speed (the paper's model); :func:`cross_track_rates` is the general form.
+    ``kappa`` [1/m] positive turns left. Constant speed (the paper's model); :func:`cross_track_rates`
+    is the general form.
     """
-    return cross_track_rates(s, v, Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0), False, e_y, psi_path, kappa)
+    return cross_track_rates(lateral(s, v, paper_rates(s, c), False, pr))
 
 
-def cross_track_rates(
-    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float,
-    lat: tuple[float, float, float, float] | None = None,
-) -> Terms:  # fmt: skip
-    """``V = e_y^2``: ``V' = 2 e e'``, ``V'' = 2 e'^2 + 2 e e''``; ``lat``: :func:`lateral`, if computed already."""
-    de, ddf, ddd, dda = lat or lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
-    return Terms(e_y * e_y, 2.0 * e_y * de, 2.0 * de * de + 2.0 * e_y * ddf, 2.0 * e_y * ddd, 2.0 * e_y * dda)
+def cross_track_rates(lat: Lateral) -> Terms:
+    """``V = e_y^2``: ``V' = 2 e e'``, ``V'' = 2 e'^2 + 2 e e''``."""
+    e, de = lat.e_y, lat.rate
+    return Terms(
+        e * e, 2.0 * e * de, 2.0 * de * de + 2.0 * e * lat.drift, 2.0 * e * lat.per_steer, 2.0 * e * lat.per_accel
+    )
 
 
-def road_edges(
-    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float,
-    left_m: float, right_m: float, lat: tuple[float, float, float, float] | None = None,
-) -> tuple[Terms, Terms]:  # fmt: skip
+def road_edges(lat: Lateral, left_m: float, right_m: float) -> tuple[Terms, Terms]:
     """Road-edge barriers ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0`` (offsets from the path [m]).
 
     ``left_m`` and ``right_m`` are where the ego's CG may go: the drivable edges less half its width
-    and a margin. The edges are taken as locally parallel to the path. ``lat``: :func:`lateral`, if
-    computed already (the tracker has it).
+    and a margin. The edges are taken as locally parallel to the path.
     """
-    de, ddf, ddd, dda = lat or lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
-    return Terms(left_m - e_y, -de, -ddf, -ddd, -dda), Terms(e_y - right_m, de, ddf, ddd, dda)
+    e, de, ddf, ddd, dda = lat
+    return Terms(left_m - e, -de, -ddf, -ddd, -dda), Terms(e - right_m, de, ddf, ddd, dda)
 
 
-def sliding(
-    s: State, v: float, rt: Rates, accel_input: bool, e_y: float, psi_path: float, kappa: float, lam: float,
-    lat: tuple[float, float, float, float] | None = None,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
+def sliding(lat: Lateral, lam: float) -> tuple[float, float, float, float, float]:
     """CLF ``V = sigma^2`` on the sliding variable ``sigma = e_y' + lam e_y`` (beyond the paper).
 
     ``sigma`` is relative degree one in the steer, so ``V' = 2 sigma (e_y'' + lam e_y')`` holds the input
     wherever ``sigma != 0``; on ``sigma = 0`` the error decays as ``exp(-lam t)``. Returns
-    ``(V, L_f V, L_g V for delta, L_g V for a, sigma)``. ``lat``: :func:`lateral`, if computed already.
+    ``(V, L_f V, L_g V for delta, L_g V for a, sigma)``.
     """
-    de, ddf, ddd, dda = lat or lateral(s, v, rt, accel_input, e_y, psi_path, kappa)
-    sig = de + lam * e_y
-    return sig * sig, 2.0 * sig * (ddf + lam * de), 2.0 * sig * ddd, 2.0 * sig * dda, sig
+    sig = lat.rate + lam * lat.e_y
+    return (
+        sig * sig,
+        2.0 * sig * (lat.drift + lam * lat.rate),
+        2.0 * sig * lat.per_steer,
+        2.0 * sig * lat.per_accel,
+        sig,
+    )

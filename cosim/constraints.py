@@ -18,26 +18,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
 
 from cosim import barriers
-from cosim.barriers import Terms
+from cosim.barriers import Circle, Lateral, Terms
 from cosim.config import Gains, VehicleParams
 from cosim.reference import Projection
 from cosim.sumo_bridge import Actor
 from cosim.vehicle import Rates, State
-
-
-class Obstacle(NamedTuple):
-    """A barrier circle: centre [m], velocity [m/s], acceleration [m/s^2], radius [m]."""
-
-    x: float
-    y: float
-    vx: float
-    vy: float
-    ax: float
-    ay: float
-    radius: float
 
 
 def barrier_radius(gains: Gains, ego_radius_m: float, actor: Actor) -> float:
@@ -47,11 +34,11 @@ def barrier_radius(gains: Gains, ego_radius_m: float, actor: Actor) -> float:
     return ego_radius_m + actor.radius + gains.barrier_margin_m
 
 
-def circle_of(actor: Actor, radius_m: float, moving: bool) -> Obstacle:
+def circle_of(actor: Actor, radius_m: float, moving: bool) -> Circle:
     """The barrier circle of a road user as sensed; ``moving = False`` freezes it (paper eq. 21-23)."""
     if moving:
-        return Obstacle(actor.x, actor.y, actor.vx, actor.vy, actor.ax, actor.ay, radius_m)
-    return Obstacle(actor.x, actor.y, 0.0, 0.0, 0.0, 0.0, radius_m)
+        return Circle(actor.x, actor.y, actor.vx, actor.vy, actor.ax, actor.ay, radius_m)
+    return Circle(actor.x, actor.y, radius=radius_m)
 
 
 def wholly_behind(s: State, cg_to_rear_m: float, actor: Actor) -> bool:
@@ -61,7 +48,7 @@ def wholly_behind(s: State, cg_to_rear_m: float, actor: Actor) -> bool:
 
 
 ObstacleRows = Callable[[State, float, Rates, list[Actor], list[float]], list[Terms]]
-RoadRows = Callable[[State, float, Rates, Projection, tuple[float, float, float, float]], list[Terms]]
+RoadRows = Callable[[Projection, Lateral], list[Terms]]
 
 
 class RoadUserBarriers:
@@ -79,31 +66,24 @@ class RoadUserBarriers:
         for a, rad in zip(seen, radii, strict=True):
             if wholly_behind(s, self.rear_m, a):
                 continue
-            o = circle_of(a, rad, self.moving)
-            rows.append(barriers.circle_rates(s, v, rt, self.accel_input, o.x, o.y, o.radius, o.vx, o.vy, o.ax, o.ay))
+            rows.append(barriers.circle_rates(s, v, rt, self.accel_input, circle_of(a, rad, self.moving)))
         return rows
 
 
 class RoadEdgeBarriers:
     """The two road-edge HOCBFs at the ego's projection on its reference path."""
 
-    def __init__(self, bounds: tuple[list[float], list[float]], params: VehicleParams, gains: Gains, accel_input: bool):
+    def __init__(self, bounds: tuple[list[float], list[float]], params: VehicleParams, gains: Gains):
         self.left, self.right = bounds  # lateral offsets of the drivable edges per path vertex [m]
         self.side_m = 0.5 * params.width_m + gains.road_margin_m  # the CG keeps this far inside the edges
-        self.accel_input = accel_input
 
-    def __call__(
-        self, s: State, v: float, rt: Rates, pr: Projection, lat: tuple[float, float, float, float]
-    ) -> list[Terms]:
-        left, right = self.left[pr.index] - self.side_m, self.right[pr.index] + self.side_m
-        return list(
-            barriers.road_edges(s, v, rt, self.accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, left, right, lat)
-        )
+    def __call__(self, pr: Projection, lat: Lateral) -> list[Terms]:
+        return list(barriers.road_edges(lat, self.left[pr.index] - self.side_m, self.right[pr.index] + self.side_m))
 
 
 def no_obstacle_rows(s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
     return []
 
 
-def no_road_rows(s: State, v: float, rt: Rates, pr: Projection, lat: tuple[float, float, float, float]) -> list[Terms]:
+def no_road_rows(pr: Projection, lat: Lateral) -> list[Terms]:
     return []

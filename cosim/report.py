@@ -99,7 +99,24 @@ def trajectory_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict
     for sid, shape in rec.static_shapes.items():
         ax.add_patch(MplPolygon(np.asarray(shape), closed=True, fc="tab:orange", ec="k", lw=0.5, alpha=0.8))
         ax.annotate(sid, np.asarray(shape).mean(axis=0), fontsize=7, ha="center")
-    times = _snapshot_times(ts, row)
+    _draw_footprints(ax, rec, ts, ac, _snapshot_times(ts, row))
+    if rec.scene.scenario.reference.tracking == "goal":
+        ax.plot(*rec.goal, "o", color="tab:green", ms=8, label="goal")
+    ax.set_xlim(xs.min() - pad, xs.max() + pad)
+    ax.set_ylim(ys.min() - pad, ys.max() + pad)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x [m] (SUMO network)")
+    ax.set_ylabel("y [m]")
+    status = "COLLISION" if row.get("collided") else f"min gap {row.get('min_gap_m', float('nan')):.2f} m"
+    ax.set_title(f"{rec.scene.scenario.name} / {rec.controller}: {status}")
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def _draw_footprints(ax: plt.Axes, rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, times: list[float]) -> None:
+    """The ego's (labelled with the time) and the road users' footprints at ``times`` [s]."""
     snap = ts[ts["t_s"].isin(times)]
     p = rec.params
     ego = rectangles(
@@ -124,19 +141,6 @@ def trajectory_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict
         )
         for poly in act:
             ax.add_patch(MplPolygon(np.asarray(poly.exterior.coords), closed=True, fc="none", ec="tab:purple", lw=0.8))
-    if rec.scene.scenario.reference.tracking == "goal":
-        ax.plot(*rec.goal, "o", color="tab:green", ms=8, label="goal")
-    ax.set_xlim(xs.min() - pad, xs.max() + pad)
-    ax.set_ylim(ys.min() - pad, ys.max() + pad)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("x [m] (SUMO network)")
-    ax.set_ylabel("y [m]")
-    status = "COLLISION" if row.get("collided") else f"min gap {row.get('min_gap_m', float('nan')):.2f} m"
-    ax.set_title(f"{rec.scene.scenario.name} / {rec.controller}: {status}")
-    ax.legend(fontsize=7, loc="best")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
 
 
 def distance_figure(rec: Record, ac: pd.DataFrame, row: dict) -> plt.Figure:

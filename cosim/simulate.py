@@ -89,6 +89,18 @@ class Rows(NamedTuple):
     radii: list[float]  # barrier radius of every sensed actor, in the order of Sensed.truth [m]
 
 
+class Outcome(NamedTuple):
+    """What one tick did."""
+
+    cmd: Command  # the controller's command
+    steer_rad: float  # the inputs that took effect (after the actuation delay)
+    accel_mps2: float
+    next: Step  # the plant's state at the next tick
+    controller_us: float  # constrain + solve wall time [us]
+    step_us: float  # the whole tick [us]
+    sumo_step_us: float  # SUMO's step alone [us]
+
+
 class SensorModel:
     """Seeded Gaussian noise on every road user's position and velocity as the controller senses it.
 
@@ -152,7 +164,7 @@ def row_sources(design: Design, scene: Scene) -> tuple[constraints.ObstacleRows,
     if design.actor_barriers:
         obstacle_rows = constraints.RoadUserBarriers(p, g, design.accel_input, design.behind_exempt)
     if design.road_edges:
-        road_rows = constraints.RoadEdgeBarriers(scene.road_bounds, p, g, design.accel_input)
+        road_rows = constraints.RoadEdgeBarriers(scene.road_bounds, p, g)
     return obstacle_rows, road_rows
 
 
@@ -236,8 +248,14 @@ def tick(lp: Loop, t_s: float, ego: Ego) -> tuple[Ego, str | None]:
     b0 = perf()
     advance(lp, nxt)
     b1 = perf()
-    timing = (cmd.solve_us, (c1 - c0) * 1e-3, (b1 - t0) * 1e-3, (b1 - b0) * 1e-3)
-    record(lp, t_s, ego, sensed, rows, cmd, (steer, accel), nxt, timing)
+    record(
+        lp,
+        t_s,
+        ego,
+        sensed,
+        rows,
+        Outcome(cmd, steer, accel, nxt, (c1 - c0) * 1e-3, (b1 - t0) * 1e-3, (b1 - b0) * 1e-3),
+    )
     return Ego(nxt.state, nxt.speed_mps), end_reason(lp, rows.tracking)
 
 
@@ -255,7 +273,7 @@ def constrain(lp: Loop, ego: Ego, sensed: Sensed) -> Rows:
     g = lp.scene.scenario.gains
     ego_r = lp.scene.params.circumradius_m
     radii = [constraints.barrier_radius(g, ego_r, a) for a in sensed.seen]
-    return Rows(rt, tr, lp.obstacle_rows(s, v, rt, sensed.seen, radii), lp.road_rows(s, v, rt, tr.proj, tr.lat), radii)
+    return Rows(rt, tr, lp.obstacle_rows(s, v, rt, sensed.seen, radii), lp.road_rows(tr.proj, tr.lat), radii)
 
 
 def act(lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, cmd: Command) -> tuple[float, float]:
@@ -279,27 +297,24 @@ def advance(lp: Loop, nxt: Step) -> None:
     lp.bridge.step()
 
 
-def record(
-    lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, cmd: Command, applied: tuple[float, float],
-    nxt: Step, timing: tuple[float, float, float, float],
-) -> None:  # fmt: skip
+def record(lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, out: Outcome) -> None:
     """One TickRow of the ego at ``t_s`` and one ActorRow per road user (h at the true positions)."""
     s, v = ego
-    steer, accel = applied
     for a, rad in zip(sensed.truth, rows.radii, strict=True):
         h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - rad**2
         lp.record.actors.append(
             ActorRow(t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy, rad, h)
         )
-    tr = rows.tracking
-    solve_us, controller_us, step_us, sumo_us = timing
+    tr, cmd = rows.tracking, out.cmd
+    steer, accel = out.steer_rad, out.accel_mps2
     lp.record.ticks.append(
         TickRow(
             t_s=t_s, ego_x_m=s.x, ego_y_m=s.y, ego_psi_rad=s.psi, ego_beta_rad=s.beta, ego_r_radps=s.r,
             ego_v_mps=v, steer_rad=steer, slack=cmd.slack, lateral_error_m=tr.lateral_error_m,
-            goal_distance_m=tr.goal_distance_m, qp_status=cmd.status, fallback=cmd.fallback, solve_us=solve_us,
-            controller_us=controller_us, step_us=step_us, sumo_step_us=sumo_us, accel_mps2=accel,
-            lat_accel_mps2=lateral_accel(rows.rates, v, steer, accel), relaxed=cmd.relaxed, kinematic=nxt.kinematic,
+            goal_distance_m=tr.goal_distance_m, qp_status=cmd.status, fallback=cmd.fallback, solve_us=cmd.solve_us,
+            controller_us=out.controller_us, step_us=out.step_us, sumo_step_us=out.sumo_step_us, accel_mps2=accel,
+            lat_accel_mps2=lateral_accel(rows.rates, v, steer, accel), relaxed=cmd.relaxed,
+            kinematic=out.next.kinematic,
         )
     )  # fmt: skip
 

@@ -19,6 +19,7 @@ import math
 from typing import NamedTuple
 
 from cosim import barriers
+from cosim.barriers import Circle, Lateral
 from cosim.config import TRACKING, Gains
 from cosim.reference import Projection, ReferencePath
 from cosim.vehicle import Rates, State
@@ -39,7 +40,7 @@ class Tracking(NamedTuple):
     goal_distance_m: float  # distance to the goal (the path's end, or the goal point)
     s_m: float  # arc length of the projection on the path
     proj: Projection  # the projection itself
-    lat: tuple[float, float, float, float]  # barriers.lateral at the projection: e_y', e_y'' terms
+    lat: Lateral  # the lateral offset's derivatives at the projection
 
 
 class Tracker:
@@ -65,18 +66,16 @@ class Tracker:
         self.segment_hint = pr.index
         gx, gy = self.goal
         g = self.gains
-        lat = barriers.lateral(s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m)
+        lat = barriers.lateral(s, v, rt, accel_input, pr)
         if self.kind == "sliding":
-            val, lfv, lgd, lga, _ = barriers.sliding(
-                s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, g.sliding_lambda, lat
-            )
+            val, lfv, lgd, lga, _ = barriers.sliding(lat, g.sliding_lambda)
             row = ClfRow(lgd, lga, -(lfv + g.sliding_rate * val))  # V' + c V <= slack
         else:
             if self.kind == "cross_track":
-                t = barriers.cross_track_rates(s, v, rt, accel_input, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, lat)
+                t = barriers.cross_track_rates(lat)
             else:
                 tx, ty = self.path.point_at(pr.s_m + self.lookahead_m) if self.kind == "lookahead" else (gx, gy)
-                t = barriers.circle_rates(s, v, rt, accel_input, tx, ty, 0.0)
+                t = barriers.circle_rates(s, v, rt, accel_input, Circle(tx, ty))
             val = t.value
             row = ClfRow(t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value))  # eq. 19
         goal_dist = math.hypot(s.x - gx, s.y - gy)

@@ -13,7 +13,7 @@ Input: front steer angle ``delta`` [rad]. Speed ``v`` [m/s] is constant along a 
     B1  = Cf/(m v)                B2  = Cf lf/Iz
 
 Cf and Cr are whole-axle cornering stiffnesses (:class:`cosim.config.VehicleParams`). Beyond the
-paper, :func:`step` makes the speed a state with the acceleration as a second input, and switches to the
+paper, :class:`VariableSpeed` makes the speed a state with the acceleration as a second input, and switches to the
 kinematic single-track model near standstill. :class:`ConstantSpeed` and :class:`VariableSpeed` are the
 two plants a controller kind plugs into the tick loop.
 """
@@ -120,7 +120,7 @@ def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool
     """``theta'`` of the single-track model (eq. 4, plus ``-beta a / v`` when the speed changes).
 
     With a varying speed, ``beta = atan(v_y / v_x)`` gains ``-beta v'/v`` in its derivative. In the
-    kinematic model (low speed) ``theta' = v delta / L`` (beta and r follow the steer, see :func:`step`).
+    kinematic model (low speed) ``theta' = v delta / L`` (beta and r follow the steer, see :func:`kinematic_step`).
     """
     if kinematic:
         return kinematic_rates(p, v)
@@ -142,38 +142,31 @@ def kinematic_slip(p: VehicleParams, v: float, delta: float) -> tuple[float, flo
 
 
 def integrates_kinematic(v: float, accel: float, dt: float, v_kinematic: float) -> bool:
-    """Whether :func:`step` runs the kinematic model: below ``v_kinematic``, or ending near standstill."""
+    """Whether a variable-speed step runs the kinematic model: below ``v_kinematic``, or ending near standstill."""
     return v < v_kinematic or v + accel * dt < 0.5 * v_kinematic
 
 
-def step(
-    s: State,
-    v: float,
-    delta: float,
-    accel: float,
-    p: VehicleParams,
-    dt: float,
-    v_kinematic: float,
-    c: Coefficients | None = None,
-) -> tuple[State, float]:
-    """One RK4 step of the single-track model with speed ``v`` [m/s] as a state and ``accel`` as an input.
+def kinematic_step(p: VehicleParams, s: State, v: float, delta: float, accel: float, dt: float) -> tuple[State, float]:
+    """One step of the kinematic single-track model: beta and r follow the steer (:func:`kinematic_slip`).
 
-    At ``v >= v_kinematic`` the dynamic model of eq. (4) runs with its coefficients evaluated at the
-    tick's speed, ``beta`` gaining ``-beta a / v``. Below it, where the 1/v terms blow up, the kinematic
-    model runs: beta and r follow the steer (:func:`kinematic_slip`), position and yaw are integrated.
-    The speed never goes below 0 (the vehicle stops, it does not reverse). ``c``: the coefficients at
-    ``v`` when the caller has them already.
+    Position and yaw are integrated at the step's exact mean speed; the speed never goes below 0.
     """
-    if integrates_kinematic(v, accel, dt, v_kinematic):
-        ve = max(v + accel * dt, 0.0)
-        vm = 0.5 * (v + ve)  # the exact mean speed of the step (constant acceleration)
-        b, r = kinematic_slip(p, vm, delta)
-        psi = s.psi + r * dt
-        th = s.psi + 0.5 * r * dt + b
-        b_end, r_end = kinematic_slip(p, ve, delta)
-        return State(b_end, r_end, s.x + vm * dt * math.cos(th), s.y + vm * dt * math.sin(th), psi), ve
-    c = c or coefficients(p, v)
-    dt_eff = min(dt, v / -accel) if accel < 0.0 else dt  # braking to a stop: stop at the stopping time
+    ve = max(v + accel * dt, 0.0)
+    vm = 0.5 * (v + ve)  # the exact mean speed of the step (constant acceleration)
+    b, r = kinematic_slip(p, vm, delta)
+    psi = s.psi + r * dt
+    th = s.psi + 0.5 * r * dt + b
+    b_end, r_end = kinematic_slip(p, ve, delta)
+    return State(b_end, r_end, s.x + vm * dt * math.cos(th), s.y + vm * dt * math.sin(th), psi), ve
+
+
+def dynamic_step(c: Coefficients, s: State, v: float, delta: float, accel: float, dt: float) -> tuple[State, float]:
+    """One RK4 step of eq. (4) with speed a state: coefficients ``c`` at ``v``, ``beta`` gaining ``-beta a / v``.
+
+    Braking to a stop within the step integrates only up to the stopping time; the speed never goes
+    below 0 (the vehicle stops, it does not reverse).
+    """
+    dt_eff = min(dt, v / -accel) if accel < 0.0 else dt
 
     def f(b: float, r: float, psi: float, vv: float) -> tuple[float, float, float, float, float, float]:
         th = b + psi
@@ -255,8 +248,8 @@ class VariableSpeed:
         return rates(s, self._coefficients(v), v, self.params, False)
 
     def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> Step:
-        vk = self.v_kinematic_mps
-        kin = integrates_kinematic(v, accel, dt, vk)
-        c = None if kin else self._coefficients(v)
-        s_next, v_next = step(s, v, steer, accel, self.params, dt, vk, c)
-        return Step(s_next, v_next, kin)
+        """One step of ``dt`` [s]: the dynamic model (:func:`dynamic_step`) at or above ``v_kinematic``, the
+        kinematic one (:func:`kinematic_step`) below it or when the step ends near standstill."""
+        if integrates_kinematic(v, accel, dt, self.v_kinematic_mps):
+            return Step(*kinematic_step(self.params, s, v, steer, accel, dt), True)
+        return Step(*dynamic_step(self._coefficients(v), s, v, steer, accel, dt), False)

@@ -9,6 +9,7 @@ import pytest
 
 from cosim import barriers
 from cosim.config import VehicleParams
+from cosim.reference import Projection
 from cosim.vehicle import State, coefficients, rk4_step
 
 P = VehicleParams()
@@ -68,7 +69,7 @@ def test_static_circle_matches_finite_differences(seed):
     rng = random.Random(seed)
     s, v = random_state(rng), rng.uniform(3, 20)
     ox, oy, r = rng.uniform(-10, 10), rng.uniform(-10, 10), rng.uniform(0.5, 4)
-    terms = barriers.circle(s, coefficients(P, v), v, ox, oy, r)
+    terms = barriers.circle(s, coefficients(P, v), v, barriers.Circle(ox, oy, radius=r))
     check(terms, lambda q, t: (q.x - ox) ** 2 + (q.y - oy) ** 2 - r * r, s, v)
 
 
@@ -83,7 +84,7 @@ def test_moving_circle_matches_finite_differences(seed):
         px, py = ox + wx * t + 0.5 * ax * t * t, oy + wy * t + 0.5 * ay * t * t
         return (q.x - px) ** 2 + (q.y - py) ** 2 - r * r
 
-    terms = barriers.circle(s, coefficients(P, v), v, ox, oy, r, wx, wy, ax, ay)
+    terms = barriers.circle(s, coefficients(P, v), v, barriers.Circle(ox, oy, wx, wy, ax, ay, r))
     check(terms, h, s, v)
 
 
@@ -91,8 +92,8 @@ def test_moving_terms_differ_from_frozen_obstacle():
     # the paper's frozen-obstacle terms are wrong for a moving obstacle: the difference must show
     s, v = State(0.0, 0.1, 0.0, 0.0, 0.0), 10.0
     c = coefficients(P, v)
-    frozen = barriers.circle(s, c, v, 10.0, 3.0, 2.0)
-    moving = barriers.circle(s, c, v, 10.0, 3.0, 2.0, 0.0, -4.0)
+    frozen = barriers.circle(s, c, v, barriers.Circle(10.0, 3.0, radius=2.0))
+    moving = barriers.circle(s, c, v, barriers.Circle(10.0, 3.0, 0.0, -4.0, radius=2.0))
     assert moving.d1 != pytest.approx(frozen.d1)
     assert moving.lf2 != pytest.approx(frozen.lf2)
 
@@ -144,7 +145,7 @@ def test_cross_track_matches_finite_differences(seed, turn):
         psi_p = ang0 + turn * math.pi / 2
     s = State(rng.uniform(-0.03, 0.03), rng.uniform(-0.3, 0.3), x, y, psi_p + rng.uniform(-0.3, 0.3))
     e, hp, kap = frenet(s)
-    terms = barriers.cross_track(s, coefficients(P, v), v, e, hp, kap)
+    terms = barriers.cross_track(s, coefficients(P, v), v, Projection(0.0, e, hp, kap, 0))
     check(terms, lambda q, t: frenet(q)[0] ** 2, s, v)
 
 
@@ -218,7 +219,7 @@ def test_moving_circle_with_acceleration_input(seed):
         return (q.x - ox - wx * t - 0.5 * ax * t * t) ** 2 + (q.y - oy - wy * t - 0.5 * ay * t * t) ** 2 - r * r
 
     rt = rates(s, coefficients(P, v), v, P, False)
-    check6(barriers.circle_rates(s, v, rt, True, ox, oy, r, wx, wy, ax, ay), h, s, v)
+    check6(barriers.circle_rates(s, v, rt, True, barriers.Circle(ox, oy, wx, wy, ax, ay, r)), h, s, v)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -235,16 +236,18 @@ def test_cross_track_sliding_and_road_edges_with_acceleration_input(seed):
 
     e, hp = frenet(s)
     rt = rates(s, coefficients(P, v), v, P, False)
-    check6(barriers.cross_track_rates(s, v, rt, True, e, hp, 1 / rc), lambda q, vq, t: frenet(q)[0] ** 2, s, v)
-    left, right = barriers.road_edges(s, v, rt, True, e, hp, 1 / rc, 3.0, -2.5)
+    lat = barriers.lateral(s, v, rt, True, Projection(0.0, e, hp, 1 / rc, 0))
+    check6(barriers.cross_track_rates(lat), lambda q, vq, t: frenet(q)[0] ** 2, s, v)
+    left, right = barriers.road_edges(lat, 3.0, -2.5)
     check6(left, lambda q, vq, t: 3.0 - frenet(q)[0], s, v)
     check6(right, lambda q, vq, t: frenet(q)[0] + 2.5, s, v)
     # sliding variable sigma = e' + lam e: V = sigma^2 is relative degree one, V' = L_f V + L_g V u
     lam = 1.3
-    val, lfv, lgd, lga, sig = barriers.sliding(s, v, rt, True, e, hp, 1 / rc, lam)
+    val, lfv, lgd, lga, sig = barriers.sliding(lat, lam)
 
     def sigma2(q: State, vq: float, t: float) -> float:
-        de = barriers.lateral(q, vq, rates(q, coefficients(P, vq), vq, P, False), True, *frenet(q), 1 / rc)[0]
+        pq = Projection(0.0, *frenet(q), 1 / rc, 0)
+        de = barriers.lateral(q, vq, rates(q, coefficients(P, vq), vq, P, False), True, pq).rate
         return (de + lam * frenet(q)[0]) ** 2
 
     d_00, _ = fd6(sigma2, s, v, 0.0, 0.0)

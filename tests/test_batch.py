@@ -6,7 +6,7 @@ import json
 
 import pandas as pd
 
-from cosim import cli
+from cosim import cli, network
 
 TIMING = ["median_solve_us", "median_controller_us"]
 
@@ -82,3 +82,15 @@ def test_out_naming_a_file_is_a_failed_row_not_a_traceback(workspace):
     f.write_text("x")
     code = cli.main(["run", str(workspace / "scenarios" / "path_tracking.toml"), "--out", str(f)])
     assert code == 1
+
+
+def test_a_worker_parses_a_shared_network_once(workspace):
+    """Three scenarios on urban_straight, in one worker: the network is parsed once, not once per run."""
+    names = ("dynamic_obstacle.toml", "path_tracking.toml", "fars220.toml")
+    files = [str(workspace / "scenarios" / f) for f in names]
+    network.clear_cache()
+    assert cli.main(["batch", *files, "--out", str(workspace / "out"), "--jobs", "1", "--quiet"]) == 0
+    net = workspace / "networks" / "urban_straight" / "urban_straight.net.xml"
+    digest = network.load_network(net).sha256
+    assert network.PARSES[digest] == 1
+    assert len(pd.read_csv(workspace / "out" / "summary.csv")) == 8

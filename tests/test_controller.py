@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from cosim import barriers
+from cosim.barriers import Circle
 from cosim.config import Gains, Limits, VehicleParams
-from cosim.constraints import Obstacle
 from cosim.controller import DESIGNS, Controller, max_margin_steer
 from cosim.reference import ReferencePath
 from cosim.tracking import ClfRow, Tracker
-from cosim.vehicle import State, coefficients, lateral_accel, rates, rk4_step, step
+from cosim.vehicle import State, VariableSpeed, coefficients, lateral_accel, rates, rk4_step
 
 P = VehicleParams()
 V = 10.0
@@ -31,8 +31,8 @@ def track(s: State, v: float = V, accel: bool = False, kind: str = "sliding") ->
     return Tracker(PATH, kind, 5.0, None, Gains())(s, v, rt, accel).row
 
 
-def terms(s: State, v: float, rt, obstacles: list[Obstacle], accel: bool = False) -> list[barriers.Terms]:
-    return [barriers.circle_rates(s, v, rt, accel, o.x, o.y, o.radius, o.vx, o.vy, o.ax, o.ay) for o in obstacles]
+def terms(s: State, v: float, rt, obstacles: list[Circle], accel: bool = False) -> list[barriers.Terms]:
+    return [barriers.circle_rates(s, v, rt, accel, o) for o in obstacles]
 
 
 def test_solution_meets_every_row():
@@ -40,7 +40,7 @@ def test_solution_meets_every_row():
     ctl = controller()
     s = State(0.0, 0.0, 0.0, 0.2, 0.02)
     rt = rates(s, C, V, P, False)
-    obs = [Obstacle(25.0, 1.0, 0.0, 0.0, 0.0, 0.0, 3.5), Obstacle(30.0, -3.0, -2, 0, 0, 0, 3.0)]
+    obs = [Circle(25.0, 1.0, 0.0, 0.0, 0.0, 0.0, 3.5), Circle(30.0, -3.0, -2, 0, 0, 0, 3.0)]
     hs = terms(s, V, rt, obs)
     row = track(s)
     cmd = ctl.step(V, rt, row, hs, [])
@@ -74,7 +74,7 @@ def test_steer_angle_rate_and_lateral_acceleration_limits_hold(kind):
         assert abs(lateral_accel(rt, v, cmd.steer_rad, cmd.accel_mps2)) <= lim.lat_accel_max_mps2 + 1e-4
         prev = cmd.steer_rad
         if ctl.accel_input:
-            s, v = step(s, v, cmd.steer_rad, cmd.accel_mps2, P, DT, 3.0)
+            s, v, _ = VariableSpeed(P, 3.0).step(s, v, cmd.steer_rad, cmd.accel_mps2, DT)
             c = coefficients(P, v)
         else:
             s = rk4_step(s, cmd.steer_rad, c, v, DT)
@@ -89,7 +89,7 @@ def test_acceleration_limits_and_no_reversing():
     # desired speed far above: accelerate at most 1.5
     assert ctl.step(V, rt, track(s, V, True), [], [], 30.0).accel_mps2 == pytest.approx(1.5, abs=1e-6)
     # an obstacle just ahead: brake, at most 6
-    hs = terms(s, V, rt, [Obstacle(12.0, 0.0, 0, 0, 0, 0, 3.0)], True)
+    hs = terms(s, V, rt, [Circle(12.0, 0.0, 0, 0, 0, 0, 3.0)], True)
     cmd = ctl.step(V, rt, track(s, V, True), hs, [], V)
     assert -6.0 - 1e-9 <= cmd.accel_mps2 < 0.0
     # almost stopped: no deceleration beyond v / dt
@@ -102,7 +102,7 @@ def test_infeasible_hard_qp_uses_the_relaxed_one():
     ctl = controller(limits=Limits(steer_max_rad=0.1))
     s = State(0.0, 0.0, 0.0, 0.0, 0.0)
     rt = rates(s, C, V, P, False)
-    hs = terms(s, V, rt, [Obstacle(6.0, 1.2, 0, 0, 0, 0, 3.0), Obstacle(6.0, -1.2, 0, 0, 0, 0, 3.0)])
+    hs = terms(s, V, rt, [Circle(6.0, 1.2, 0, 0, 0, 0, 3.0), Circle(6.0, -1.2, 0, 0, 0, 0, 3.0)])
     cmd = ctl.step(V, rt, track(s), hs, [])
     assert cmd.relaxed and cmd.status == "relaxed" and not cmd.fallback
     assert math.isfinite(cmd.steer_rad)
@@ -114,7 +114,7 @@ def test_braking_controller_brakes_hard_when_relaxed():
     s = State(0.0, 0.0, 0.0, 0.0, 0.0)
     rt = rates(s, C, V, P, False)
     # 0.1 m outside the circle at 10 m/s: stopping in time needs 13 m/s^2, more than the limit
-    hs = terms(s, V, rt, [Obstacle(6.0, 0.0, 0, 0, 0, 0, 5.9)], True)
+    hs = terms(s, V, rt, [Circle(6.0, 0.0, 0, 0, 0, 0, 5.9)], True)
     cmd = ctl.step(V, rt, track(s, V, True), hs, [], V)
     assert cmd.relaxed and cmd.accel_mps2 == pytest.approx(-lim.decel_max_mps2, abs=1e-4)
 
@@ -146,7 +146,7 @@ def test_barrier_holds_in_closed_loop_against_a_crossing_obstacle():
     for k in range(600):
         t = k * DT
         rt = rates(s, C, V, P, False)
-        ob = Obstacle(40.0, -8.0 + 2.0 * t, 0.0, 2.0, 0.0, 0.0, 3.5)
+        ob = Circle(40.0, -8.0 + 2.0 * t, 0.0, 2.0, 0.0, 0.0, 3.5)
         tk = tr(s, V, rt, False)
         hs = terms(s, V, rt, [ob])
         cmd = ctl.step(V, rt, tk.row, hs, [])
@@ -166,10 +166,30 @@ def test_road_edge_barrier_keeps_the_ego_between_the_edges():
     for _ in range(1500):
         rt = rates(s, coefficients(P, max(v, 3.0)), v, P, v < 3.0)
         tk = tr(s, v, rt, True)
-        pr = tk.proj
-        rows = list(barriers.road_edges(s, v, rt, True, pr.e_y_m, pr.psi_rad, pr.kappa_per_m, left, right))
+        rows = list(barriers.road_edges(tk.lat, left, right))
         cmd = ctl.step(v, rt, tk.row, [], rows, V)
-        s, v = step(s, v, cmd.steer_rad, cmd.accel_mps2, P, DT, 3.0)
+        s, v, _ = VariableSpeed(P, 3.0).step(s, v, cmd.steer_rad, cmd.accel_mps2, DT)
         ys.append(s.y)
     # it went to the edge, not past it (but for the discrete-time overshoot of a 0.01 s tick)
     assert left - 0.5 < max(ys) <= left + 0.01
+
+
+def test_qp_layout_names_every_block():
+    from cosim import qp
+
+    lay = qp.controller_layout(True, 3, 3)
+    assert [lay.col[n] for n in ("steer", "accel", "track_slack", "speed_slack", "relax")] == [
+        slice(0, 1), slice(1, 2), slice(2, 3), slice(3, 4), slice(4, 7)
+    ]  # fmt: skip
+    assert lay.row["barriers"] == slice(8, 11) and lay.row["relax_nonneg"] == slice(11, 14)
+    assert (lay.n_rows, lay.n_cols) == (14, 7)
+    steer_only = qp.controller_layout(False, 2, 0)
+    assert steer_only.rows("accel") == 0 and steer_only.row["barriers"] == slice(5, 7)
+    # the braking controller's workspace: every slack sits where the layout says
+    ctl = controller("hoclf-hocbf-brake")
+    ws = ctl._workspace(3, 3, 1)
+    G, lay = ws.G, ws.layout
+    assert G[lay.row["tracking"], lay.col["track_slack"]] == -1.0
+    assert G[lay.row["speed_clf"], lay.col["speed_slack"]] == -1.0
+    assert (G[lay.row["barriers"], lay.col["relax"]] == -1.0 * np.eye(3)).all()
+    assert ws.P[6, 6] == pytest.approx(1000 * ws.P[4, 4])  # the last relaxed row is a road edge

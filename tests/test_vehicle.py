@@ -87,7 +87,11 @@ def test_sumo_angle_is_navigational(psi_deg, sumo_deg):
 
 # --- speed as a state ----------------------------------------------------------------------------
 
-from cosim.vehicle import kinematic_slip, step  # noqa: E402
+from cosim.vehicle import VariableSpeed, kinematic_slip  # noqa: E402
+
+
+def step(s, v, delta, accel, p, dt, v_kin):
+    return VariableSpeed(p, v_kin).step(s, v, delta, accel, dt)[:2]
 
 
 def test_braking_to_a_stop_never_reverses():
