@@ -90,11 +90,14 @@ def circle(s: State, c: Coefficients, v: float, o: Circle) -> Terms:
     With ``o``'s velocity and acceleration zero it is eq. (20)-(23) exactly. Constant speed (the paper's
     model); :func:`circle_rates` is the general form.
     """
-    return circle_rates(s, v, paper_rates(s, c), False, o)
+    return circle_rates(s, v, paper_rates(s, c), False, o, o.radius)
 
 
-def circle_rates(s: State, v: float, rt: Rates, accel_input: bool, o: Circle) -> Terms:
-    """The circle barrier for ``theta' = thf + thd delta + tha a`` and, when ``accel_input``, ``v' = a``.
+def circle_rates(s: State, v: float, rt: Rates, accel_input: bool, o: Circle, radius: float) -> Terms:
+    """The barrier of a circle of ``radius`` [m] about ``o``, for ``theta' = thf + thd delta + tha a`` and,
+    when ``accel_input``, ``v' = a``. ``o``: anything with a position ``x, y`` [m], velocity ``vx, vy``
+    [m/s] and acceleration ``ax, ay`` [m/s^2] (a :class:`Circle`, or a road user as sensed); its own
+    ``radius`` is not read.
 
     ``h'' = 2 e.e + 2 d.(a t + v theta' n - alpha)`` with ``t = (cos theta, sin theta)``, ``n = (-sin, cos)``.
     """
@@ -105,7 +108,7 @@ def circle_rates(s: State, v: float, rt: Rates, accel_input: bool, o: Circle) ->
     cross = -dx * st + dy * ct  # d . n
     along = dx * ct + dy * st  # d . t
     return Terms(
-        value=dx * dx + dy * dy - o.radius * o.radius,
+        value=dx * dx + dy * dy - radius * radius,
         d1=2.0 * (dx * ex + dy * ey),
         lf2=2.0 * (ex * ex + ey * ey) + 2.0 * (v * rt.thf * cross - dx * o.ax - dy * o.ay),
         lglf=2.0 * v * rt.thd * cross,

@@ -9,6 +9,7 @@ Units are in the field names (SI throughout).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -83,26 +84,27 @@ class VehicleParams:
                 f"expected at least lf_m + lr_m + front_overhang_m = {body:g} (axles inside), got {self.length_m}",
             )
 
-    @property
+    # derived lengths: cached (the tick loop reads them every tick)
+    @functools.cached_property
     def wheelbase_m(self) -> float:
         return self.lf_m + self.lr_m
 
-    @property
+    @functools.cached_property
     def cg_to_front_m(self) -> float:
         """Distance from the centre of gravity forward to the front bumper [m]."""
         return self.lf_m + self.front_overhang_m
 
-    @property
+    @functools.cached_property
     def cg_to_center_m(self) -> float:
         """Signed distance from the CG forward to the footprint centre [m] (negative: centre behind)."""
         return self.cg_to_front_m - 0.5 * self.length_m
 
-    @property
+    @functools.cached_property
     def cg_to_rear_m(self) -> float:
         """Distance from the CG back to the rear bumper [m]."""
         return self.length_m - self.cg_to_front_m
 
-    @property
+    @functools.cached_property
     def circumradius_m(self) -> float:
         """Radius of the smallest CG-centred circle that holds the footprint [m]."""
         return math.hypot(0.5 * self.length_m + abs(self.cg_to_center_m), 0.5 * self.width_m)

@@ -27,18 +27,17 @@ from cosim.sumo_bridge import Actor
 from cosim.vehicle import Rates, State
 
 
-def barrier_radius(gains: Gains, ego_radius_m: float, actor: Actor) -> float:
-    """The radius [m] of a road user's barrier circle about the ego's CG."""
+def barrier_radii(gains: Gains, ego_radius_m: float, actors: list[Actor]) -> list[float]:
+    """The radius [m] of each road user's barrier circle about the ego's CG."""
     if gains.barrier_radius_m > 0:
-        return gains.barrier_radius_m
-    return ego_radius_m + actor.radius + gains.barrier_margin_m
+        return [gains.barrier_radius_m] * len(actors)
+    base = ego_radius_m + gains.barrier_margin_m
+    return [base + a.radius for a in actors]
 
 
-def circle_of(actor: Actor, radius_m: float, moving: bool) -> Circle:
-    """The barrier circle of a road user as sensed; ``moving = False`` freezes it (paper eq. 21-23)."""
-    if moving:
-        return Circle(actor.x, actor.y, actor.vx, actor.vy, actor.ax, actor.ay, radius_m)
-    return Circle(actor.x, actor.y, radius=radius_m)
+def frozen(actor: Actor) -> Circle:
+    """A road user frozen within the tick, as the paper's eq. 21-23 treat an obstacle (no velocity)."""
+    return Circle(actor.x, actor.y)
 
 
 def wholly_behind(s: State, cg_to_rear_m: float, actor: Actor) -> bool:
@@ -59,15 +58,17 @@ class RoadUserBarriers:
         self.moving = gains.barrier_model == "moving"
         # a road user wholly behind is its own follower's business: with a barrier, the braking QP
         # accelerated towards the obstacle ahead to keep off a car approaching from behind
-        self.rear_m = params.cg_to_rear_m if behind_exempt else math.inf
+        self.behind_exempt = behind_exempt
+        self.rear_m = params.cg_to_rear_m
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
-        rows = []
-        for a, rad in zip(seen, radii, strict=True):
-            if wholly_behind(s, self.rear_m, a):
-                continue
-            rows.append(barriers.circle_rates(s, v, rt, self.accel_input, circle_of(a, rad, self.moving)))
-        return rows
+        pairs = zip(seen, radii, strict=True)
+        if self.behind_exempt:
+            pairs = [(a, r) for a, r in pairs if not wholly_behind(s, self.rear_m, a)]
+        acc, circle_rates = self.accel_input, barriers.circle_rates
+        if self.moving:
+            return [circle_rates(s, v, rt, acc, a, r) for a, r in pairs]
+        return [circle_rates(s, v, rt, acc, frozen(a), r) for a, r in pairs]
 
 
 class RoadEdgeBarriers:

@@ -80,9 +80,7 @@ class Command(NamedTuple):
     fallback: bool  # PIQP failed on the relaxed QP too: the input is the max-margin steer
 
 
-class Interval(NamedTuple):
-    lo: float
-    hi: float
+Interval = tuple[float, float]  # (lo, hi)
 
 
 def feasible_interval(a: list[float], b: list[float], lo: float, hi: float) -> tuple[float, float] | None:
@@ -143,11 +141,11 @@ class Controller:
         zero = ClfRow(0.0, 0.0, 1.0)
         flat = Terms(1.0, 0.0, 0.0, 0.0, 0.0)
         rt = Rates(0.0, 1.0, 0.0)
-        box = Interval(-0.1, 0.1)
+        box = (-0.1, 0.1)
         if not self.accel_input:
             self._solve_box(zero, box)
         for nb in range(max_rows + 1):
-            blocks = self._blocks(1.0, 1.0, rt, zero, [flat] * nb, box)
+            blocks = self._blocks(1.0, 1.0, zero, box, *self._limit_blocks(1.0, rt, [flat] * nb))
             for nsoft in {0, nb}:
                 self._workspace(nb, nsoft, 0).fill(blocks)
                 self._workspace(nb, nsoft, 0).solve()
@@ -156,17 +154,15 @@ class Controller:
     # --- the QP's pieces ---------------------------------------------------------------------------
 
     def steer_interval(self) -> Interval:
-        """Steer angle and rate limits around the previous steer [rad]."""
+        """(lo, hi): steer angle and rate limits around the previous steer [rad]."""
         lim = self.limits
         step = lim.steer_rate_max_radps * self.dt
-        return Interval(
-            max(-lim.steer_max_rad, self.steer_prev_rad - step), min(lim.steer_max_rad, self.steer_prev_rad + step)
-        )
+        return max(-lim.steer_max_rad, self.steer_prev_rad - step), min(lim.steer_max_rad, self.steer_prev_rad + step)
 
     def accel_interval(self, v: float) -> Interval:
         """Acceleration limits [m/s^2]: never more deceleration than stops the ego within the tick."""
         lim = self.limits
-        return Interval(-min(lim.decel_max_mps2, v / self.dt), lim.accel_max_mps2)
+        return -min(lim.decel_max_mps2, v / self.dt), lim.accel_max_mps2
 
     def _workspace(self, nb: int, nsoft: int, n_road: int) -> Workspace:
         """The workspace for ``nb`` barrier rows, ``nsoft`` of them relaxed, the last ``n_road`` road edges."""
@@ -199,31 +195,40 @@ class Controller:
         ws.set_slack("relax_nonneg", "relax")
         return ws
 
-    def _blocks(
-        self, v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms], steer: Interval
-    ) -> dict[str, Rows]:
-        """Every row block's changing entries (:class:`cosim.qp.Rows`) for this tick."""
+    def _limit_blocks(self, v: float, rt: Rates, rows: list[Terms]) -> tuple[Rows, Rows]:
+        """The friction and barrier blocks: the rows the steer-only interval and the full QP share."""
         g = self.gains
         amax = self.limits.lat_accel_max_mps2
         k, f = v * rt.thd, v * rt.thf  # v theta' = f + k delta + ka a
         a3, a4 = g.cbf_a3, g.cbf_a4
-        blocks = {
-            "tracking": Rows([track.gd], [], [track.b]),
-            "steer": Rows([1.0, -1.0], [], [steer.hi, -steer.lo]),
-            "friction": Rows([k, -k], [], [amax - f, amax + f]),
-            "barriers": Rows([-h.lglf for h in rows], [], [h.lf2 + a3 * h.d1 + a4 * h.value for h in rows]),
+        bar_steer = [-h.lglf for h in rows]
+        bar_bound = [h.lf2 + a3 * h.d1 + a4 * h.value for h in rows]
+        if not self.accel_input:
+            return Rows((k, -k), (), (amax - f, amax + f)), Rows(bar_steer, (), bar_bound)
+        ka = v * rt.tha
+        return Rows((k, -k), (ka, -ka), (amax - f, amax + f)), Rows(bar_steer, [-h.lga for h in rows], bar_bound)
+
+    def _blocks(
+        self, v: float, v_des: float, track: ClfRow, steer: Interval, friction: Rows, barriers: Rows
+    ) -> dict[str, Rows]:
+        """Every row block's changing entries (:class:`cosim.qp.Rows`) for this tick."""
+        if not self.accel_input:
+            return {
+                "tracking": Rows((track.gd,), (), (track.b,)),
+                "steer": Rows((1.0, -1.0), (), (steer[1], -steer[0])),
+                "friction": friction,
+                "barriers": barriers,
+            }
+        acc = self.accel_interval(v)
+        ev = v - v_des
+        return {
+            "tracking": Rows((track.gd,), (track.ga,), (track.b,)),
+            "steer": Rows((1.0, -1.0), (0.0, 0.0), (steer[1], -steer[0])),
+            "friction": friction,
+            "accel": Rows((0.0, 0.0), (1.0, -1.0), (acc[1], -acc[0])),
+            "speed_clf": Rows((0.0,), (2.0 * ev,), (-self.gains.speed_clf_gain * ev * ev,)),
+            "barriers": barriers,
         }
-        if self.accel_input:
-            ka = v * rt.tha
-            acc = self.accel_interval(v)
-            ev = v - v_des
-            blocks["tracking"].accel.append(track.ga)
-            blocks["steer"].accel.extend((0.0, 0.0))
-            blocks["friction"].accel.extend((ka, -ka))
-            blocks["barriers"].accel.extend(-h.lga for h in rows)
-            blocks["accel"] = Rows([0.0, 0.0], [1.0, -1.0], [acc.hi, -acc.lo])
-            blocks["speed_clf"] = Rows([0.0], [2.0 * ev], [-g.speed_clf_gain * ev * ev])
-        return blocks
 
     # --- one tick ------------------------------------------------------------------------------------
 
@@ -237,49 +242,64 @@ class Controller:
         """
         rows = obstacles + road
         steer = self.steer_interval()
-        blocks = self._blocks(v, v_des, rt, track, rows, steer)
+        friction, barriers = self._limit_blocks(v, rt, rows)
+        blocks = None
         solve_us = 0.0
-        hard = self._solve_hard(blocks, track, len(rows))
+        if self.accel_input:
+            blocks = self._blocks(v, v_des, track, steer, friction, barriers)
+            ws = self._workspace(len(rows), 0, 0)
+            ws.fill(blocks)
+            hard = ws.solve(), ws.layout
+        else:
+            hard = self._solve_interval(track, steer, friction, barriers)
         if hard is not None:
-            solve_us += hard.solve_us
-            if hard.status == piqp.PIQP_SOLVED and _finite(hard.x):
-                return self._command(hard, v, steer, "solved", solve_us, False)
+            sol, layout = hard
+            solve_us += sol.solve_us
+            if sol.status == piqp.PIQP_SOLVED and _finite(sol.x):
+                return self._command(sol.x, layout, v, steer, "solved", solve_us, False)
         ws = self._workspace(len(rows), len(rows), len(road))
-        ws.fill(blocks)
+        ws.fill(blocks or self._blocks(v, v_des, track, steer, friction, barriers))
         relaxed = ws.solve()
         solve_us += relaxed.solve_us
         if relaxed.status == piqp.PIQP_SOLVED and _finite(relaxed.x):
-            return self._command(relaxed, v, steer, "relaxed", solve_us, True)
+            return self._command(relaxed.x, ws.layout, v, steer, "relaxed", solve_us, True)
         name = "nonfinite" if relaxed.status == piqp.PIQP_SOLVED else qp.status_name(relaxed.status)
-        return self._last_resort(v, rt, steer, blocks["barriers"], name, solve_us)
+        return self._last_resort(v, rt, steer, barriers, name, solve_us)
 
-    def _solve_hard(self, blocks: dict[str, Rows], track: ClfRow, nb: int) -> qp.Solution | None:
-        """The hard QP; None when the steer-only interval is empty (infeasible without asking PIQP)."""
-        if self.accel_input:
-            ws = self._workspace(nb, 0, 0)
-            ws.fill(blocks)
-            return ws.solve()
-        # every hard row but the HOCLF constrains the steer alone: together they are one interval, so
-        # the QP is min delta^2 + q slack^2 over that interval (the same optimum, three rows for PIQP)
-        box: tuple[float, float] | None = (-math.inf, math.inf)
-        for name in ("steer", "friction", "barriers"):
-            if box is not None and blocks[name].steer:
-                box = feasible_interval(blocks[name].steer, blocks[name].bound, *box)
-        return None if box is None else self._solve_box(track, Interval(*box))
+    def _solve_interval(
+        self, track: ClfRow, steer: Interval, friction: Rows, barriers: Rows
+    ) -> tuple[qp.Solution, qp.Layout] | None:
+        """The steer-only hard QP; None when its interval is empty (infeasible without asking PIQP).
 
-    def _solve_box(self, track: ClfRow, box: Interval) -> qp.Solution:
-        """``min delta^2 + q slack^2`` s.t. the HOCLF row and ``box.lo <= delta <= box.hi``."""
-        if self._box is None:
-            self._box = Workspace(qp.box_layout(), {"steer": 2.0, "track_slack": 2.0 * self.gains.slack_weight})
-            self._box.set_slack("tracking", "track_slack")
-        self._box.fill({"tracking": Rows([track.gd], [], [track.b]), "steer": Rows([1.0, -1.0], [], [box.hi, -box.lo])})
-        return self._box.solve()
+        Every hard row but the HOCLF constrains the steer alone: together they are one interval, so the
+        QP is ``min delta^2 + q slack^2`` over that interval (the same optimum, three rows for PIQP).
+        """
+        box: Interval | None = steer
+        for block in (friction, barriers):
+            if box is not None and block.steer:
+                box = feasible_interval(block.steer, block.bound, *box)
+        return None if box is None else self._solve_box(track, box)
+
+    def _solve_box(self, track: ClfRow, box: tuple[float, float]) -> tuple[qp.Solution, qp.Layout]:
+        """``min delta^2 + q slack^2`` s.t. the HOCLF row and ``box[0] <= delta <= box[1]``."""
+        ws = self._box
+        if ws is None:
+            ws = self._box = Workspace(qp.box_layout(), {"steer": 2.0, "track_slack": 2.0 * self.gains.slack_weight})
+            ws.set_slack("tracking", "track_slack")
+            ws.set_fixed("steer", "steer", (1.0, -1.0))
+        # entry by entry: four scalars cost less than numpy slices
+        r_track, r_steer = ws.layout.row_index["tracking"], ws.layout.row_index["steer"]
+        ws.G[r_track, ws.layout.col_index["steer"]] = track.gd
+        ws.h_u[r_track] = track.b
+        ws.h_u[r_steer] = box[1]  # delta <= hi
+        ws.h_u[r_steer + 1] = -box[0]  # -delta <= -lo
+        return ws.solve(), ws.layout
 
     def _last_resort(
         self, v: float, rt: Rates, steer: Interval, barriers: Rows, status: str, solve_us: float
     ) -> Command:
         """Full braking, and the steer within the rate and friction limits with the widest barrier margin."""
-        accel = self.accel_interval(v).lo if self.accel_input else 0.0
+        accel = self.accel_interval(v)[0] if self.accel_input else 0.0
         lo, hi = self._friction_interval(v, rt, accel, steer)
         d = self.steer_prev_rad
         if barriers.steer:
@@ -305,21 +325,22 @@ class Controller:
         f_lo, f_hi = (-amax - base) / k, (amax - base) / k
         a, b = max(lo, f_lo), min(hi, f_hi)
         if a <= b:
-            return Interval(a, b)
+            return a, b
         d = hi if f_lo > hi else lo
-        return Interval(d, d)
+        return d, d
 
     def _command(
-        self, sol: qp.Solution, v: float, steer: Interval, status: str, solve_us: float, relaxed: bool
+        self, x: list[float], layout: qp.Layout, v: float, steer: Interval, status: str, solve_us: float, relaxed: bool
     ) -> Command:
-        """The solution's inputs, clipped to the exact limits (not to the solver's tolerance)."""
-        d = min(max(sol.value("steer"), steer.lo), steer.hi)
+        """The solution ``x``'s inputs, clipped to the exact limits (not to the solver's tolerance)."""
+        at = layout.col_index
+        d = min(max(x[at["steer"]], steer[0]), steer[1])
         accel = 0.0
         if self.accel_input:
-            acc = self.accel_interval(v)
-            accel = min(max(sol.value("accel"), acc.lo), acc.hi)
+            lo, hi = self.accel_interval(v)
+            accel = min(max(x[at["accel"]], lo), hi)
         self.steer_prev_rad = d
-        return Command(d, accel, sol.value("track_slack"), status, solve_us, relaxed, False)
+        return Command(d, accel, x[at["track_slack"]], status, solve_us, relaxed, False)
 
 
 def _finite(x: list[float]) -> bool:

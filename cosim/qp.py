@@ -36,7 +36,6 @@ STATUS = {
     piqp.PIQP_UNSOLVED: "unsolved",
     piqp.PIQP_INVALID_SETTINGS: "invalid_settings",
 }
-INPUTS = ("steer", "accel")  # the columns whose coefficients change every tick
 # 1e-6 instead of PIQP's 1e-8 / 1e-9: three fewer microseconds a tick, steer changes < 1e-6 rad
 TOLERANCE = 1e-6
 
@@ -54,6 +53,9 @@ class Layout:
         self.n_cols = sum(n for _, n in columns)
         self.n_rows = sum(n for _, n in rows)
         self.row_names = tuple(name for name, _ in rows)
+        # the first index of every block, for entry-by-entry access where a numpy slice costs more
+        self.row_index = {name: sl.start for name, sl in self.row.items()}
+        self.col_index = {name: sl.start for name, sl in self.col.items()}
 
     def rows(self, block: str) -> int:
         """Number of rows of a row block."""
@@ -92,20 +94,15 @@ def box_layout() -> Layout:
 class Rows(NamedTuple):
     """One row block's changing entries: ``steer_i delta + accel_i a (+ fixed slack terms) <= bound_i``."""
 
-    steer: list[float]
-    accel: list[float]  # empty where acceleration is not an input
-    bound: list[float]
+    steer: Sequence[float]
+    accel: Sequence[float]  # empty where acceleration is not an input
+    bound: Sequence[float]
 
 
 class Solution(NamedTuple):
     status: int  # PIQP's status code
-    x: list[float]  # z, in the layout's column order
+    x: list[float]  # z, in the layout's column order (``Layout.index`` of a single-column block)
     solve_us: float  # setup + solve wall time [us]
-    layout: Layout
-
-    def value(self, column: str) -> float:
-        """The solution's value of a single-column block (``steer``, ``accel``, ``track_slack``, ...)."""
-        return self.x[self.layout.col[column].start]
 
 
 class Workspace:
@@ -125,7 +122,9 @@ class Workspace:
         self.h_u = np.zeros(layout.n_rows)
         self._filled = [name for name in layout.row_names if name != "relax_nonneg" and layout.rows(name)]
         self._n = sum(layout.rows(name) for name in self._filled)
-        self._inputs = [(layout.col[name].start, name) for name in INPUTS if name in layout.col and layout.cols(name)]
+        self._steer_col = layout.col_index["steer"]
+        has_accel = "accel" in layout.col and layout.cols("accel") > 0
+        self._accel_col = layout.col_index["accel"] if has_accel else None  # the columns that change every tick
         self.solver = piqp.DenseSolver()
         self.solver.settings.verbose = False
         self.solver.settings.eps_abs = TOLERANCE
@@ -137,18 +136,32 @@ class Workspace:
         for r, c in zip(range(rows.start, rows.stop), range(cols.start, cols.stop), strict=False):
             self.G[r, c] = -1.0
 
+    def set_fixed(self, row_block: str, col_block: str, values: Sequence[float]) -> None:
+        """Entries of one column of a row block that never change (set once, not every tick)."""
+        rows, col = self.layout.row[row_block], self.layout.col[col_block].start
+        self.G[rows, col] = values
+
     def fill(self, blocks: dict[str, Rows]) -> None:
         """The entries that change every tick, a column at a time (one numpy call each, not one per entry).
 
         ``blocks`` holds every non-empty row block of the layout but ``relax_nonneg`` (which is fixed).
         """
-        n, names = self._n, self._filled
-        for col, name in self._inputs:
-            self.G[:n, col] = [x for b in names for x in getattr(blocks[b], name)]
-        self.h_u[:n] = [x for b in names for x in blocks[b].bound]
+        steer: list[float] = []
+        accel: list[float] = []
+        bound: list[float] = []
+        for name in self._filled:  # the layout's row order
+            r = blocks[name]
+            steer += r.steer
+            accel += r.accel
+            bound += r.bound
+        n = self._n
+        self.G[:n, self._steer_col] = steer
+        if self._accel_col is not None:
+            self.G[:n, self._accel_col] = accel
+        self.h_u[:n] = bound
 
     def solve(self) -> Solution:
         t0 = time.perf_counter_ns()
         self.solver.setup(self.P, self.c, G=self.G, h_u=self.h_u)
         status = self.solver.solve()
-        return Solution(status, self.solver.result.x.tolist(), (time.perf_counter_ns() - t0) * 1e-3, self.layout)
+        return Solution(status, self.solver.result.x.tolist(), (time.perf_counter_ns() - t0) * 1e-3)

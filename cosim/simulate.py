@@ -14,7 +14,7 @@ outputs such as fcd.xml use the same label; ``libsumo.simulation.getTime()`` is 
 
 The loop ends after the scenario's ticks, when a goal is reached, or when the ego runs off the end of
 its reference path. State carried across ticks lives in the :class:`Loop`'s objects, each documented:
-the plant's state (:class:`Ego`), the tracker's segment hint, the controller's previous steer, the
+the plant's state (:class:`cosim.vehicle.PlantState`), the tracker's segment hint, the controller's previous steer, the
 sensor's random generator, the commands in flight, the scripts still pending.
 """
 
@@ -37,7 +37,7 @@ from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import Actor, SumoBridge, write_routes
 from cosim.tables import ActorRow, TickRow
 from cosim.tracking import Tracker, Tracking
-from cosim.vehicle import ConstantSpeed, Rates, State, Step, VariableSpeed, lateral_accel
+from cosim.vehicle import ConstantSpeed, PlantState, Rates, VariableSpeed, lateral_accel
 
 
 @dataclass(frozen=True)
@@ -67,13 +67,6 @@ class Record:
         return self.scene.params
 
 
-class Ego(NamedTuple):
-    """The plant's state at one tick."""
-
-    state: State  # single-track state (CG, yaw, side slip, yaw rate)
-    speed_mps: float
-
-
 class Sensed(NamedTuple):
     truth: list[Actor]  # road users and static obstacles as SUMO has them
     seen: list[Actor]  # the same as the controller senses them (with the sensor model's noise)
@@ -95,7 +88,7 @@ class Outcome(NamedTuple):
     cmd: Command  # the controller's command
     steer_rad: float  # the inputs that took effect (after the actuation delay)
     accel_mps2: float
-    next: Step  # the plant's state at the next tick
+    next: PlantState  # the plant's state at the next tick
     controller_us: float  # constrain + solve wall time [us]
     step_us: float  # the whole tick [us]
     sumo_step_us: float  # SUMO's step alone [us]
@@ -153,7 +146,10 @@ class Loop:
     delay: ActuationDelay
     scripts: ScriptRunner
     record: Record
-    end_s_m: float  # the run ends when the ego's projection passes this arc length (path tracking)
+    dt_s: float  # tick
+    v_des_mps: float  # the ego's desired speed (the speed CLF's target)
+    goal_tolerance_m: float | None  # tracking = "goal": the run ends this close to the goal; else None
+    end_s_m: float  # path tracking: the run ends when the ego's projection passes this arc length
 
 
 def row_sources(design: Design, scene: Scene) -> tuple[constraints.ObstacleRows, constraints.RoadRows]:
@@ -215,11 +211,14 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
         delay=ActuationDelay(round(sc.robustness.actuation_delay_s / sc.dt_s)),
         scripts=ScriptRunner(sc.actors, scene.conflict_s),
         record=Record(scene, design.name, tracker.goal),
+        dt_s=sc.dt_s,
+        v_des_mps=v0,
+        goal_tolerance_m=ref.goal_tolerance_m if ref.tracking == "goal" else None,
         end_s_m=scene.path.length_m - p.cg_to_front_m - 0.5,
     )
 
 
-def _insert(lp: Loop) -> Ego:
+def _insert(lp: Loop) -> PlantState:
     """The ego, the static obstacles and the first SUMO step; the ego's state at the first tick."""
     scene, bridge = lp.scene, lp.bridge
     sc, p = scene.scenario, scene.params
@@ -230,10 +229,10 @@ def _insert(lp: Loop) -> Ego:
     s = scene.start
     bridge.insert(*frames.front_from_cg(p, s.x, s.y, s.psi), s.psi)
     lp.record.static_shapes = {o.actor.id: o.shape for o in bridge.static}
-    return Ego(s, sc.ego.speed_mps)
+    return PlantState(s, sc.ego.speed_mps, False)
 
 
-def tick(lp: Loop, t_s: float, ego: Ego) -> tuple[Ego, str | None]:
+def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]:
     """One tick at time label ``t_s`` [s]: the ego's state at the next tick, and why the run ends (or None)."""
     perf = time.perf_counter_ns
     t0 = perf()
@@ -241,22 +240,14 @@ def tick(lp: Loop, t_s: float, ego: Ego) -> tuple[Ego, str | None]:
     c0 = perf()
     rows = constrain(lp, ego, sensed)
     cmd = lp.controller.step(ego.speed_mps, rows.rates, rows.tracking.row, rows.obstacles, rows.road,
-                             lp.scene.scenario.ego.speed_mps)  # fmt: skip
+                             lp.v_des_mps)  # fmt: skip
     c1 = perf()
     steer, accel = act(lp, t_s, ego, sensed, rows, cmd)
-    nxt = lp.plant.step(ego.state, ego.speed_mps, steer, accel, lp.scene.scenario.dt_s)
-    b0 = perf()
-    advance(lp, nxt)
-    b1 = perf()
-    record(
-        lp,
-        t_s,
-        ego,
-        sensed,
-        rows,
-        Outcome(cmd, steer, accel, nxt, (c1 - c0) * 1e-3, (b1 - t0) * 1e-3, (b1 - b0) * 1e-3),
-    )
-    return Ego(nxt.state, nxt.speed_mps), end_reason(lp, rows.tracking)
+    nxt = lp.plant.step(ego.state, ego.speed_mps, steer, accel, lp.dt_s)
+    sumo_ns = advance(lp, nxt)
+    out = Outcome(cmd, steer, accel, nxt, (c1 - c0) * 1e-3, (perf() - t0) * 1e-3, sumo_ns * 1e-3)
+    record(lp, t_s, ego, sensed, rows, out)
+    return nxt, end_reason(lp, rows.tracking)
 
 
 def sense(lp: Loop) -> Sensed:
@@ -265,18 +256,16 @@ def sense(lp: Loop) -> Sensed:
     return Sensed(truth, lp.sensor(truth))
 
 
-def constrain(lp: Loop, ego: Ego, sensed: Sensed) -> Rows:
+def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
     """The tracking row and the barrier rows the design plugs in, at the ego's state."""
-    s, v = ego
+    s, v = ego.state, ego.speed_mps
     rt = lp.plant.rates(s, v)
     tr = lp.tracker(s, v, rt, lp.design.accel_input)
-    g = lp.scene.scenario.gains
-    ego_r = lp.scene.params.circumradius_m
-    radii = [constraints.barrier_radius(g, ego_r, a) for a in sensed.seen]
+    radii = constraints.barrier_radii(lp.scene.scenario.gains, lp.scene.params.circumradius_m, sensed.seen)
     return Rows(rt, tr, lp.obstacle_rows(s, v, rt, sensed.seen, radii), lp.road_rows(tr.proj, tr.lat), radii)
 
 
-def act(lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, cmd: Command) -> tuple[float, float]:
+def act(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, cmd: Command) -> tuple[float, float]:
     """Crash scripts whose trigger holds send their SUMO commands; the inputs that take effect now."""
     scripts, bridge = lp.scripts, lp.bridge
     if scripts.pending:  # crash scripts act on SUMO before its next step
@@ -290,16 +279,18 @@ def act(lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, cmd: Command
     return lp.delay(cmd.steer_rad, cmd.accel_mps2)
 
 
-def advance(lp: Loop, nxt: Step) -> None:
-    """Place the ego's front bumper at its next state and let SUMO take its step."""
+def advance(lp: Loop, nxt: PlantState) -> int:
+    """Place the ego's front bumper at its next state and let SUMO take its step; the step's wall time [ns]."""
     s = nxt.state
     lp.bridge.place_ego(*frames.front_from_cg(lp.scene.params, s.x, s.y, s.psi), s.psi)
+    t0 = time.perf_counter_ns()
     lp.bridge.step()
+    return time.perf_counter_ns() - t0
 
 
-def record(lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, out: Outcome) -> None:
+def record(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, out: Outcome) -> None:
     """One TickRow of the ego at ``t_s`` and one ActorRow per road user (h at the true positions)."""
-    s, v = ego
+    s, v = ego.state, ego.speed_mps
     for a, rad in zip(sensed.truth, rows.radii, strict=True):
         h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - rad**2
         lp.record.actors.append(
@@ -321,6 +312,6 @@ def record(lp: Loop, t_s: float, ego: Ego, sensed: Sensed, rows: Rows, out: Outc
 
 def end_reason(lp: Loop, tr: Tracking) -> str | None:
     """``goal`` when a goal point is reached, ``end_of_path`` at the path's end, else None."""
-    if lp.scene.scenario.reference.tracking == "goal":
-        return "goal" if tr.goal_distance_m <= lp.scene.scenario.reference.goal_tolerance_m else None
+    if lp.goal_tolerance_m is not None:
+        return "goal" if tr.goal_distance_m <= lp.goal_tolerance_m else None
     return "end_of_path" if tr.s_m >= lp.end_s_m else None

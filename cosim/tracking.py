@@ -75,7 +75,7 @@ class Tracker:
                 t = barriers.cross_track_rates(lat)
             else:
                 tx, ty = self.path.point_at(pr.s_m + self.lookahead_m) if self.kind == "lookahead" else (gx, gy)
-                t = barriers.circle_rates(s, v, rt, accel_input, Circle(tx, ty))
+                t = barriers.circle_rates(s, v, rt, accel_input, Circle(tx, ty), 0.0)
             val = t.value
             row = ClfRow(t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value))  # eq. 19
         goal_dist = math.hypot(s.x - gx, s.y - gy)

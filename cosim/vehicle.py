@@ -198,12 +198,12 @@ def lateral_accel(rt: Rates, v: float, delta: float, accel: float) -> float:
     return v * (rt.thf + rt.thd * delta + rt.tha * accel)
 
 
-class Step(NamedTuple):
-    """What a plant's step produced: the state and speed at the next tick, and the model it integrated."""
+class PlantState(NamedTuple):
+    """The plant at one tick: what its step produced, and which model produced it."""
 
     state: State
     speed_mps: float
-    kinematic: bool  # the kinematic single-track model ran this step
+    kinematic: bool  # the kinematic single-track model produced this state
 
 
 class ConstantSpeed:
@@ -218,8 +218,8 @@ class ConstantSpeed:
     def rates(self, s: State, v: float) -> Rates:
         return rates(s, self.coefficients, v, self.params, False)
 
-    def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> Step:
-        return Step(rk4_step(s, steer, self.coefficients, v, dt), v, False)
+    def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
+        return PlantState(rk4_step(s, steer, self.coefficients, v, dt), v, False)
 
 
 class VariableSpeed:
@@ -247,9 +247,9 @@ class VariableSpeed:
             return kinematic_rates(self.params, v)
         return rates(s, self._coefficients(v), v, self.params, False)
 
-    def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> Step:
+    def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
         """One step of ``dt`` [s]: the dynamic model (:func:`dynamic_step`) at or above ``v_kinematic``, the
         kinematic one (:func:`kinematic_step`) below it or when the step ends near standstill."""
         if integrates_kinematic(v, accel, dt, self.v_kinematic_mps):
-            return Step(*kinematic_step(self.params, s, v, steer, accel, dt), True)
-        return Step(*dynamic_step(self._coefficients(v), s, v, steer, accel, dt), False)
+            return PlantState(*kinematic_step(self.params, s, v, steer, accel, dt), True)
+        return PlantState(*dynamic_step(self._coefficients(v), s, v, steer, accel, dt), False)

@@ -219,7 +219,7 @@ def test_moving_circle_with_acceleration_input(seed):
         return (q.x - ox - wx * t - 0.5 * ax * t * t) ** 2 + (q.y - oy - wy * t - 0.5 * ay * t * t) ** 2 - r * r
 
     rt = rates(s, coefficients(P, v), v, P, False)
-    check6(barriers.circle_rates(s, v, rt, True, barriers.Circle(ox, oy, wx, wy, ax, ay, r)), h, s, v)
+    check6(barriers.circle_rates(s, v, rt, True, barriers.Circle(ox, oy, wx, wy, ax, ay), r), h, s, v)
 
 
 @pytest.mark.parametrize("seed", range(4))

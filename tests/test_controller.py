@@ -32,7 +32,7 @@ def track(s: State, v: float = V, accel: bool = False, kind: str = "sliding") ->
 
 
 def terms(s: State, v: float, rt, obstacles: list[Circle], accel: bool = False) -> list[barriers.Terms]:
-    return [barriers.circle_rates(s, v, rt, accel, o) for o in obstacles]
+    return [barriers.circle_rates(s, v, rt, accel, o, o.radius) for o in obstacles]
 
 
 def test_solution_meets_every_row():
