@@ -28,24 +28,28 @@ def rectangles(cx: np.ndarray, cy: np.ndarray, yaw: np.ndarray, length: np.ndarr
     return shapely.polygons(corners)
 
 
+def ego_footprints(rec: Record, ts: pd.DataFrame) -> np.ndarray:
+    """The ego's footprint rectangle at every tick of ``ts`` (N,)."""
+    p, n = rec.params, len(ts)
+    return rectangles(ts["ego_cx_m"].to_numpy(), ts["ego_cy_m"].to_numpy(), ts["ego_psi_rad"].to_numpy(),
+                      np.full(n, p.length_m), np.full(n, p.width_m))  # fmt: skip
+
+
 def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(timeseries, actors) data frames of a run, actors with centre distance and footprint gap."""
+    """(timeseries, actors) data frames of a run: the ego's footprint centre and lane use per tick, and
+    each actor's centre distance and footprint gap."""
     ts = pd.DataFrame.from_records(rec.ticks, columns=list(TickRow._fields))
     d = rec.params.cg_to_center_m  # footprint centre, computed here rather than in the tick loop
     ts["ego_cx_m"] = ts["ego_x_m"] + d * np.cos(ts["ego_psi_rad"])
     ts["ego_cy_m"] = ts["ego_y_m"] + d * np.sin(ts["ego_psi_rad"])
+    ego_poly = ego_footprints(rec, ts)
+    for name, flags in rec.scene.lane_use.classify(ego_poly).items():
+        ts[name] = flags
     ts = ts[list(TIMESERIES_COLUMNS)]
     ac = pd.DataFrame.from_records(rec.actors, columns=list(ActorRow._fields))
     if len(ac):
-        ego = ts.set_index("t_s").loc[ac["t_s"]]
-        p = rec.params
-        ego_poly = rectangles(
-            ego["ego_cx_m"].to_numpy(),
-            ego["ego_cy_m"].to_numpy(),
-            ego["ego_psi_rad"].to_numpy(),
-            np.full(len(ac), p.length_m),
-            np.full(len(ac), p.width_m),
-        )
+        at = ts["t_s"].searchsorted(ac["t_s"].to_numpy())  # the ego's row of each actor row
+        ego = ts.iloc[at]
         act_poly = rectangles(
             ac["x_m"].to_numpy(),
             ac["y_m"].to_numpy(),
@@ -59,20 +63,11 @@ def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
         ac["center_distance_m"] = np.hypot(
             ac["x_m"].to_numpy() - ego["ego_cx_m"].to_numpy(), ac["y_m"].to_numpy() - ego["ego_cy_m"].to_numpy()
         )
-        ac["gap_m"] = shapely.distance(ego_poly, act_poly)
+        ac["gap_m"] = shapely.distance(ego_poly[at], act_poly)
     else:
         ac["center_distance_m"] = pd.Series(dtype=float)
         ac["gap_m"] = pd.Series(dtype=float)
     return ts, ac[list(ACTORS_COLUMNS)]
-
-
-def offroad_ticks(rec: Record, ts: pd.DataFrame) -> int:
-    """Ticks at which part of the ego's footprint (more than 0.01 m^2) is off the drivable road."""
-    p = rec.params
-    n = len(ts)
-    ego = rectangles(ts["ego_cx_m"].to_numpy(), ts["ego_cy_m"].to_numpy(), ts["ego_psi_rad"].to_numpy(),
-                     np.full(n, p.length_m), np.full(n, p.width_m))  # fmt: skip
-    return int((shapely.area(shapely.difference(ego, rec.scene.network.drivable)) > 0.01).sum())
 
 
 def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
@@ -101,7 +96,11 @@ def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
             np.abs(np.diff(ts["steer_rad"].to_numpy(), prepend=0.0)).max() / rec.scene.scenario.dt_s
         ),
         "max_decel_mps2": float(max(0.0, -ts["accel_mps2"].min())),
-        "offroad_ticks": offroad_ticks(rec, ts),
+        "offroad_ticks": int(ts["offroad"].sum()),
+        "oncoming_ticks": int(ts["oncoming"].sum()),
+        "bike_lane_ticks": int(ts["bike_lane"].sum()),
+        "sidewalk_ticks": int(ts["sidewalk"].sum()),
+        "off_pavement_ticks": int(ts["off_pavement"].sum()),
         "median_solve_us": float(ts["solve_us"].median()),
         "median_controller_us": float(ts["controller_us"].median()),
         "ticks": len(ts),

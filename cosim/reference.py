@@ -22,10 +22,6 @@ class Projection(NamedTuple):
     index: int  # segment index, a hint for the next query
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def resample(points: np.ndarray, step_m: float) -> np.ndarray:
     """Points every ``step_m`` [m] of arc length along a polyline ``points`` of shape (N, 2)."""
     pts = np.asarray(points, dtype=float)
@@ -77,6 +73,7 @@ class ReferencePath:
         vpsi[1:-1] = mid
         dpsi = np.angle(np.exp(1j * np.diff(vpsi)))
         self.points = pts  # (N, 2) [m]
+        self.headings = vpsi  # (N,) vertex headings [rad]
         self.s = np.concatenate([[0.0], np.cumsum(seg_len)])  # (N,) [m]
         self.length_m = float(self.s[-1])
         self.kappa = dpsi / seg_len  # (N-1,) [1/m]
@@ -148,7 +145,7 @@ def lateral_bounds(path: ReferencePath, area, reach_m: float = 30.0) -> tuple[np
 
     n = len(path.points)
     left, right = np.full(n, reach_m), np.full(n, -reach_m)
-    psi = np.asarray(path._vpsi)
+    psi = path.headings
     nx, ny = -np.sin(psi), np.cos(psi)
     for i, (x, y) in enumerate(path.points):
         ray = shapely.LineString(

@@ -17,6 +17,7 @@ import numpy as np
 
 from cosim import frames, scripts
 from cosim.config import VehicleParams
+from cosim.lanes import LaneUse
 from cosim.network import NetworkData, lane_position, load_network, route_polyline
 from cosim.reference import ReferencePath, blend, lateral_bounds
 from cosim.scenario import Scenario
@@ -47,6 +48,11 @@ class Scene:
         """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each."""
         left, right = lateral_bounds(self.path, self.network.drivable)
         return left.tolist(), right.tolist()
+
+    @functools.cached_property
+    def lane_use(self) -> LaneUse:
+        """The network's lane areas, with the oncoming lanes of this reference path, for per-tick tests."""
+        return LaneUse(self.network.net, self.network.drivable, self.path.points, self.path.headings)
 
 
 def build(sc: Scenario, params: VehicleParams | None = None) -> Scene:

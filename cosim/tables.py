@@ -43,7 +43,10 @@ class TickRow(NamedTuple):
 
 
 TIMESERIES_DERIVED = ("ego_cx_m", "ego_cy_m")  # footprint centre [m], from the CG and the yaw
-TIMESERIES_COLUMNS = (*TickRow._fields[:3], *TIMESERIES_DERIVED, *TickRow._fields[3:])
+# lane use of the ego's footprint (cosim.lanes), derived after the run: more than 0.01 m^2 of it in an
+# oncoming car lane, a bike lane, a sidewalk, a junction; outside all pavement; outside the drivable road
+LANE_USE_COLUMNS = ("oncoming", "bike_lane", "sidewalk", "junction", "off_pavement", "offroad")
+TIMESERIES_COLUMNS = (*TickRow._fields[:3], *TIMESERIES_DERIVED, *TickRow._fields[3:], *LANE_USE_COLUMNS)
 
 
 class ActorRow(NamedTuple):
@@ -91,7 +94,11 @@ class SummaryRow:
     max_abs_steer_rad: float
     max_steer_rate_radps: float
     max_decel_mps2: float
-    offroad_ticks: int  # ticks with more than 0.01 m^2 of the footprint off the drivable road
+    offroad_ticks: int  # ticks with more than 0.01 m^2 of the footprint off the drivable road (car lanes, junctions)
+    oncoming_ticks: int  # ... in a car lane that runs against the reference path
+    bike_lane_ticks: int  # ... in a bike lane
+    sidewalk_ticks: int  # ... on a sidewalk
+    off_pavement_ticks: int  # ... beyond every lane and junction
     median_solve_us: float
     median_controller_us: float
     ticks: int
