@@ -8,6 +8,7 @@ that fails becomes a summary row whose ``status`` holds the error; the other run
 from __future__ import annotations
 
 import concurrent.futures as cf
+import json
 import multiprocessing
 import os
 import sys
@@ -16,7 +17,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from cosim import metrics, report, scenario, simulate
+from cosim import metrics, provenance, report, scenario, simulate
 from cosim import scene as scenes
 from cosim.errors import InputError
 from cosim.sumo_bridge import SumoBridge, SumoError
@@ -56,6 +57,7 @@ def execute(scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge)
         row = metrics.summarize(rec, ts, ac)
         for tmp, final in zip(tmps, sumo_files, strict=True):
             os.replace(tmp, final)
+        write_provenance(folder, scene, controller, bridge.sumo_version())
         report.write_run(folder, rec, ts, ac, row)
         return row
     except (InputError, SumoError, ValueError, OSError) as e:
@@ -64,13 +66,22 @@ def execute(scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge)
         error = f"{type(e).__name__}: {e}"
     try:
         bridge.close()
-        for name in report.RUN_FILES:  # no stale results next to an error row
+        for name in (*report.RUN_FILES, *provenance.FILES):  # no stale results next to an error row
             (folder / name).unlink(missing_ok=True)
         for tmp in tmps:
             tmp.unlink(missing_ok=True)
     except Exception:  # the error row matters more than the clean-up (e.g. --out names a file)
         pass
     return metrics.failed_row(sc.name, controller, error.splitlines()[0] if error else "unknown error")
+
+
+def write_provenance(folder: Path, scene: scenes.Scene, controller: str, sumo_version: str) -> None:
+    """``provenance.json`` (what produced the run) and ``scenario.toml`` (the scenario file as read)."""
+    info = provenance.record(scene, controller, sumo_version)
+    text = json.dumps(info, indent=2) + "\n"
+    report.atomic_write(folder / "provenance.json", lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    source = scene.scenario.path.read_bytes()
+    report.atomic_write(folder / "scenario.toml", lambda tmp: tmp.write_bytes(source))
 
 
 # --- worker processes -----------------------------------------------------------------------------

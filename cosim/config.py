@@ -18,6 +18,7 @@ G_MPS2 = 9.81  # gravitational acceleration [m/s^2]
 CONTROLLERS = ("hoclf", "hoclf-hocbf", "hoclf-hocbf-brake")  # implemented in cosim.controller
 TRACKING = ("sliding", "cross_track", "lookahead", "goal")  # the HOCLF targets of cosim.tracking
 BARRIER_MODELS = ("moving", "static")
+TYRES = ("linear", "fiala")  # the plant's tyre models (cosim.tyres)
 
 
 class ConfigError(ValueError):
@@ -74,9 +75,11 @@ class VehicleParams:
     length_m: float = 4.508
     width_m: float = 1.610
     front_overhang_m: float = 0.854  # front axle to front bumper
+    tyre: str = "linear"  # the plant's tyres: linear (the paper's) | fiala (saturating); see cosim.tyres
 
     def __post_init__(self) -> None:
         check_positive_fields(self, zero_ok=("front_overhang_m",))
+        check_choice(self, "tyre", TYRES)
         body = self.lf_m + self.lr_m + self.front_overhang_m  # front bumper to rear axle
         if body > self.length_m:
             raise ConfigError(

@@ -14,7 +14,8 @@ import pandas as pd
 import shapely
 
 from cosim.simulate import Record
-from cosim.tables import ACTORS_COLUMNS, TIMESERIES_COLUMNS, ActorRow, SummaryRow, TickRow
+from cosim.tables import ACTORS_COLUMNS, AXLE_COLUMNS, TIMESERIES_COLUMNS, ActorRow, SummaryRow, TickRow
+from cosim.tyres import AxleState, Tyres
 
 
 def rectangles(cx: np.ndarray, cy: np.ndarray, yaw: np.ndarray, length: np.ndarray, width: np.ndarray) -> np.ndarray:
@@ -35,6 +36,14 @@ def ego_footprints(rec: Record, ts: pd.DataFrame) -> np.ndarray:
                       np.full(n, p.length_m), np.full(n, p.width_m))  # fmt: skip
 
 
+def axle_columns(rec: Record, ts: pd.DataFrame) -> pd.DataFrame:
+    """Slip angles and friction use of both axles per tick (:data:`cosim.tables.AXLE_COLUMNS`)."""
+    tyres = Tyres(rec.params, rec.scene.scenario.limits.friction_mu)
+    cols = ("ego_beta_rad", "ego_r_radps", "ego_v_mps", "steer_rad")
+    rows = [tyres.axles(*x) for x in zip(*(ts[c].to_numpy().tolist() for c in cols), strict=True)]
+    return pd.DataFrame.from_records(rows, columns=AxleState._fields, index=ts.index)[list(AXLE_COLUMNS)]
+
+
 def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(timeseries, actors) data frames of a run: the ego's footprint centre and lane use per tick, and
     each actor's centre distance and footprint gap."""
@@ -42,6 +51,7 @@ def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     d = rec.params.cg_to_center_m  # footprint centre, computed here rather than in the tick loop
     ts["ego_cx_m"] = ts["ego_x_m"] + d * np.cos(ts["ego_psi_rad"])
     ts["ego_cy_m"] = ts["ego_y_m"] + d * np.sin(ts["ego_psi_rad"])
+    ts[list(AXLE_COLUMNS)] = axle_columns(rec, ts)
     ego_poly = ego_footprints(rec, ts)
     for name, flags in rec.scene.lane_use.classify(ego_poly).items():
         ts[name] = flags
@@ -70,6 +80,11 @@ def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     return ts, ac[list(ACTORS_COLUMNS)]
 
 
+def status_counts(status: pd.Series) -> str:
+    """``status=count`` for every QP status of a run, most frequent first: ``solved=1013 relaxed=87``."""
+    return " ".join(f"{k}={v}" for k, v in status.value_counts().items())
+
+
 def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
     """One summary row (:class:`cosim.tables.SummaryRow`, as a dict) of a run."""
     e = ts["lateral_error_m"].to_numpy()
@@ -87,7 +102,9 @@ def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
         "final_lateral_error_m": float(abs(e[-1])),
         "final_goal_distance_m": float(ts["goal_distance_m"].iloc[-1]),
         "qp_failed_ticks": int((~solved).sum()),
-        "relaxed_ticks": int(ts["relaxed"].sum()),
+        "relaxed_ticks": int((ts["qp_status"] == "relaxed").sum()),
+        "fallback_ticks": int(ts["fallback"].sum()),
+        "qp_status_counts": status_counts(ts["qp_status"]),
         "min_h_solved": math.nan,
         "min_speed_mps": float(ts["ego_v_mps"].min()),
         "max_lat_accel_mps2": float(ts["lat_accel_mps2"].abs().max()),
@@ -96,6 +113,8 @@ def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
             np.abs(np.diff(ts["steer_rad"].to_numpy(), prepend=0.0)).max() / rec.scene.scenario.dt_s
         ),
         "max_decel_mps2": float(max(0.0, -ts["accel_mps2"].min())),
+        "max_front_friction_use": float(ts["front_friction_use"].max()),
+        "max_rear_friction_use": float(ts["rear_friction_use"].max()),
         "offroad_ticks": int(ts["offroad"].sum()),
         "oncoming_ticks": int(ts["oncoming"].sum()),
         "bike_lane_ticks": int(ts["bike_lane"].sum()),

@@ -18,6 +18,7 @@ A scenario (see README.md, "Writing a scenario") has top-level keys and tables::
     [sumo]       lateral_resolution_m (SUMO's sublane model; 0 = off), lanechange_duration_s
     [limits]     any field of cosim.config.Limits (steer angle and rate, acceleration, friction)
     [robustness] actuation_delay_s, position_noise_m, velocity_noise_mps, seed
+    [vehicle]    any field of cosim.config.VehicleParams (mass, inertia, axles, stiffnesses, footprint, tyre)
 
 Unknown keys are rejected. Lengths are metres, speeds metres per second, times seconds. Every type
 checks its own values when constructed (:class:`cosim.config.ConfigError`); the loader adds the file and
@@ -43,6 +44,7 @@ from cosim.config import (
     Limits,
     Robustness,
     SumoOptions,
+    VehicleParams,
     check_choice,
     check_number,
 )
@@ -198,6 +200,7 @@ class Scenario:
     sumo: SumoOptions = field(default_factory=SumoOptions)
     limits: Limits = field(default_factory=Limits)
     robustness: Robustness = field(default_factory=Robustness)
+    vehicle: VehicleParams = field(default_factory=VehicleParams)
     description: str = ""
     seed: int = 42
 

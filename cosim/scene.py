@@ -55,9 +55,9 @@ class Scene:
         return LaneUse(self.network.net, self.network.drivable, self.path.points, self.path.headings)
 
 
-def build(sc: Scenario, params: VehicleParams | None = None) -> Scene:
+def build(sc: Scenario) -> Scene:
     """The scene of scenario ``sc`` (its network must be built)."""
-    p = params or VehicleParams()
+    p = sc.vehicle
     nd = load_network(sc.network.net_file)
     net = nd.net
     ref = route_polyline(net, list(sc.ego.route), sc.ego.lane)

@@ -37,6 +37,7 @@ from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import Actor, SumoBridge, write_routes
 from cosim.tables import ActorRow, TickRow
 from cosim.tracking import Tracker, Tracking
+from cosim.tyres import Tyres
 from cosim.vehicle import ConstantSpeed, PlantState, Rates, VariableSpeed, lateral_accel
 
 
@@ -194,7 +195,11 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
 def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
     sc, p = scene.scenario, scene.params
     v0 = sc.ego.speed_mps
-    plant = VariableSpeed(p, sc.gains.kinematic_below_mps) if design.accel_input else ConstantSpeed(p, v0)
+    tyres = Tyres(p, sc.limits.friction_mu)
+    if design.accel_input:
+        plant: ConstantSpeed | VariableSpeed = VariableSpeed(p, sc.gains.kinematic_below_mps, tyres)
+    else:
+        plant = ConstantSpeed(p, v0, tyres)
     ref = sc.reference
     tracker = Tracker(scene.path, ref.tracking, ref.lookahead_m, scene.goal_xy, sc.gains)
     obstacle_rows, road_rows = row_sources(design, scene)

@@ -260,6 +260,11 @@ class SumoBridge:
     def step(self) -> None:
         libsumo.simulationStep()
 
+    @staticmethod
+    def sumo_version() -> str:
+        """SUMO's own version string, e.g. "SUMO 1.28.0"."""
+        return libsumo.getVersion()[1]
+
     def time_s(self) -> float:
         return libsumo.simulation.getTime()
 

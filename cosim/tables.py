@@ -46,7 +46,12 @@ TIMESERIES_DERIVED = ("ego_cx_m", "ego_cy_m")  # footprint centre [m], from the 
 # lane use of the ego's footprint (cosim.lanes), derived after the run: more than 0.01 m^2 of it in an
 # oncoming car lane, a bike lane, a sidewalk, a junction; outside all pavement; outside the drivable road
 LANE_USE_COLUMNS = ("oncoming", "bike_lane", "sidewalk", "junction", "off_pavement", "offroad")
-TIMESERIES_COLUMNS = (*TickRow._fields[:3], *TIMESERIES_DERIVED, *TickRow._fields[3:], *LANE_USE_COLUMNS)
+# each axle's slip angle [rad] and friction use |Fy| / (mu Fz) [-] under the plant's tyre model, at the
+# tick's state and applied steer (cosim.tyres), derived after the run
+AXLE_COLUMNS = ("front_slip_rad", "rear_slip_rad", "front_friction_use", "rear_friction_use")
+TIMESERIES_COLUMNS = (
+    *TickRow._fields[:3], *TIMESERIES_DERIVED, *TickRow._fields[3:], *AXLE_COLUMNS, *LANE_USE_COLUMNS
+)  # fmt: skip
 
 
 class ActorRow(NamedTuple):
@@ -86,14 +91,18 @@ class SummaryRow:
     rms_lateral_error_m: float
     final_lateral_error_m: float
     final_goal_distance_m: float
-    qp_failed_ticks: int  # ticks whose hard QP was not solved (relaxed or last resort)
-    relaxed_ticks: int
+    qp_failed_ticks: int  # ticks whose hard QP was not solved: relaxed_ticks + fallback_ticks
+    relaxed_ticks: int  # ticks that applied the relaxed QP's solution
+    fallback_ticks: int  # ticks that applied the last resort (PIQP failed on the relaxed QP too)
+    qp_status_counts: str  # every QP status of the run with its tick count, e.g. "solved=1013 relaxed=87"
     min_h_solved: float  # smallest h at a tick whose hard QP was solved
     min_speed_mps: float
     max_lat_accel_mps2: float
     max_abs_steer_rad: float
     max_steer_rate_radps: float
     max_decel_mps2: float
+    max_front_friction_use: float  # largest |Fy| / (mu Fz) of the front axle (above 1: beyond the road's grip)
+    max_rear_friction_use: float
     offroad_ticks: int  # ticks with more than 0.01 m^2 of the footprint off the drivable road (car lanes, junctions)
     oncoming_ticks: int  # ... in a car lane that runs against the reference path
     bike_lane_ticks: int  # ... in a bike lane

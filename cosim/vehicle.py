@@ -21,9 +21,11 @@ two plants a controller kind plugs into the tick loop.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 from cosim.config import VehicleParams
+from cosim.tyres import Tyres
 
 
 class Coefficients(NamedTuple):
@@ -160,8 +162,21 @@ def kinematic_step(p: VehicleParams, s: State, v: float, delta: float, accel: fl
     return State(b_end, r_end, s.x + vm * dt * math.cos(th), s.y + vm * dt * math.sin(th), psi), ve
 
 
-def dynamic_step(c: Coefficients, s: State, v: float, delta: float, accel: float, dt: float) -> tuple[State, float]:
-    """One RK4 step of eq. (4) with speed a state: coefficients ``c`` at ``v``, ``beta`` gaining ``-beta a / v``.
+Lateral = Callable[[float, float, float], tuple[float, float]]  # (beta, r, v) -> (beta', r') at constant v
+
+
+def linear_lateral(c: Coefficients, delta: float) -> Lateral:
+    """The lateral dynamics of eq. (4) with coefficients ``c`` and steer ``delta``."""
+    return lambda b, r, v: (c.a11 * b + c.a12 * r + c.b1 * delta, c.a21 * b + c.a22 * r + c.b2 * delta)
+
+
+def tyre_lateral(tyres: Tyres, delta: float) -> Lateral:
+    """The lateral dynamics with the tyre model's axle forces (:meth:`cosim.tyres.Tyres.derivatives`)."""
+    return lambda b, r, v: tyres.derivatives(b, r, v, delta)
+
+
+def dynamic_step(lateral: Lateral, s: State, v: float, accel: float, dt: float) -> tuple[State, float]:
+    """One RK4 step with speed a state: ``lateral`` gives (beta', r'), ``beta`` gains ``-beta a / v``.
 
     Braking to a stop within the step integrates only up to the stopping time; the speed never goes
     below 0 (the vehicle stops, it does not reverse).
@@ -170,14 +185,8 @@ def dynamic_step(c: Coefficients, s: State, v: float, delta: float, accel: float
 
     def f(b: float, r: float, psi: float, vv: float) -> tuple[float, float, float, float, float, float]:
         th = b + psi
-        return (
-            c.a11 * b + c.a12 * r + c.b1 * delta - b * accel / vv,
-            c.a21 * b + c.a22 * r + c.b2 * delta,
-            vv * math.cos(th),
-            vv * math.sin(th),
-            r,
-            accel,
-        )
+        db, dr = lateral(b, r, vv)
+        return (db - b * accel / vv, dr, vv * math.cos(th), vv * math.sin(th), r, accel)
 
     b0, r0, x0, y0, p0 = s
     h = 0.5 * dt_eff
@@ -207,32 +216,37 @@ class PlantState(NamedTuple):
 
 
 class ConstantSpeed:
-    """The paper's plant: eq. (4) at the constant speed ``speed_mps``, RK4, steer the only input."""
+    """The paper's plant: the single-track model at the constant speed ``speed_mps``, RK4, steer the only
+    input; eq. (4) with linear tyres, the tyre model's forces otherwise (:mod:`cosim.tyres`)."""
 
     accel_input = False
 
-    def __init__(self, p: VehicleParams, speed_mps: float):
-        self.params = p
+    def __init__(self, p: VehicleParams, speed_mps: float, tyres: Tyres):
+        self.params, self.tyres = p, tyres
         self.coefficients = coefficients(p, speed_mps)
 
     def rates(self, s: State, v: float) -> Rates:
+        """``theta'`` of the model the controller designs with: the paper's linear one."""
         return rates(s, self.coefficients, v, self.params, False)
 
     def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
+        if self.tyres.fiala:
+            return PlantState(dynamic_step(tyre_lateral(self.tyres, steer), s, v, 0.0, dt)[0], v, False)
         return PlantState(rk4_step(s, steer, self.coefficients, v, dt), v, False)
 
 
 class VariableSpeed:
     """Beyond the paper: speed a state, acceleration an input, the kinematic model below ``v_kinematic``.
 
-    The single-track coefficients are evaluated at each tick's speed; ``rates`` and ``step`` of one tick
-    share them through ``_at`` (the last speed asked for and its coefficients).
+    The controller designs with the linear model, its coefficients evaluated at each tick's speed;
+    ``rates`` and ``step`` of one tick share them through ``_at`` (the last speed asked for and its
+    coefficients). The plant integrates the tyre model's forces (:mod:`cosim.tyres`).
     """
 
     accel_input = True
 
-    def __init__(self, p: VehicleParams, v_kinematic_mps: float):
-        self.params = p
+    def __init__(self, p: VehicleParams, v_kinematic_mps: float, tyres: Tyres):
+        self.params, self.tyres = p, tyres
         self.v_kinematic_mps = v_kinematic_mps
         self._at: tuple[float, Coefficients] | None = None
 
@@ -252,4 +266,5 @@ class VariableSpeed:
         kinematic one (:func:`kinematic_step`) below it or when the step ends near standstill."""
         if integrates_kinematic(v, accel, dt, self.v_kinematic_mps):
             return PlantState(*kinematic_step(self.params, s, v, steer, accel, dt), True)
-        return PlantState(*dynamic_step(self._coefficients(v), s, v, steer, accel, dt), False)
+        lateral = tyre_lateral(self.tyres, steer) if self.tyres.fiala else linear_lateral(self._coefficients(v), steer)
+        return PlantState(*dynamic_step(lateral, s, v, accel, dt), False)

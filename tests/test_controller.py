@@ -13,6 +13,7 @@ from cosim.config import Gains, Limits, VehicleParams
 from cosim.controller import DESIGNS, Controller, max_margin_steer
 from cosim.reference import ReferencePath
 from cosim.tracking import ClfRow, Tracker
+from cosim.tyres import Tyres
 from cosim.vehicle import State, VariableSpeed, coefficients, lateral_accel, rates, rk4_step
 
 P = VehicleParams()
@@ -74,7 +75,7 @@ def test_steer_angle_rate_and_lateral_acceleration_limits_hold(kind):
         assert abs(lateral_accel(rt, v, cmd.steer_rad, cmd.accel_mps2)) <= lim.lat_accel_max_mps2 + 1e-4
         prev = cmd.steer_rad
         if ctl.accel_input:
-            s, v, _ = VariableSpeed(P, 3.0).step(s, v, cmd.steer_rad, cmd.accel_mps2, DT)
+            s, v, _ = VariableSpeed(P, 3.0, Tyres(P, 0.9)).step(s, v, cmd.steer_rad, cmd.accel_mps2, DT)
             c = coefficients(P, v)
         else:
             s = rk4_step(s, cmd.steer_rad, c, v, DT)
@@ -168,7 +169,7 @@ def test_road_edge_barrier_keeps_the_ego_between_the_edges():
         tk = tr(s, v, rt, True)
         rows = list(barriers.road_edges(tk.lat, left, right))
         cmd = ctl.step(v, rt, tk.row, [], rows, V)
-        s, v, _ = VariableSpeed(P, 3.0).step(s, v, cmd.steer_rad, cmd.accel_mps2, DT)
+        s, v, _ = VariableSpeed(P, 3.0, Tyres(P, 0.9)).step(s, v, cmd.steer_rad, cmd.accel_mps2, DT)
         ys.append(s.y)
     # it went to the edge, not past it (but for the discrete-time overshoot of a 0.01 s tick)
     assert left - 0.5 < max(ys) <= left + 0.01

@@ -87,11 +87,12 @@ def test_sumo_angle_is_navigational(psi_deg, sumo_deg):
 
 # --- speed as a state ----------------------------------------------------------------------------
 
+from cosim.tyres import Tyres  # noqa: E402
 from cosim.vehicle import VariableSpeed, kinematic_slip  # noqa: E402
 
 
 def step(s, v, delta, accel, p, dt, v_kin):
-    return VariableSpeed(p, v_kin).step(s, v, delta, accel, dt)[:2]
+    return VariableSpeed(p, v_kin, Tyres(p, 0.9)).step(s, v, delta, accel, dt)[:2]
 
 
 def test_braking_to_a_stop_never_reverses():
