@@ -75,7 +75,7 @@ class VehicleParams:
     length_m: float = 4.508
     width_m: float = 1.610
     front_overhang_m: float = 0.854  # front axle to front bumper
-    tyre: str = "linear"  # the plant's tyres: linear (the paper's) | fiala (saturating); see cosim.tyres
+    tyre: str = "fiala"  # the plant's tyres: fiala (saturating, the default) | linear (the paper's eq. 4)
 
     def __post_init__(self) -> None:
         check_positive_fields(self, zero_ok=("front_overhang_m",))

@@ -50,8 +50,8 @@ def test_baseline_collides_in_every_crash_case(summary):
 def test_late_bicyclist_needs_braking(summary):
     steer = summary[(summary.scenario == "fars310_late") & (summary.controller == "hoclf-hocbf")].iloc[0]
     brake = summary[(summary.scenario == "fars310_late") & (summary.controller == "hoclf-hocbf-brake")].iloc[0]
-    assert steer.collided or steer.relaxed_ticks > 0
-    assert not brake.collided and brake.relaxed_ticks == 0 and brake.max_decel_mps2 > 3.0
+    assert steer.collided  # steering within the friction limit cannot clear it in 14 m
+    assert not brake.collided and brake.min_gap_m > 1.0 and brake.max_decel_mps2 > 3.0
 
 
 def test_frozen_obstacle_barriers_fail_on_a_fast_bicyclist(summary):
@@ -89,3 +89,27 @@ def test_actuation_delay_shifts_the_steer(tmp_path):
     first_late = late.index[late.steer_rad.abs() > 1e-3][0]
     assert (late.steer_rad.iloc[:20] == 0.0).all()  # 20 ticks of 0.01 s in flight
     assert first_late >= first + 20
+
+
+def test_saturating_tyres_never_exceed_the_road_grip(summary):
+    assert (summary.max_front_friction_use <= 1.0 + 1e-6).all()
+    assert (summary.max_rear_friction_use <= 1.0 + 1e-6).all()
+
+
+def test_lane_use_is_reported(summary):
+    r = summary[(summary.scenario == "dynamic_obstacle") & (summary.controller == "hoclf-hocbf")].iloc[0]
+    assert r.oncoming_ticks > 200  # the paper's controller overtakes through the oncoming lanes
+    brake = summary[summary.controller == "hoclf-hocbf-brake"]
+    assert (brake[["bike_lane_ticks", "sidewalk_ticks", "off_pavement_ticks", "offroad_ticks"]] == 0).all().all()
+    # the braking controller keeps to its own side, but for the goal past three obstacles, which it
+    # passes on the left through the (empty) oncoming lanes: its road barrier is the drivable road
+    own_side = brake[brake.scenario != "static_obstacles_goal"]
+    assert (own_side.oncoming_ticks == 0).all()
+
+
+def test_solver_counts_add_up(summary):
+    assert (summary.qp_failed_ticks == summary.relaxed_ticks + summary.fallback_ticks).all()
+    for r in summary.itertuples():
+        counts = dict(item.split("=") for item in r.qp_status_counts.split())
+        assert sum(map(int, counts.values())) == r.ticks
+        assert int(counts.get("solved", 0)) == r.ticks - r.qp_failed_ticks

@@ -141,3 +141,17 @@ def test_positions_match_sumo_fcd_output(results):
         ex = r.ego_x_m + p.cg_to_front_m * math.cos(r.ego_psi_rad)
         ey = r.ego_y_m + p.cg_to_front_m * math.sin(r.ego_psi_rad)
         assert math.hypot(fx - ex, fy - ey) < 0.02
+
+
+def test_every_run_says_what_produced_it(results):
+    import json
+
+    from cosim.network import load_network
+
+    folder = results / "dynamic_obstacle" / "hoclf-hocbf"
+    info = json.loads((folder / "provenance.json").read_text())
+    assert info["controller"] == "hoclf-hocbf" and info["scenario"] == "dynamic_obstacle"
+    assert info["sumo"].startswith("SUMO 1.28")
+    assert info["versions"]["piqp"] and info["versions"]["python"]
+    assert info["net_sha256"] == load_network(info["net_file"]).sha256
+    assert (folder / "scenario.toml").read_bytes() == (SCENARIOS / "dynamic_obstacle.toml").read_bytes()

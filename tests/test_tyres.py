@@ -1,0 +1,66 @@
+"""Tyre models: the Fiala axle force against its closed form, saturation, and the plant that uses it."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from cosim.config import G_MPS2, VehicleParams
+from cosim.tyres import Tyres, fiala
+from cosim.vehicle import ConstantSpeed, State
+
+P = VehicleParams()
+MU = 0.9
+
+
+def test_fiala_is_linear_for_small_slip_and_saturates_at_mu_fz():
+    c, fz = P.cf_n_per_rad, P.mass_kg * G_MPS2 * P.lr_m / P.wheelbase_m
+    assert fiala(1e-4, c, fz, MU) == pytest.approx(-c * 1e-4, rel=1e-3)
+    alpha_sl = math.atan(3 * MU * fz / c)
+    assert fiala(alpha_sl, c, fz, MU) == pytest.approx(-MU * fz)
+    assert alpha_sl == pytest.approx(0.56, abs=0.01)
+    assert fiala(-0.7, c, fz, MU) == pytest.approx(MU * fz)  # beyond the slide limit: mu Fz, sign opposed
+    # continuous at the slide limit, monotonic below it
+    assert fiala(alpha_sl * (1 - 1e-6), c, fz, MU) == pytest.approx(-MU * fz, rel=1e-6)
+    forces = [fiala(a * alpha_sl / 50, c, fz, MU) for a in range(51)]
+    assert all(f1 < f0 for f0, f1 in zip(forces, forces[1:], strict=False))
+
+
+def test_axle_loads_and_friction_use():
+    t = Tyres(P, MU)
+    assert t.fz_front_n + t.fz_rear_n == pytest.approx(P.mass_kg * G_MPS2)
+    assert t.fz_front_n / t.fz_rear_n == pytest.approx(P.lr_m / P.lf_m)
+    ax = t.axles(0.0, 0.0, 10.0, 0.7)  # 0.7 rad of steer, no yaw yet: the front axle slides
+    assert ax.front_friction_use == pytest.approx(1.0) and ax.rear_friction_use == 0.0
+    lin = Tyres(VehicleParams(tyre="linear"), MU).axles(0.0, 0.0, 10.0, 0.7)
+    assert lin.front_friction_use > 2.0  # the linear tyre asks for more than the road gives
+
+
+def test_fiala_plant_corners_within_friction_where_the_linear_one_does_not():
+    """A steady 0.3 rad steer at 20 m/s: the linear plant's lateral acceleration exceeds mu g, Fiala's cannot.
+
+    Linear steady state: a_y = v^2 delta / (L + K v^2) = 14.7 m/s^2 (understeer gradient K = 0.0135 s^2/m).
+    """
+    v, dt = 20.0, 0.01
+    out = {}
+    for tyre in ("linear", "fiala"):
+        p = VehicleParams(tyre=tyre)
+        plant, s = ConstantSpeed(p, v, Tyres(p, MU)), State(0.0, 0.0, 0.0, 0.0, 0.0)
+        for _ in range(400):
+            s = plant.step(s, v, 0.3, 0.0, dt).state
+        ax = plant.tyres.axles(s.beta, s.r, v, 0.3)
+        out[tyre] = (ax.front_force_n + ax.rear_force_n) / p.mass_kg  # a_y = v (beta' + r) = sum Fy / m
+    assert abs(out["linear"]) > 1.5 * MU * G_MPS2 and abs(out["fiala"]) <= MU * G_MPS2 * (1 + 1e-9)
+
+
+def test_fiala_and_linear_plants_agree_for_gentle_steering():
+    v, dt = 12.0, 0.01
+    ends = []
+    for tyre in ("linear", "fiala"):
+        p = VehicleParams(tyre=tyre)
+        plant, s = ConstantSpeed(p, v, Tyres(p, MU)), State(0.0, 0.0, 0.0, 0.0, 0.0)
+        for k in range(300):
+            s = plant.step(s, v, 0.01 * math.sin(0.02 * k), 0.0, dt).state
+        ends.append(s)
+    assert math.hypot(ends[0].x - ends[1].x, ends[0].y - ends[1].y) < 0.05
