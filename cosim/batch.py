@@ -53,12 +53,12 @@ def execute(scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         rec = simulate.run(scene, controller, bridge, simulate.RunFiles(*map(str, tmps)))
-        ts, ac = metrics.tables(rec)
-        row = metrics.summarize(rec, ts, ac)
+        tab = metrics.tables(rec)
+        row = metrics.summarize(rec, tab)
         for tmp, final in zip(tmps, sumo_files, strict=True):
             os.replace(tmp, final)
         write_provenance(folder, scene, controller, bridge.sumo_version())
-        report.write_run(folder, rec, ts, ac, row)
+        report.write_run(folder, rec, tab.timeseries, tab.actors, row)
         return row
     except (InputError, SumoError, ValueError, OSError) as e:
         error = str(e)

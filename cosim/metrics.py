@@ -8,31 +8,23 @@ computes it for all ticks at once. ``center_distance_m`` is between the two foot
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
 import shapely
 
+from cosim import ssm
 from cosim.simulate import Record
+from cosim.ssm import footprints
 from cosim.tables import ACTORS_COLUMNS, AXLE_COLUMNS, TIMESERIES_COLUMNS, ActorRow, SummaryRow, TickRow
 from cosim.tyres import AxleState, Tyres
-
-
-def rectangles(cx: np.ndarray, cy: np.ndarray, yaw: np.ndarray, length: np.ndarray, width: np.ndarray) -> np.ndarray:
-    """Shapely polygons of oriented rectangles, one per row (all inputs of shape (N,))."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    hl, hw = 0.5 * np.asarray(length, float), 0.5 * np.asarray(width, float)
-    corners = np.empty((len(cx), 5, 2))
-    for j, (a, b) in enumerate(((1, 1), (-1, 1), (-1, -1), (1, -1), (1, 1))):
-        corners[:, j, 0] = cx + a * hl * c - b * hw * s
-        corners[:, j, 1] = cy + a * hl * s + b * hw * c
-    return shapely.polygons(corners)
 
 
 def ego_footprints(rec: Record, ts: pd.DataFrame) -> np.ndarray:
     """The ego's footprint rectangle at every tick of ``ts`` (N,)."""
     p, n = rec.params, len(ts)
-    return rectangles(ts["ego_cx_m"].to_numpy(), ts["ego_cy_m"].to_numpy(), ts["ego_psi_rad"].to_numpy(),
+    return footprints(ts["ego_cx_m"].to_numpy(), ts["ego_cy_m"].to_numpy(), ts["ego_psi_rad"].to_numpy(),
                       np.full(n, p.length_m), np.full(n, p.width_m))  # fmt: skip
 
 
@@ -44,9 +36,15 @@ def axle_columns(rec: Record, ts: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame.from_records(rows, columns=AxleState._fields, index=ts.index)[list(AXLE_COLUMNS)]
 
 
-def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(timeseries, actors) data frames of a run: the ego's footprint centre and lane use per tick, and
-    each actor's centre distance and footprint gap."""
+class RunTables(NamedTuple):
+    timeseries: pd.DataFrame  # timeseries.csv
+    actors: pd.DataFrame  # actors.csv
+    measures: dict[str, float]  # the run's surrogate safety measures (cosim.ssm.run_measures)
+
+
+def tables(rec: Record) -> RunTables:
+    """The tables of a run: the ego's footprint centre, axles and lane use per tick; each actor's centre
+    distance, footprint gap and time to collision; and the run's surrogate safety measures."""
     ts = pd.DataFrame.from_records(rec.ticks, columns=list(TickRow._fields))
     d = rec.params.cg_to_center_m  # footprint centre, computed here rather than in the tick loop
     ts["ego_cx_m"] = ts["ego_x_m"] + d * np.cos(ts["ego_psi_rad"])
@@ -60,7 +58,7 @@ def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     if len(ac):
         at = ts["t_s"].searchsorted(ac["t_s"].to_numpy())  # the ego's row of each actor row
         ego = ts.iloc[at]
-        act_poly = rectangles(
+        act_poly = footprints(
             ac["x_m"].to_numpy(),
             ac["y_m"].to_numpy(),
             ac["heading_rad"].to_numpy(),
@@ -77,7 +75,9 @@ def tables(rec: Record) -> tuple[pd.DataFrame, pd.DataFrame]:
     else:
         ac["center_distance_m"] = pd.Series(dtype=float)
         ac["gap_m"] = pd.Series(dtype=float)
-    return ts, ac[list(ACTORS_COLUMNS)]
+    p = rec.params
+    ac["ttc_s"], measures = ssm.run_measures(ts, ac, p.length_m, p.width_m, static_shapes=rec.static_shapes)
+    return RunTables(ts, ac[list(ACTORS_COLUMNS)], measures)
 
 
 def status_counts(status: pd.Series) -> str:
@@ -85,8 +85,9 @@ def status_counts(status: pd.Series) -> str:
     return " ".join(f"{k}={v}" for k, v in status.value_counts().items())
 
 
-def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
+def summarize(rec: Record, tab: RunTables) -> dict:
     """One summary row (:class:`cosim.tables.SummaryRow`, as a dict) of a run."""
+    ts, ac = tab.timeseries, tab.actors
     e = ts["lateral_error_m"].to_numpy()
     solved = ts["qp_status"].to_numpy() == "solved"
     row = {
@@ -127,6 +128,7 @@ def summarize(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame) -> dict:
         "ego_length_m": rec.params.length_m,
         "ego_width_m": rec.params.width_m,
         "status": "ok",
+        **tab.measures,
     }
     if len(ac):
         i = ac["gap_m"].to_numpy().argmin()

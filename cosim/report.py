@@ -18,8 +18,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 
-from cosim.metrics import rectangles  # noqa: E402
 from cosim.simulate import Record  # noqa: E402
+from cosim.ssm import footprints  # noqa: E402
 from cosim.tables import SUMMARY_COLUMNS  # noqa: E402
 
 SUMO_FILES = ("fcd.xml", "sumo.log", "actors.rou.xml")  # written by (or for) SUMO during the run
@@ -119,7 +119,7 @@ def _draw_footprints(ax: plt.Axes, rec: Record, ts: pd.DataFrame, ac: pd.DataFra
     """The ego's (labelled with the time) and the road users' footprints at ``times`` [s]."""
     snap = ts[ts["t_s"].isin(times)]
     p = rec.params
-    ego = rectangles(
+    ego = footprints(
         snap["ego_cx_m"].to_numpy(),
         snap["ego_cy_m"].to_numpy(),
         snap["ego_psi_rad"].to_numpy(),
@@ -132,7 +132,7 @@ def _draw_footprints(ax: plt.Axes, rec: Record, ts: pd.DataFrame, ac: pd.DataFra
         ax.annotate(f"{t:.1f}s", xy.mean(axis=0), fontsize=6, color="tab:red", ha="center")
     moving = ac[(ac["kind"] != "static") & ac["t_s"].isin(times)]
     if len(moving):
-        act = rectangles(
+        act = footprints(
             moving["x_m"].to_numpy(),
             moving["y_m"].to_numpy(),
             moving["heading_rad"].to_numpy(),

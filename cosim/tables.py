@@ -73,7 +73,9 @@ class ActorRow(NamedTuple):
 
 
 ACTORS_DERIVED = ("center_distance_m", "gap_m")  # ego to actor: centres, footprints (0 on overlap) [m]
-ACTORS_COLUMNS = (*ActorRow._fields[:9], *ACTORS_DERIVED, *ActorRow._fields[9:])
+# time to collision [s] at constant velocities, footprint-based (cosim.ssm): 0 on overlap, empty when
+# they do not meet within the horizon (10 s)
+ACTORS_COLUMNS = (*ActorRow._fields[:9], *ACTORS_DERIVED, *ActorRow._fields[9:], "ttc_s")
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,11 @@ class SummaryRow:
     ego_length_m: float
     ego_width_m: float
     status: str  # "ok" or "error: <one line>"
+    # surrogate safety measures (cosim.ssm); empty where undefined (no meeting, no conflict, no contact)
+    min_ttc_s: float  # smallest time to collision over every road user and tick
+    pet_s: float  # smallest post-encroachment time at the conflict area of the two paths
+    t_first_contact_s: float  # first tick with a footprint overlap
+    impact_speed_mps: float  # relative speed at first contact
 
     @classmethod
     def failed(cls, scenario: str, controller: str, error: str) -> SummaryRow:

@@ -7,9 +7,9 @@ import pytest
 from conftest import NETWORKS
 
 from cosim.lanes import LaneUse
-from cosim.metrics import rectangles
 from cosim.network import load_network
 from cosim.reference import ReferencePath
+from cosim.ssm import footprints
 
 EAST = ReferencePath(np.array([[0.0, -4.8], [400.0, -4.8]]))  # E0 lane 2, eastbound
 
@@ -36,7 +36,7 @@ CASES = [
 
 @pytest.mark.parametrize(("y", "flags"), CASES)
 def test_footprint_lane_use(use, y, flags):
-    fp = rectangles(np.array([200.0]), np.array([y]), np.array([0.0]), np.array([4.5]), np.array([1.6]))
+    fp = footprints(np.array([200.0]), np.array([y]), np.array([0.0]), np.array([4.5]), np.array([1.6]))
     got = {name for name, v in use.classify(fp).items() if v[0]}
     assert got == flags
 
@@ -45,5 +45,5 @@ def test_oncoming_lanes_follow_the_path_direction():
     nd = load_network(NETWORKS / "urban_straight" / "urban_straight.net.xml")
     west = ReferencePath(np.array([[400.0, 4.8], [0.0, 4.8]]))
     lu = LaneUse(nd.net, nd.drivable, west.points, west.headings)
-    fp = rectangles(np.array([200.0, 200.0]), np.array([-4.8, 4.8]), np.zeros(2), np.full(2, 4.5), np.full(2, 1.6))
+    fp = footprints(np.array([200.0, 200.0]), np.array([-4.8, 4.8]), np.zeros(2), np.full(2, 4.5), np.full(2, 1.6))
     assert list(lu.classify(fp)["oncoming"]) == [True, False]
