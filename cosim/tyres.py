@@ -40,11 +40,23 @@ class AxleState(NamedTuple):
 
 def fiala(alpha: float, c: float, fz: float, mu: float) -> float:
     """The Fiala (brush) lateral force [N] of an axle: slip angle ``alpha`` [rad], stiffness ``c`` [N/rad]."""
-    mfz = mu * fz
-    if abs(alpha) >= math.atan(3.0 * mfz / c):
-        return -math.copysign(mfz, alpha)
-    z = math.tan(alpha)
-    return -c * z + c * c / (3.0 * mfz) * abs(z) * z - c**3 / (27.0 * mfz * mfz) * z**3
+    return FialaAxle(c, fz, mu).force(alpha)
+
+
+class FialaAxle:
+    """One axle's Fiala curve with its constants computed once (the plant evaluates it 8 times a tick)."""
+
+    def __init__(self, c: float, fz: float, mu: float):
+        self.c, self.mu_fz = c, mu * fz
+        self.slide_rad = math.atan(3.0 * self.mu_fz / c)  # alpha_sl: full sliding beyond it
+        self.k2 = c * c / (3.0 * self.mu_fz)
+        self.k3 = c**3 / (27.0 * self.mu_fz * self.mu_fz)
+
+    def force(self, alpha: float) -> float:
+        if abs(alpha) >= self.slide_rad:
+            return -math.copysign(self.mu_fz, alpha)
+        z = math.tan(alpha)
+        return (-self.c + self.k2 * abs(z) - self.k3 * z * z) * z
 
 
 class Tyres:
@@ -55,6 +67,8 @@ class Tyres:
         self.fiala = p.tyre == "fiala"
         self.fz_front_n = p.mass_kg * G_MPS2 * p.lr_m / p.wheelbase_m
         self.fz_rear_n = p.mass_kg * G_MPS2 * p.lf_m / p.wheelbase_m
+        self.front = FialaAxle(p.cf_n_per_rad, self.fz_front_n, mu)
+        self.rear = FialaAxle(p.cr_n_per_rad, self.fz_rear_n, mu)
 
     def slips(self, beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
         """(alpha_f, alpha_r) [rad]; 0 at rest."""
@@ -65,13 +79,9 @@ class Tyres:
 
     def forces(self, alpha_f: float, alpha_r: float) -> tuple[float, float]:
         """(Fy_f, Fy_r) [N] at the slip angles."""
-        p = self.params
         if not self.fiala:
-            return -p.cf_n_per_rad * alpha_f, -p.cr_n_per_rad * alpha_r
-        return (
-            fiala(alpha_f, p.cf_n_per_rad, self.fz_front_n, self.mu),
-            fiala(alpha_r, p.cr_n_per_rad, self.fz_rear_n, self.mu),
-        )
+            return -self.params.cf_n_per_rad * alpha_f, -self.params.cr_n_per_rad * alpha_r
+        return self.front.force(alpha_f), self.rear.force(alpha_r)
 
     def axles(self, beta: float, r: float, v: float, delta: float) -> AxleState:
         """Both axles at a state and steer, for the record."""
@@ -80,7 +90,16 @@ class Tyres:
         return AxleState(af, ar, ff, fr, abs(ff) / (self.mu * self.fz_front_n), abs(fr) / (self.mu * self.fz_rear_n))
 
     def derivatives(self, beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
-        """(beta', r') of the lateral dynamics at constant speed [rad/s, rad/s^2]."""
+        """(beta', r') of the lateral dynamics at constant speed [rad/s, rad/s^2] (the plant calls it four
+        times a tick: :meth:`slips` and :meth:`forces` written out)."""
         p = self.params
-        ff, fr = self.forces(*self.slips(beta, r, v, delta))
-        return (ff + fr) / (p.mass_kg * v) - r, (p.lf_m * ff - p.lr_m * fr) / p.yaw_inertia_kgm2
+        lf, lr = p.lf_m, p.lr_m
+        if v < MIN_SLIP_SPEED_MPS:
+            af = ar = 0.0
+        else:
+            af, ar = beta + lf * r / v - delta, beta - lr * r / v
+        if self.fiala:
+            ff, fr = self.front.force(af), self.rear.force(ar)
+        else:
+            ff, fr = -p.cf_n_per_rad * af, -p.cr_n_per_rad * ar
+        return (ff + fr) / (p.mass_kg * v) - r, (lf * ff - lr * fr) / p.yaw_inertia_kgm2

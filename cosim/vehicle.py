@@ -107,6 +107,39 @@ def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> St
     )
 
 
+def tyre_rk4_step(tyres: Tyres, s: State, delta: float, v: float, dt: float) -> State:
+    """:func:`rk4_step` with the tyre model's axle forces in place of eq. (4)'s linear lateral dynamics.
+
+    Written out by hand for the same reason: it runs every tick.
+    """
+    lat = tyres.derivatives
+    beta, r, x, y, psi = s
+    h = 0.5 * dt
+    db1, dr1 = lat(beta, r, v, delta)
+    th = beta + psi
+    dx1, dy1, dp1 = v * math.cos(th), v * math.sin(th), r
+    be, re, pe = beta + h * db1, r + h * dr1, psi + h * dp1
+    db2, dr2 = lat(be, re, v, delta)
+    th = be + pe
+    dx2, dy2, dp2 = v * math.cos(th), v * math.sin(th), re
+    be, re, pe = beta + h * db2, r + h * dr2, psi + h * dp2
+    db3, dr3 = lat(be, re, v, delta)
+    th = be + pe
+    dx3, dy3, dp3 = v * math.cos(th), v * math.sin(th), re
+    be, re, pe = beta + dt * db3, r + dt * dr3, psi + dt * dp3
+    db4, dr4 = lat(be, re, v, delta)
+    th = be + pe
+    dx4, dy4, dp4 = v * math.cos(th), v * math.sin(th), re
+    w = dt / 6.0
+    return State(
+        beta + w * (db1 + 2.0 * db2 + 2.0 * db3 + db4),
+        r + w * (dr1 + 2.0 * dr2 + 2.0 * dr3 + dr4),
+        x + w * (dx1 + 2.0 * dx2 + 2.0 * dx3 + dx4),
+        y + w * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4),
+        psi + w * (dp1 + 2.0 * dp2 + 2.0 * dp3 + dp4),
+    )
+
+
 # --- beyond the paper: speed as a state, acceleration as an input ----------------------------------
 
 
@@ -231,7 +264,7 @@ class ConstantSpeed:
 
     def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
         if self.tyres.fiala:
-            return PlantState(dynamic_step(tyre_lateral(self.tyres, steer), s, v, 0.0, dt)[0], v, False)
+            return PlantState(tyre_rk4_step(self.tyres, s, steer, v, dt), v, False)
         return PlantState(rk4_step(s, steer, self.coefficients, v, dt), v, False)
 
 

@@ -64,3 +64,18 @@ def test_fiala_and_linear_plants_agree_for_gentle_steering():
             s = plant.step(s, v, 0.01 * math.sin(0.02 * k), 0.0, dt).state
         ends.append(s)
     assert math.hypot(ends[0].x - ends[1].x, ends[0].y - ends[1].y) < 0.05
+
+
+def test_linear_tyre_forces_are_eq4():
+    """With Fy = -C alpha the force-based lateral dynamics are eq. (4) exactly."""
+    from cosim.vehicle import coefficients
+
+    p = VehicleParams(tyre="linear")
+    t, v = Tyres(p, MU), 11.0
+    c = coefficients(p, v)
+    for beta, r, delta in ((0.01, 0.2, 0.03), (-0.02, -0.1, 0.1), (0.0, 0.0, -0.2)):
+        db, dr = t.derivatives(beta, r, v, delta)
+        assert db == pytest.approx(c.a11 * beta + c.a12 * r + c.b1 * delta, rel=1e-12, abs=1e-15)
+        assert dr == pytest.approx(c.a21 * beta + c.a22 * r + c.b2 * delta, rel=1e-12, abs=1e-15)
+        ax = t.axles(beta, r, v, delta)  # the record's forces are the plant's
+        assert (ax.front_force_n + ax.rear_force_n) / (p.mass_kg * v) - r == pytest.approx(db, rel=1e-12)
