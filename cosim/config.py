@@ -185,6 +185,7 @@ class Robustness:
 
     def __post_init__(self) -> None:
         check_positive_fields(self, zero_ok=("actuation_delay_s", "position_noise_m", "velocity_noise_mps"))
+        check_number(self, "actuation_delay_s", allow_low=True, high=1.0)
         if self.seed < 0:
             raise ConfigError("seed", f"expected a non-negative integer, got {self.seed}")
 
@@ -198,6 +199,13 @@ class SumoOptions:
 
     def __post_init__(self) -> None:
         check_positive_fields(self, zero_ok=("lateral_resolution_m", "lanechange_duration_s"))
+        if self.lateral_resolution_m > 0:  # finer than 0.1 m makes SUMO's step many times slower
+            check_number(self, "lateral_resolution_m", low=0.1, allow_low=True, high=2.0)
+        check_number(self, "lanechange_duration_s", allow_low=True, high=60.0)
+        if self.lateral_resolution_m > 0 and self.lanechange_duration_s > 0:
+            raise ConfigError(
+                "lanechange_duration_s", "SUMO takes either the sublane model (lateral_resolution_m) or this, not both"
+            )
 
     def arguments(self) -> tuple[str, ...]:
         """SUMO command-line arguments for these options."""

@@ -128,6 +128,15 @@ class ReferencePath:
         frac = min(max(t / self._len[i], 0.0), 1.0)
         return Projection(self._s0[i] + t, ux * py - uy * px, self._vpsi[i] + frac * self._dpsi[i], self._kappa[i], i)
 
+    def max_curvature(self, window_m: float) -> float:
+        """The largest heading change per arc length [1/m] over any stretch of ``window_m`` [m] (a curvature
+        that the resampling's vertex-to-vertex noise does not inflate)."""
+        h = np.unwrap(self.headings)
+        end = np.minimum(np.searchsorted(self.s, self.s + window_m), len(self.s) - 1)
+        ds = self.s[end] - self.s
+        ok = ds > 0.5 * window_m
+        return float(np.max(np.abs(h[end] - h)[ok] / ds[ok])) if ok.any() else 0.0
+
     def point_at(self, s_m: float) -> tuple[float, float]:
         """Position [m] at arc length ``s_m``, clamped to the path."""
         s = min(max(s_m, 0.0), self.length_m)

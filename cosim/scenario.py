@@ -50,6 +50,29 @@ from cosim.config import (
 )
 from cosim.errors import InputError
 from cosim.network import Network, find_network, load_network, route_polyline
+from cosim.reference import ReferencePath
+
+# documented ranges of what a scenario may set (README: Writing a scenario)
+DT_RANGE_S = (0.001, 0.1)  # SUMO's 1 ms grid; above 0.1 s the discrete-time barrier conditions are too coarse
+MAX_DURATION_S = 3600.0
+EGO_SPEED_RANGE_MPS = (0.5, 50.0)  # below it the single-track model's 1/v terms are stiff; 50 m/s = 180 km/h
+MAX_ACTOR_SPEED_MPS = 50.0
+MAX_HEADING_OFFSET_DEG = 45.0
+MAX_NAME_LENGTH = 100
+MAX_OBSTACLE_RADIUS_M = 5.0
+CURVE_WINDOW_M = 5.0  # the route's curvature is measured over this much arc length
+# SUMO's default footprint of each vehicle class a scenario may use (length, width) [m]
+VCLASS_SIZE_M = {"bicycle": (1.6, 0.65), "passenger": (5.0, 1.8)}
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")  # folder names and SUMO ids alike
+
+
+def check_name(obj: object, name: str, what: str) -> None:
+    """A name usable as a folder and as a SUMO id: letters, digits, '_', '.', '-', at most 100 characters."""
+    value = getattr(obj, name)
+    if not isinstance(value, str) or not NAME_RE.fullmatch(value) or len(value) > MAX_NAME_LENGTH:
+        raise ConfigError(
+            name, f"expected letters, digits, '_', '.', '-' ({what}, at most {MAX_NAME_LENGTH}), got {value!r}"
+        )
 
 
 @dataclass(frozen=True)
@@ -62,7 +85,10 @@ class EgoSpec:
     heading_offset_deg: float = 0.0  # start heading relative to the lane, counter-clockwise
 
     def __post_init__(self) -> None:
-        check_number(self, "speed_mps")
+        check_number(self, "speed_mps", low=EGO_SPEED_RANGE_MPS[0], allow_low=True, high=EGO_SPEED_RANGE_MPS[1])
+        check_number(
+            self, "heading_offset_deg", low=-MAX_HEADING_OFFSET_DEG, allow_low=True, high=MAX_HEADING_OFFSET_DEG
+        )
 
 
 @dataclass(frozen=True)
@@ -112,7 +138,8 @@ class ObstacleSpec:
     lat_m: float = 0.0
 
     def __post_init__(self) -> None:
-        check_number(self, "radius_m")
+        check_name(self, "id", "a SUMO id")
+        check_number(self, "radius_m", high=MAX_OBSTACLE_RADIUS_M)
 
 
 TRIGGERS = ("at_s", "ego_distance_m", "ego_time_to_conflict_s")
@@ -146,9 +173,15 @@ class ScriptStep:
         check_number(self, trig[0], allow_low=True)
         if all(getattr(self, x) is None for x in ACTIONS):
             raise ConfigError("", f"expected at least one action of {', '.join(ACTIONS)}")
-        check_number(self, "lane_change_duration_s", allow_low=True)
+        check_number(self, "lane_change_duration_s", allow_low=True, high=MAX_DURATION_S)
         if self.speed_mode is not None and not 0 <= self.speed_mode < 256:
             raise ConfigError("speed_mode", f"expected a bit set 0..255, got {self.speed_mode}")
+        if self.speed_mps is not None and self.speed_mps > MAX_ACTOR_SPEED_MPS:
+            raise ConfigError(
+                "speed_mps", f"expected at most {MAX_ACTOR_SPEED_MPS:g} (negative: SUMO's own), got {self.speed_mps}"
+            )
+        if self.route is not None and not self.route:
+            raise ConfigError("route", "expected at least one edge")
 
 
 VCLASSES = ("bicycle", "passenger")  # SUMO vehicle classes an actor may have
@@ -169,19 +202,17 @@ class ActorSpec:
     script: tuple[ScriptStep, ...] = ()  # [[actors.script]] tables
 
     def __post_init__(self) -> None:
+        check_name(self, "id", "a SUMO id")
         if self.id == "ego":
             raise ConfigError("id", "'ego' is the reserved id of the ego vehicle")
         if self.vclass not in VCLASSES:
             raise ConfigError("vclass", f"unknown vclass {self.vclass!r}, expected one of {', '.join(VCLASSES)}")
-        check_number(self, "speed_mps")
-        check_number(self, "depart_s", allow_low=True)
+        check_number(self, "speed_mps", high=MAX_ACTOR_SPEED_MPS)
+        check_number(self, "depart_s", allow_low=True, high=MAX_DURATION_S)
         if self.depart_speed_mps is not None:
-            check_number(self, "depart_speed_mps", allow_low=True)
+            check_number(self, "depart_speed_mps", allow_low=True, high=MAX_ACTOR_SPEED_MPS)
         if self.accel_mps2 is not None:
-            check_number(self, "accel_mps2")
-
-
-NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+            check_number(self, "accel_mps2", high=10.0)
 
 
 @dataclass(frozen=True)
@@ -205,14 +236,13 @@ class Scenario:
     seed: int = 42
 
     def __post_init__(self) -> None:
-        if not NAME_RE.match(self.name):
-            raise ConfigError("name", f"expected letters, digits, '_', '.', '-' (a folder name), got {self.name!r}")
-        check_number(self, "dt_s")
+        check_name(self, "name", "a folder name")
+        check_number(self, "dt_s", low=DT_RANGE_S[0], allow_low=True, high=DT_RANGE_S[1])
         if abs(self.dt_s * 1000.0 - round(self.dt_s * 1000.0)) > 1e-6:
             raise ConfigError("dt_s", f"expected a whole number of ms (SUMO's time resolution), got {self.dt_s}")
         if not 0 <= self.seed < 2**31:
             raise ConfigError("seed", f"expected 0 .. 2^31 - 1, got {self.seed}")
-        check_number(self, "duration_s")
+        check_number(self, "duration_s", high=MAX_DURATION_S)
         if self.duration_s < self.dt_s:
             raise ConfigError("duration_s", f"expected at least dt_s = {self.dt_s}, got {self.duration_s}")
         if not self.controllers:
@@ -229,6 +259,26 @@ class Scenario:
         for i, a in enumerate(self.actors):
             if ids.count(a.id) > 1:
                 raise ConfigError(f"actors[{i}].id", f"{a.id!r} is used twice")
+            if a.depart_s > self.duration_s:
+                raise ConfigError(
+                    f"actors[{i}].depart_s", f"expected at most duration_s = {self.duration_s}, got {a.depart_s}"
+                )
+        self._check_barrier_radius()
+
+    def _check_barrier_radius(self) -> None:
+        """A fixed barrier radius must still cover both footprints, or h >= 0 no longer means no contact."""
+        r = self.gains.barrier_radius_m
+        if r <= 0:
+            return
+        others = [0.5 * math.hypot(*VCLASS_SIZE_M[a.vclass]) for a in self.actors] + [
+            o.radius_m for o in self.obstacles
+        ]
+        need = self.vehicle.circumradius_m + max(others, default=0.0)
+        if r < need:
+            raise ConfigError(
+                "gains.barrier_radius_m",
+                f"expected at least {need:.2f} (the ego's circumradius plus the largest road user's), got {r}",
+            )
 
     @property
     def ticks(self) -> int:
@@ -338,6 +388,8 @@ def load(path: str | Path) -> Scenario:
     net_name = raw.pop("network", None)
     if net_name is None:
         raise InputError(f"{src}: network: missing required key")
+    if not NAME_RE.fullmatch(net_name) or len(net_name) > MAX_NAME_LENGTH:  # no paths: only networks/ folders
+        raise InputError(f"{src}: network: expected the name of a folder of networks/, got {net_name!r}")
     network = find_network(net_name, _network_search(src))
     if network is None:
         raise InputError(
@@ -349,6 +401,7 @@ def load(path: str | Path) -> Scenario:
 
 
 def _check_network(sc: Scenario) -> None:
+    """What needs the network: edges, lanes, positions, routes, lane classes, the route's curves."""
     src = sc.path
     if sc.network.is_stale() and not sc.network.sources():
         raise InputError(f"{src}: network: {sc.network.folder} has neither sources nor a built net")
@@ -358,50 +411,104 @@ def _check_network(sc: Scenario) -> None:
         net = load_network(sc.network.net_file).net
     except Exception as e:  # sumolib raises the XML parser's errors
         raise InputError(f"{src}: network: cannot read {sc.network.net_file}: {e}") from None
-
-    def lane_ok(where: str, edge: str, lane: int, pos_field: str = "", pos: float = 0.0) -> None:
-        if not net.hasEdge(edge):
-            raise InputError(f"{src}: {where}: no edge {edge!r} in network {sc.network.name}")
-        n = len(net.getEdge(edge).getLanes())
-        if not 0 <= lane < n:
-            raise InputError(f"{src}: {where}: edge {edge!r} has lanes 0..{n - 1}, got lane {lane}")
-        length = net.getEdge(edge).getLane(lane).getLength()
-        if pos_field and not 0.0 <= pos <= length:
-            raise InputError(f"{src}: {pos_field}: expected 0..{length:.2f} m along lane {edge}_{lane}, got {pos}")
-
-    def route_ok(where: str, route: tuple[str, ...], lane: int, pos: float | None = None) -> None:
-        if not route:
-            raise InputError(f"{src}: {where}.route: expected at least one edge")
-        for j, e in enumerate(route):
-            if not net.hasEdge(e):
-                raise InputError(f"{src}: {where}.route[{j}]: no edge {e!r} in network {sc.network.name}")
-        lane_ok(f"{where}.lane", route[0], lane, f"{where}.depart_pos_m" if pos is not None else "", pos or 0.0)
-        try:
-            route_polyline(net, list(route), lane)
-        except ValueError as e:
-            raise InputError(f"{src}: {where}.route: {e}") from None
-
-    route_ok("ego", sc.ego.route, sc.ego.lane, sc.ego.depart_pos_m)
-    if sc.reference.lane_change is not None:
-        route_ok("reference.lane_change.to_lane", sc.ego.route, sc.reference.lane_change.to_lane)
-    if sc.reference.goal is not None:
-        gp = sc.reference.goal
-        lane_ok("reference.goal", gp.edge, gp.lane, "reference.goal.pos_m", gp.pos_m)
+    chk = _NetworkChecks(sc, net)
+    chk.ego()
     for i, o in enumerate(sc.obstacles):
-        lane_ok(f"obstacles[{i}]", o.edge, o.lane, f"obstacles[{i}].pos_m", o.pos_m)
+        chk.lane(f"obstacles[{i}]", o.edge, o.lane, f"obstacles[{i}].pos_m", o.pos_m)
     for i, a in enumerate(sc.actors):
-        route_ok(f"actors[{i}]", a.route, a.lane, a.depart_pos_m)
-        first = net.getEdge(a.route[0]).getLane(a.lane)
+        chk.actor(i, a)
+
+
+class _NetworkChecks:
+    """The scenario's checks against its network; each raises :class:`InputError` naming file and field."""
+
+    def __init__(self, sc: Scenario, net):
+        self.sc, self.net, self.src = sc, net, sc.path
+
+    def fail(self, where: str, reason: str) -> None:
+        raise InputError(f"{self.src}: {where}: {reason}")
+
+    def lane(self, where: str, edge: str, lane: int, pos_field: str = "", pos: float = 0.0):
+        """The lane ``edge``_``lane`` (and a position along it); returns the sumolib lane."""
+        if not self.net.hasEdge(edge):
+            self.fail(where, f"no edge {edge!r} in network {self.sc.network.name}")
+        n = len(self.net.getEdge(edge).getLanes())
+        if not 0 <= lane < n:
+            self.fail(where, f"edge {edge!r} has lanes 0..{n - 1}, got lane {lane}")
+        ln = self.net.getEdge(edge).getLane(lane)
+        if pos_field and not 0.0 <= pos <= ln.getLength():
+            self.fail(pos_field, f"expected 0..{ln.getLength():.2f} m along lane {edge}_{lane}, got {pos}")
+        return ln
+
+    def route(self, where: str, route: tuple[str, ...], lane: int, pos: float | None = None):
+        """Known, connected edges, the first lane (and depart position); returns the first lane."""
+        if not route:
+            self.fail(f"{where}.route", "expected at least one edge")
+        for j, e in enumerate(route):
+            if not self.net.hasEdge(e):
+                self.fail(f"{where}.route[{j}]", f"no edge {e!r} in network {self.sc.network.name}")
+        pos_field = f"{where}.depart_pos_m" if pos is not None else ""
+        first = self.lane(f"{where}.lane", route[0], lane, pos_field, pos or 0.0)
+        try:
+            route_polyline(self.net, list(route), lane)
+        except ValueError as e:
+            self.fail(f"{where}.route", str(e))
+        return first
+
+    def offset(self, field: str, lane, offset_m: float | None) -> None:
+        """A lateral offset from the lane centre stays within the lane."""
+        half = 0.5 * lane.getWidth()
+        if offset_m is not None and abs(offset_m) > half:
+            self.fail(field, f"expected at most {half:g} m from the centre of lane {lane.getID()}, got {offset_m}")
+
+    def ego(self) -> None:
+        sc = self.sc
+        first = self.route("ego", sc.ego.route, sc.ego.lane, sc.ego.depart_pos_m)
+        if not first.allows("passenger"):
+            self.fail("ego.lane", f"lane {first.getID()} does not allow passenger cars (a sidewalk or bike lane)")
+        self.offset("ego.lateral_offset_m", first, sc.ego.lateral_offset_m)
+        if sc.reference.lane_change is not None:
+            self.route("reference.lane_change.to_lane", sc.ego.route, sc.reference.lane_change.to_lane)
+        if sc.reference.goal is not None:
+            gp = sc.reference.goal
+            self.lane("reference.goal", gp.edge, gp.lane, "reference.goal.pos_m", gp.pos_m)
+        if sc.reference.tracking != "goal":
+            self.curves()
+
+    def curves(self) -> None:
+        """The reference path's tightest curve must be drivable at the ego's speed within friction."""
+        sc = self.sc
+        pts = route_polyline(self.net, list(sc.ego.route), sc.ego.lane)
+        radius = 1.0 / max(ReferencePath(pts).max_curvature(CURVE_WINDOW_M), 1e-9)
+        need = sc.ego.speed_mps**2 / radius
+        if need > sc.limits.lat_accel_max_mps2:
+            self.fail(
+                "ego.speed_mps",
+                f"the route's tightest curve has a radius of {radius:.1f} m: at {sc.ego.speed_mps:g} m/s it needs "
+                f"{need:.1f} m/s^2 of lateral acceleration, more than mu g = {sc.limits.lat_accel_max_mps2:.2f}",
+            )
+
+    def actor(self, i: int, a: ActorSpec) -> None:
+        where = f"actors[{i}]"
+        first = self.route(where, a.route, a.lane, a.depart_pos_m)
         if not first.allows(a.vclass):
-            raise InputError(f"{src}: actors[{i}].lane: lane {first.getID()} does not allow vclass {a.vclass!r}")
-        most = max(len(net.getEdge(e).getLanes()) for e in a.route)
+            self.fail(f"{where}.lane", f"lane {first.getID()} does not allow vclass {a.vclass!r}")
+        self.offset(f"{where}.depart_lat_m", first, a.depart_lat_m)
+        most = max(len(self.net.getEdge(e).getLanes()) for e in a.route)
         for j, st in enumerate(a.script):
             if st.lane is not None and not 0 <= st.lane < most:
-                raise InputError(
-                    f"{src}: actors[{i}].script[{j}].lane: the route's edges have lanes 0..{most - 1}, got {st.lane}"
-                )
-            for k, e in enumerate(st.route or ()):
-                if not net.hasEdge(e):
-                    raise InputError(
-                        f"{src}: actors[{i}].script[{j}].route[{k}]: no edge {e!r} in network {sc.network.name}"
-                    )
+                self.fail(f"{where}.script[{j}].lane", f"the route's edges have lanes 0..{most - 1}, got {st.lane}")
+            if st.route is not None:
+                self.script_route(f"{where}.script[{j}].route", a, st.route)
+
+    def script_route(self, where: str, a: ActorSpec, route: tuple[str, ...]) -> None:
+        """A new route: known edges, each connected to the next, starting on the actor's route."""
+        for k, e in enumerate(route):
+            if not self.net.hasEdge(e):
+                self.fail(f"{where}[{k}]", f"no edge {e!r} in network {self.sc.network.name}")
+        if route[0] not in a.route:
+            self.fail(f"{where}[0]", f"a new route must start on the actor's route {list(a.route)}, got {route[0]!r}")
+        for k in range(len(route) - 1):
+            nxt = self.net.getEdge(route[k + 1])
+            if nxt not in self.net.getEdge(route[k]).getOutgoing():
+                self.fail(f"{where}[{k + 1}]", f"edge {route[k]!r} does not lead to {route[k + 1]!r}")

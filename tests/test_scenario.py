@@ -70,9 +70,9 @@ CASES = [
     (
         "negative speed",
         lambda t: t.replace("speed_mps = 10.0", "speed_mps = -3.0"),
-        "ego.speed_mps: expected a positive value, got -3.0",
+        "ego.speed_mps: expected at least 0.5 and at most 50, got -3.0",
     ),
-    ("zero dt", lambda t: t.replace("dt_s = 0.01", "dt_s = 0.0"), "dt_s: expected a positive value"),
+    ("zero dt", lambda t: t.replace("dt_s = 0.01", "dt_s = 0.0"), "dt_s: expected at least 0.001 and at most 0.1"),
     ("negative gain", lambda t: t + "[gains]\ncbf_a3 = -1.0\n", "gains.cbf_a3: expected a positive value"),
     ("unknown gain", lambda t: t + "[gains]\ncbf_a5 = 1.0\n", "gains.cbf_a5: unknown key"),
     ("unknown controller", lambda t: t.replace('"hoclf-hocbf"]', '"mpc"]'), "controllers[1]: unknown controller 'mpc'"),
@@ -108,6 +108,83 @@ CASES = [
         "lane forbids vclass",
         lambda t: t.replace("lane = 2\ndepart_pos_m = 40.0", "lane = 0\ndepart_pos_m = 40.0"),
         "actors[0].lane: lane E0_0 does not allow vclass 'bicycle'",
+    ),
+    (
+        "integer too large for a float",
+        lambda t: t + "[gains]\nclf_a2 = 1" + "0" * 400 + "\n",
+        "gains.clf_a2: expected a finite number, got an integer too large for a float",
+    ),
+    (
+        "ego far off its lane",
+        lambda t: t.replace("speed_mps = 10.0", "speed_mps = 10.0\nlateral_offset_m = 6.0"),
+        "ego.lateral_offset_m: expected at most 1.6 m from the centre of lane E0_2, got 6.0",
+    ),
+    (
+        "sublane resolution too fine",
+        lambda t: t + "[sumo]\nlateral_resolution_m = 1e-4\n",
+        "sumo.lateral_resolution_m: expected at least 0.1",
+    ),
+    (
+        "sublane and lane-change duration",
+        lambda t: t + "[sumo]\nlateral_resolution_m = 0.2\nlanechange_duration_s = 2.0\n",
+        "sumo.lanechange_duration_s: SUMO takes either",
+    ),
+    *[
+        (
+            f"actor id {bad!r}",
+            (lambda b: lambda t: t.replace('id = "bike"', f"id = {b!r}"))(bad),
+            "actors[0].id: expected",
+        )
+        for bad in ("a;b", "a,b", "a b", "a'b", 'a"b', "", "x" * 101)
+    ],
+    ("tick of 1e-300 s", lambda t: t.replace("dt_s = 0.01", "dt_s = 1e-300"), "dt_s: expected at least 0.001"),
+    ("tick of 2 s", lambda t: t.replace("dt_s = 0.01", "dt_s = 2.0"), "dt_s: expected at least 0.001 and at most 0.1"),
+    (
+        "departure after the end",
+        lambda t: t.replace("speed_mps = 4.0", "speed_mps = 4.0\ndepart_s = 30.0"),
+        "actors[0].depart_s: expected at most duration_s = 2.0, got 30.0",
+    ),
+    (
+        "script route elsewhere",
+        lambda t: t + '[[actors.script]]\nat_s = 1.0\nroute = ["W0"]\n',
+        "actors[0].script[0].route[0]: a new route must start on the actor's route",
+    ),
+    (
+        "script route empty",
+        lambda t: t + "[[actors.script]]\nat_s = 1.0\nroute = []\n",
+        "actors[0].script[0].route: expected at least one edge",
+    ),
+    (
+        "ego on the sidewalk",
+        lambda t: t.replace("lane = 2\ndepart_pos_m = 20.0", "lane = 0\ndepart_pos_m = 20.0"),
+        "ego.lane: lane E0_0 does not allow passenger cars",
+    ),
+    ("name too long", lambda t: f'name = "{"n" * 300}"\n' + t, "name: expected letters"),
+    ("name with a newline", lambda t: 'name = "abc\\n"\n' + t, "name: expected letters"),
+    (
+        "ego speed 1e18",
+        lambda t: t.replace("speed_mps = 10.0", "speed_mps = 1e18"),
+        "ego.speed_mps: expected at least 0.5",
+    ),
+    (
+        "ego speed 0.2",
+        lambda t: t.replace("speed_mps = 10.0", "speed_mps = 0.2"),
+        "ego.speed_mps: expected at least 0.5",
+    ),
+    (
+        "absolute network path",
+        lambda t: t.replace('"urban_straight"', '"/tmp/urban_straight"'),
+        "network: expected the name",
+    ),
+    (
+        "network path up",
+        lambda t: t.replace('"urban_straight"', '"../networks/urban_straight"'),
+        "network: expected the name",
+    ),
+    (
+        "barrier radius too small",
+        lambda t: t + "[gains]\nbarrier_radius_m = 1.0\n",
+        "gains.barrier_radius_m: expected at least 3.45",
     ),
     (
         "script lane",
@@ -160,3 +237,12 @@ def test_every_shipped_scenario_loads():
     assert len(files) >= 4
     for f in files:
         assert scenario.load(f).controllers
+
+
+def test_a_left_turn_too_fast_for_the_road_is_rejected(workspace, capsys):
+    text = (workspace / "scenarios" / "fars210.toml").read_text().replace("speed_mps = 7.0", "speed_mps = 40.0", 1)
+    path = write(workspace, text, "fast_turn.toml")
+    assert cli.main(["run", str(path), "--out", str(workspace / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "ego.speed_mps: the route's tightest curve has a radius of" in err and "more than mu g" in err
+    assert len(err.splitlines()) == 1 and not (workspace / "out").exists()
