@@ -46,15 +46,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     sc = batch.prepare(args.scenario)
     controllers = [args.controller] if args.controller else list(sc.controllers)
+    sn = scene.build(sc)
     bridge = SumoBridge()
-    try:
-        sn = scene.build(sc)
-    except ValueError as e:  # a scene that cannot be built (e.g. a script whose route never meets the ego's)
-        from cosim import metrics
-
-        rows = [metrics.failed_row(sc.name, c, str(e)) for c in controllers]
-    else:
-        rows = [batch.execute(sn, c, Path(args.out), bridge) for c in controllers]
+    rows = [batch.execute(sn, c, Path(args.out), bridge) for c in controllers]
     _print_rows(rows)
     print(f"wrote {Path(args.out) / sc.name}/")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
@@ -74,6 +68,25 @@ def cmd_batch(args: argparse.Namespace) -> int:
     _, md = write_report(Path(args.out))
     print(f"wrote {Path(args.out) / 'summary.csv'} and {md}")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    """Validate scenario files without running them: one line per file, exit 2 if any is bad."""
+    from cosim import batch, scene
+
+    files = batch.scenario_files(args.paths or ["scenarios"])
+    if not files:
+        raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
+    bad = 0
+    for f in files:
+        try:
+            scene.build(batch.prepare(f))
+            print(f"ok     {f}")
+        except InputError as e:
+            bad += 1
+            print(f"cosim: error: {e}", file=sys.stderr)
+    print(f"{len(files) - bad} of {len(files)} scenario files are valid")
+    return 2 if bad else 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -146,6 +159,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--jobs", type=int, default=0, help="worker processes (default: number of cores)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=cmd_batch)
+    c = sub.add_parser("check", help="validate scenario files without running them (exit 0, or 2 with one line each)")
+    c.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
+    c.set_defaults(func=cmd_check)
     rp = sub.add_parser("report", help="tables, a comparison figure and report.md for a results folder")
     rp.add_argument("dir", nargs="?", default="results")
     rp.set_defaults(func=cmd_report)

@@ -17,6 +17,7 @@ import numpy as np
 
 from cosim import frames, scripts
 from cosim.config import VehicleParams
+from cosim.errors import InputError
 from cosim.lanes import LaneUse
 from cosim.network import NetworkData, lane_position, load_network, route_polyline
 from cosim.reference import ReferencePath, blend, lateral_bounds
@@ -84,8 +85,17 @@ def build(sc: Scenario) -> Scene:
             o.id: circle_shape(*lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)[:2], o.radius_m)
             for o in sc.obstacles
         },  # fmt: skip
-        conflict_s=scripts.conflicts(sc.actors, path, actor_paths),
+        conflict_s=_conflicts(sc, path, actor_paths),
     )
+
+
+def _conflicts(sc: Scenario, path: ReferencePath, actor_paths: dict[str, np.ndarray]) -> dict[str, float]:
+    """The scripts' conflict points; a script that waits for a crossing that does not exist is an input error."""
+    try:
+        return scripts.conflicts(sc.actors, path, actor_paths)
+    except ValueError as e:
+        i = next((i for i, a in enumerate(sc.actors) if str(e).startswith(f"actor {a.id}:")), 0)
+        raise InputError(f"{sc.path}: actors[{i}].script: {e}") from None
 
 
 def start_state(sc: Scenario, p: VehicleParams, nd: NetworkData) -> State:

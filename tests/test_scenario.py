@@ -246,3 +246,26 @@ def test_a_left_turn_too_fast_for_the_road_is_rejected(workspace, capsys):
     err = capsys.readouterr().err.strip()
     assert "ego.speed_mps: the route's tightest curve has a radius of" in err and "more than mu g" in err
     assert len(err.splitlines()) == 1 and not (workspace / "out").exists()
+
+
+def test_check_validates_without_running(workspace, capsys):
+    good = write(workspace, BASE, "good.toml")
+    bad = write(workspace, BASE.replace("dt_s = 0.01", "dt_s = 0.0155"), "bad.toml")
+    assert cli.main(["check", str(good)]) == 0
+    assert "1 of 1 scenario files are valid" in capsys.readouterr().out
+    assert cli.main(["check", str(good), str(bad)]) == 2
+    cap = capsys.readouterr()
+    assert cap.err.strip().splitlines() == [
+        f"cosim: error: {bad}: dt_s: expected a whole number of ms (SUMO's time resolution), got 0.0155"
+    ]
+    assert "1 of 2 scenario files are valid" in cap.out
+    assert not list(workspace.glob("**/timeseries.csv"))  # nothing ran
+
+
+def test_a_script_waiting_for_a_crossing_that_never_comes_is_an_input_error(workspace, capsys):
+    oncoming = BASE.replace('route = ["E0"]\nlane = 2\ndepart_pos_m = 40.0', 'route = ["W0"]\nlane = 2\ndepart_pos_m = 40.0')
+    path = write(workspace, oncoming + "[[actors.script]]\nego_time_to_conflict_s = 2.0\nspeed_mps = 5.0\n")
+    assert cli.main(["run", str(path), "--out", str(workspace / "out")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: actors[0].script: actor bike: its route never crosses the ego's reference path" in err
+    assert not (workspace / "out").exists()
