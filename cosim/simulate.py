@@ -223,11 +223,11 @@ def _insert(lp: Loop) -> PlantState:
     scene, bridge = lp.scene, lp.bridge
     sc, p = scene.scenario, scene.params
     bridge.sensing_range_m = sc.gains.sensing_range_m
-    bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m)
+    bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m, sc.ego.speed_mps)
     for oid, shape in scene.obstacle_shapes.items():
         bridge.add_obstacle(oid, shape)
     s = scene.start
-    bridge.insert(*frames.front_from_cg(p, s.x, s.y, s.psi), s.psi)
+    bridge.insert(*frames.front_from_cg(p, s.x, s.y, s.psi), s.psi, sc.ego.speed_mps)
     lp.record.static_shapes = {o.actor.id: o.shape for o in bridge.static}
     return PlantState(s, sc.ego.speed_mps, False)
 
@@ -244,7 +244,7 @@ def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]
     c1 = perf()
     steer, accel = act(lp, t_s, ego, sensed, rows, cmd)
     nxt = lp.plant.step(ego.state, ego.speed_mps, steer, accel, lp.dt_s)
-    sumo_ns = advance(lp, nxt)
+    sumo_ns = advance(lp, nxt, accel)
     out = Outcome(cmd, steer, accel, nxt, (c1 - c0) * 1e-3, (perf() - t0) * 1e-3, sumo_ns * 1e-3)
     record(lp, t_s, ego, sensed, rows, out)
     return nxt, end_reason(lp, rows.tracking)
@@ -279,10 +279,11 @@ def act(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, cmd: 
     return lp.delay(cmd.steer_rad, cmd.accel_mps2)
 
 
-def advance(lp: Loop, nxt: PlantState) -> int:
-    """Place the ego's front bumper at its next state and let SUMO take its step; the step's wall time [ns]."""
+def advance(lp: Loop, nxt: PlantState, accel_mps2: float) -> int:
+    """Place the ego's front bumper at its next state, with its speed and the acceleration [m/s^2] that
+    took it there, and let SUMO take its step; the step's wall time [ns]."""
     s = nxt.state
-    lp.bridge.place_ego(*frames.front_from_cg(lp.scene.params, s.x, s.y, s.psi), s.psi)
+    lp.bridge.place_ego(*frames.front_from_cg(lp.scene.params, s.x, s.y, s.psi), s.psi, nxt.speed_mps, accel_mps2)
     t0 = time.perf_counter_ns()
     lp.bridge.step()
     return time.perf_counter_ns() - t0

@@ -7,6 +7,16 @@ Conventions at this boundary (everything else in cosim uses centre positions and
 - Positions are network coordinates (after netconvert's offset), the same as sumolib's lane shapes.
 - The ego is a SUMO vehicle moved every step with ``moveToXY(..., keepRoute=3)``: bit 1 keeps it on its
   route (so others treat it as a vehicle on that route), bit 2 places it exactly, even off its lane.
+  Its speed is the model's, given with ``setSpeed`` before each step (speed mode 0: SUMO applies it
+  unclipped), and it departs at its start speed. Without that SUMO infers a speed from the move
+  (``implicitSpeedRemote``): the distance along its lane over the step, clipped to the lane's speed
+  limit, which drops the lateral part of a swerve, falls to a fraction on the step the ego leaves its
+  route's lanes, and is 0 at insertion. SUMO's acceleration is the speed's change over the step, so it
+  is the model's too.
+  Two steps SUMO still gets wrong, when the ego goes beyond its route's lanes (more than half the lane's
+  and its own width off the outermost one) and comes back: on the step out its acceleration is 0; on the
+  step back in SUMO inserts it with last step's speed and acceleration, which the next ``place_ego``
+  restores with ``setPreviousSpeed``.
 - Road users near the ego come from one context subscription around it, read once per step.
 
 A process starts libsumo once; each later run reloads it with ``libsumo.load`` (a few milliseconds).
@@ -139,6 +149,7 @@ class SumoBridge:
         self.sensing_range_m = 40.0
         self.static: list[StaticObstacle] = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
+        self._ego_sent: tuple[float, float] | None = None  # (speed [m/s], accel [m/s^2]) of the last place_ego
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -186,6 +197,7 @@ class SumoBridge:
         self.running = True
         self.static = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
+        self._ego_sent = None
 
     def close(self) -> None:
         """End the run; SUMO writes and closes its output files."""
@@ -195,12 +207,22 @@ class SumoBridge:
 
     # --- scene set-up ------------------------------------------------------------------------------
 
-    def add_ego(self, route: list[str], lane: int, depart_pos_m: float, length_m: float, width_m: float) -> None:
+    def add_ego(
+        self, route: list[str], lane: int, depart_pos_m: float, length_m: float, width_m: float, speed_mps: float
+    ) -> None:
+        """The ego as a SUMO vehicle on ``route``, inserted at the first step at ``speed_mps`` [m/s].
+
+        SUMO refuses a departure faster than the lane's speed limit times the type's speed factor; the
+        factor is raised to allow ``speed_mps`` (the ego's speed is the model's, never SUMO's choice).
+        """
         _call("the ego's route", libsumo.route.add, "ego_route", route)
         _call("the ego's type", libsumo.vehicletype.copy, "DEFAULT_VEHTYPE", "cosim_ego")
-        libsumo.vehicletype.setLength("cosim_ego", length_m)
-        libsumo.vehicletype.setWidth("cosim_ego", width_m)
-        libsumo.vehicletype.setColor("cosim_ego", (220, 30, 30, 255))
+        vt = libsumo.vehicletype
+        vt.setLength("cosim_ego", length_m)
+        vt.setWidth("cosim_ego", width_m)
+        vt.setColor("cosim_ego", (220, 30, 30, 255))
+        limit = _call("the ego's lane", libsumo.lane.getMaxSpeed, f"{route[0]}_{lane}")
+        vt.setSpeedFactor("cosim_ego", max(1.0, 1.01 * speed_mps / limit))
         _call(
             "the ego",
             libsumo.vehicle.add,
@@ -210,8 +232,8 @@ class SumoBridge:
             depart="0",
             departLane=str(lane),
             departPos=repr(depart_pos_m),
-            departSpeed="0",
-        )  # moveToXY sets its speed
+            departSpeed=repr(speed_mps),
+        )
         libsumo.vehicle.setSpeedMode(EGO, 0)
         libsumo.vehicle.setLaneChangeMode(EGO, 0)
 
@@ -244,18 +266,31 @@ class SumoBridge:
 
     # --- per tick ----------------------------------------------------------------------------------
 
-    def insert(self, xf: float, yf: float, yaw_rad: float) -> None:
+    def insert(self, xf: float, yf: float, yaw_rad: float, speed_mps: float) -> None:
         """Place the ego, run SUMO's first step (which inserts the vehicles), subscribe around the ego."""
-        self.place_ego(xf, yf, yaw_rad)
+        self._ego_sent = None  # not in SUMO yet: nothing to check
+        self.place_ego(xf, yf, yaw_rad, speed_mps, 0.0)
         self.step()
         if EGO not in libsumo.vehicle.getIDList():
             raise SumoError("SUMO did not insert the ego vehicle")
         libsumo.vehicle.subscribeContext(EGO, tc.CMD_GET_VEHICLE_VARIABLE, self.sensing_range_m, _VARS)
         self.read_static()
 
-    def place_ego(self, xf: float, yf: float, yaw_rad: float) -> None:
-        """Move the ego's front bumper to (xf, yf) [m] with yaw ``yaw_rad``; takes effect at the next step."""
-        libsumo.vehicle.moveToXY(EGO, "", 0, xf, yf, frames.sumo_angle(yaw_rad), 3)
+    def place_ego(self, xf: float, yf: float, yaw_rad: float, speed_mps: float, accel_mps2: float) -> None:
+        """Move the ego's front bumper to (xf, yf) [m] with yaw ``yaw_rad`` and speed ``speed_mps`` [m/s],
+        reached with ``accel_mps2`` [m/s^2] over the step; takes effect at the next step.
+
+        SUMO's outputs (FCD, SSM, collisions) and the other vehicles then see this speed, and SUMO's
+        acceleration, the speed's change over the step, is ``accel_mps2``. First the state SUMO reached
+        in its last step is checked against the previous call, and restored if SUMO kept a stale speed.
+        """
+        v = libsumo.vehicle
+        sent = self._ego_sent
+        if sent is not None and abs(v.getSpeed(EGO) - sent[0]) > 1e-9:
+            v.setPreviousSpeed(EGO, *sent)
+        v.moveToXY(EGO, "", 0, xf, yf, frames.sumo_angle(yaw_rad), 3)
+        v.setSpeed(EGO, speed_mps)
+        self._ego_sent = (speed_mps, accel_mps2)
 
     def step(self) -> None:
         libsumo.simulationStep()

@@ -1,0 +1,72 @@
+"""SUMO's own outputs agree with cosim's: the ego's speed and acceleration in fcd.xml are the model's."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import NETWORKS, SCENARIOS
+
+from cosim import cli
+from cosim.config import CONTROLLERS
+from cosim.sumo_bridge import SumoBridge
+
+SPEED_TOL_MPS = 0.05  # fcd.xml rounds speeds to 0.01 m/s
+
+
+def fcd_tracks(path: Path) -> dict[str, pd.DataFrame]:
+    """Each vehicle of a fcd.xml: ``t_s, x_m, y_m`` (front bumper), ``speed_mps, accel_mps2``, by time."""
+    rows: dict[str, list[tuple[float, float, float, float, float]]] = {}
+    for ts in ET.parse(path).getroot().iter("timestep"):
+        t = round(float(ts.get("time")), 6)
+        for v in ts.iter("vehicle"):
+            rows.setdefault(v.get("id"), []).append(
+                (t, float(v.get("x")), float(v.get("y")), float(v.get("speed")), float(v.get("acceleration")))
+            )
+    cols = ["t_s", "x_m", "y_m", "speed_mps", "accel_mps2"]
+    return {vid: pd.DataFrame(r, columns=cols) for vid, r in rows.items()}
+
+
+@pytest.fixture(scope="module")
+def dynamic(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("outputs")
+    assert cli.main(["run", str(SCENARIOS / "dynamic_obstacle.toml"), "--out", str(out)]) == 0
+    return out / "dynamic_obstacle"
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_fcd_has_the_ego_speed_and_acceleration_of_the_model(dynamic, controller):
+    """At every tick, t = 0 included, and through the swerve onto the oncoming lanes."""
+    ts = pd.read_csv(dynamic / controller / "timeseries.csv")
+    ego = fcd_tracks(dynamic / controller / "fcd.xml")["ego"].set_index("t_s")
+    fcd = ego.loc[ts.t_s.round(6)]  # a KeyError if a tick is missing
+    assert np.abs(fcd.speed_mps.to_numpy() - ts.ego_v_mps.to_numpy()).max() <= SPEED_TOL_MPS
+    # SUMO's acceleration at t is the speed's change over the step that ended at t: the input applied at t - dt
+    assert np.abs(fcd.accel_mps2.to_numpy()[1:] - ts.accel_mps2.to_numpy()[:-1]).max() <= SPEED_TOL_MPS
+
+
+def test_the_ego_keeps_its_speed_when_it_comes_back_onto_its_lanes(tmp_path):
+    """Off the road SUMO takes the given speed; on the step back it keeps last step's speed and
+    acceleration, which the bridge restores before the next step (no acceleration spike after it)."""
+    dt, a, v0 = 0.01, -2.0, 10.0
+    bridge = SumoBridge()
+    fcd = tmp_path / "fcd.xml"
+    bridge.start(str(NETWORKS / "urban_straight" / "urban_straight.net.xml"), dt, 1, str(fcd), str(tmp_path / "log"))
+    bridge.add_ego(["E0"], 2, 30.0, 4.5, 1.6, v0)
+    bridge.insert(30.0, -4.8, 0.0, v0)
+    x, v = 30.0, v0
+    for k in range(1, 150):  # ticks 50-99 beyond the left edge of E0 (y = 0): off its route's lanes
+        v += a * dt
+        x += v * dt
+        bridge.place_ego(x, 3.0 if 50 <= k < 100 else -4.8, 0.0, v, a)
+        bridge.step()
+    bridge.close()
+    ego = fcd_tracks(fcd)["ego"]
+    want = v0 + a * dt * np.arange(150)
+    assert np.abs(ego.speed_mps - want).drop([100]).max() <= 0.006  # 100: back on the road, one step late
+    assert abs(ego.speed_mps[100] - want[99]) <= 0.006
+    # SUMO's acceleration is 0 on the step off the road and stale on the step back; right everywhere else
+    assert np.abs(ego.accel_mps2 - a).drop([0, 50, 100]).max() <= 0.006
