@@ -87,6 +87,9 @@ def write_routes(path: str, actors: list[ActorRoute]) -> None:
 
     Bicyclists ride at the right of their lane (``latAlignment``/``departPosLat`` right, sublane model)
     unless the scenario gives a lateral position, which they then keep (``latAlignment`` arbitrary).
+    Off its lane's centre line a road user's position jumps at every shape point of a curved junction
+    lane, and a lane change (without the sublane model) snaps it onto the new lane's centre line at its
+    end: one that turns or changes lanes should ride on the centre line (``depart_lat_m = 0``).
     Every actor keeps its lane on its own: SUMO's own lane-change wishes are off (``lc*`` = 0,
     strategic -1), so that only a scenario's scripted commands move it across lanes. Insertion checks are
     off: a scripted scene needs each actor exactly where its file puts it.

@@ -1,4 +1,5 @@
-"""SUMO's own outputs agree with cosim's: the ego's speed and acceleration in fcd.xml are the model's."""
+"""SUMO's own outputs agree with cosim's: the ego's speed and acceleration in fcd.xml are the model's, and
+every bicyclist of the shipped scenarios moves continuously at the speed SUMO reports."""
 
 from __future__ import annotations
 
@@ -10,11 +11,14 @@ import pandas as pd
 import pytest
 from conftest import NETWORKS, SCENARIOS
 
-from cosim import cli
+from cosim import cli, scenario
 from cosim.config import CONTROLLERS
 from cosim.sumo_bridge import SumoBridge
 
 SPEED_TOL_MPS = 0.05  # fcd.xml rounds speeds to 0.01 m/s
+STEP_SLACK_M = 0.02  # a tick's step may exceed speed x dt by this (fcd.xml rounds positions to 0.01 m)
+WINDOW_S = 0.2  # speed from positions: the chord over this window, centred on the tick
+WINDOW_TOL_MPS = 0.3
 
 
 def fcd_tracks(path: Path) -> dict[str, pd.DataFrame]:
@@ -46,6 +50,36 @@ def test_fcd_has_the_ego_speed_and_acceleration_of_the_model(dynamic, controller
     assert np.abs(fcd.speed_mps.to_numpy() - ts.ego_v_mps.to_numpy()).max() <= SPEED_TOL_MPS
     # SUMO's acceleration at t is the speed's change over the step that ended at t: the input applied at t - dt
     assert np.abs(fcd.accel_mps2.to_numpy()[1:] - ts.accel_mps2.to_numpy()[:-1]).max() <= SPEED_TOL_MPS
+
+
+def bicyclists(path: Path) -> list[str]:
+    return [a.id for a in scenario.load(path).actors if a.vclass == "bicycle"]
+
+
+WITH_BICYCLISTS = [p for p in sorted(SCENARIOS.glob("*.toml")) if bicyclists(p)]
+
+
+def test_the_shipped_scenarios_have_bicyclists_that_turn_and_merge():
+    names = {p.stem for p in WITH_BICYCLISTS}
+    assert {"fars220", "fars310", "fars310_fast", "dynamic_obstacle"} <= names
+
+
+@pytest.mark.parametrize("path", WITH_BICYCLISTS, ids=lambda p: p.stem)
+def test_bicyclists_move_continuously_at_their_reported_speed(tmp_path, path):
+    """No step longer than speed x dt (+ rounding), and the speed from positions is the reported one."""
+    dt = scenario.load(path).dt_s
+    assert cli.main(["run", str(path), "--controller", "hoclf", "--out", str(tmp_path)]) == 0
+    tracks = fcd_tracks(tmp_path / path.stem / "hoclf" / "fcd.xml")
+    half = round(0.5 * WINDOW_S / dt)
+    for bike in bicyclists(path):
+        tr = tracks[bike]
+        assert len(tr) > 4 * half and np.allclose(np.diff(tr.t_s), dt)  # in SUMO at every step
+        x, y, v = tr.x_m.to_numpy(), tr.y_m.to_numpy(), tr.speed_mps.to_numpy()
+        step = np.hypot(np.diff(x), np.diff(y))
+        assert (step <= v[1:] * dt + STEP_SLACK_M).all(), f"{bike} jumps at t = {tr.t_s[1 + np.argmax(step)]}"
+        chord = np.hypot(x[2 * half :] - x[: -2 * half], y[2 * half :] - y[: -2 * half]) / (2 * half * dt)
+        err = np.abs(chord - v[half:-half])
+        assert err.max() <= WINDOW_TOL_MPS, f"{bike}: {err.max():.2f} m/s at t = {tr.t_s[half + np.argmax(err)]}"
 
 
 def test_the_ego_keeps_its_speed_when_it_comes_back_onto_its_lanes(tmp_path):
