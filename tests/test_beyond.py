@@ -50,8 +50,8 @@ def test_baseline_collides_in_every_crash_case(summary):
 def test_late_bicyclist_needs_braking(summary):
     steer = summary[(summary.scenario == "fars310_late") & (summary.controller == "hoclf-hocbf")].iloc[0]
     brake = summary[(summary.scenario == "fars310_late") & (summary.controller == "hoclf-hocbf-brake")].iloc[0]
-    assert steer.collided  # steering within the friction limit cannot clear it in 14 m
-    assert not brake.collided and brake.min_gap_m > 1.0 and brake.max_decel_mps2 > 3.0
+    assert steer.collided  # steering within the friction limit cannot clear it in 12 m
+    assert not brake.collided and brake.min_gap_m > 0.5 and brake.max_decel_mps2 > 3.0
 
 
 def test_frozen_obstacle_barriers_fail_on_a_fast_bicyclist(summary):

@@ -263,7 +263,8 @@ def test_check_validates_without_running(workspace, capsys):
 
 
 def test_a_script_waiting_for_a_crossing_that_never_comes_is_an_input_error(workspace, capsys):
-    oncoming = BASE.replace('route = ["E0"]\nlane = 2\ndepart_pos_m = 40.0', 'route = ["W0"]\nlane = 2\ndepart_pos_m = 40.0')
+    east = 'route = ["E0"]\nlane = 2\ndepart_pos_m = 40.0'
+    oncoming = BASE.replace(east, east.replace("E0", "W0"))
     path = write(workspace, oncoming + "[[actors.script]]\nego_time_to_conflict_s = 2.0\nspeed_mps = 5.0\n")
     assert cli.main(["run", str(path), "--out", str(workspace / "out")]) == 2
     err = capsys.readouterr().err
