@@ -40,6 +40,9 @@ def prepare(path: str | Path) -> scenario.Scenario:
     return sc
 
 
+SSM_FILE = "ssm.xml"  # SUMO's SSM device output, with [sumo] ssm_device = true
+
+
 def run_folder(out: Path, scenario_name: str, controller: str) -> Path:
     return out / scenario_name / controller
 
@@ -48,11 +51,15 @@ def execute(scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge)
     """Run one scene with one controller and write its files; returns its summary row, never raises."""
     sc = scene.scenario
     folder = run_folder(out, sc.name, controller)
-    sumo_files = [folder / n for n in report.SUMO_FILES]  # fcd.xml, sumo.log, actors.rou.xml
+    names = {"fcd": "fcd.xml", "log": "sumo.log", "routes": "actors.rou.xml"}  # report.SUMO_FILES
+    if sc.sumo.ssm_device:
+        names["ssm"] = SSM_FILE
+    sumo_files = [folder / n for n in names.values()]
     tmps = [report.part_name(f) for f in sumo_files]
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        rec = simulate.run(scene, controller, bridge, simulate.RunFiles(*map(str, tmps)))
+        files = simulate.RunFiles(**{key: str(tmp) for key, tmp in zip(names, tmps, strict=True)})
+        rec = simulate.run(scene, controller, bridge, files)
         tab = metrics.tables(rec)
         row = metrics.summarize(rec, tab)
         for tmp, final in zip(tmps, sumo_files, strict=True):
@@ -66,7 +73,7 @@ def execute(scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge)
         error = f"{type(e).__name__}: {e}"
     try:
         bridge.close()
-        for name in (*report.RUN_FILES, *provenance.FILES):  # no stale results next to an error row
+        for name in (*report.RUN_FILES, *provenance.FILES, SSM_FILE):  # no stale results next to an error row
             (folder / name).unlink(missing_ok=True)
         for tmp in tmps:
             tmp.unlink(missing_ok=True)

@@ -196,6 +196,7 @@ class SumoOptions:
 
     lateral_resolution_m: float = 0.0  # > 0 turns SUMO's sublane model on (gradual lateral moves); 0: off
     lanechange_duration_s: float = 0.0  # > 0: lane changes take this long (continuous model); 0: instant
+    ssm_device: bool = False  # SUMO's own SSM device on the ego: ssm.xml in the run folder (lane-based TTC, PET)
 
     def __post_init__(self) -> None:
         check_positive_fields(self, zero_ok=("lateral_resolution_m", "lanechange_duration_s"))

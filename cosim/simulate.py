@@ -48,6 +48,7 @@ class RunFiles:
     fcd: str  # SUMO's FCD output
     log: str  # SUMO's log
     routes: str  # the actors' route file, written before SUMO starts
+    ssm: str | None = None  # SUMO's SSM device output for the ego, when asked for
 
 
 @dataclass
@@ -170,7 +171,8 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
     lp = _setup(scene, DESIGNS[kind], bridge)
     write_routes(files.routes, list(scene.actor_routes))
     sc = scene.scenario
-    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files.fcd, files.log, files.routes, sc.sumo.arguments())
+    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files.fcd, files.log, files.routes, sc.sumo.arguments(),
+                 files.ssm)  # fmt: skip
     try:
         ego = _insert(lp)
         # the loop allocates only acyclic tuples: the cyclic collector's pauses would only add jitter

@@ -39,7 +39,10 @@ Transportation Research Record 667, 1978.
 
 from __future__ import annotations
 
+import math
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -242,3 +245,19 @@ def run_measures(
         out["t_first_contact_s"] = t0 = min(c[0] for c in hits)
         out["impact_speed_mps"] = max(c[1] for c in hits if c[0] == t0)
     return ttc, out
+
+
+def read_sumo_ssm(path: str | Path) -> pd.DataFrame:
+    """SUMO's SSM device output (with ``device.ssm.trajectories``) as rows ``t_s, ego, foe, ttc_s``.
+
+    SUMO writes "NA" where it has no TTC; those rows hold NaN. Its TTC is lane-based: gaps along the
+    lanes of the two vehicles' routes, so it sees followers and leaders and crossings at junctions, not
+    the lateral conflicts of vehicles on neighbouring lanes or off their lanes.
+    """
+    rows = []
+    for c in ET.parse(path).getroot().iter("conflict"):
+        spans = {ch.tag: (ch.get("values") or "").split() for ch in c}
+        times, ttc = spans.get("timeSpan", []), spans.get("TTCSpan", [])
+        for t, v in zip(times, ttc, strict=False):
+            rows.append((float(t), c.get("ego"), c.get("foe"), math.nan if v == "NA" else float(v)))
+    return pd.DataFrame(rows, columns=["t_s", "ego", "foe", "ttc_s"])

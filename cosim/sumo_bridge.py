@@ -38,6 +38,13 @@ EGO = "ego"
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
 _VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION)  # read every step
 _POS, _ANG, _SPD, _ACC = _VARS
+SSM_OPTIONS = {  # SUMO's SSM device on the ego, every step of every encounter
+    "--device.ssm.explicit": EGO,
+    "--device.ssm.measures": "TTC DRAC PET",
+    "--device.ssm.thresholds": "10 0 10",  # log TTC below 10 s (cosim's horizon), any DRAC, PET below 10 s
+    "--device.ssm.trajectories": "true",
+    "--device.ssm.range": "50",
+}
 
 
 class SumoError(RuntimeError):
@@ -165,8 +172,13 @@ class SumoBridge:
         log_file: str,
         route_file: str | None = None,
         extra: tuple[str, ...] = (),
+        ssm_file: str | None = None,
     ) -> None:
-        """Load a network into SUMO with this project's options; SUMO's own time starts at 0."""
+        """Load a network into SUMO with this project's options; SUMO's own time starts at 0.
+
+        ``ssm_file``: SUMO's own SSM device on the ego (TTC, DRAC, PET against the vehicles within
+        50 m, per step), for comparing with cosim's measures; its logic is lane-based (FACTS.md).
+        """
         if self.running:
             self.close()
         options = {
@@ -182,12 +194,16 @@ class SumoBridge:
             "--collision.check-junctions": "true",
             "--collision.mingap-factor": "0",
             "--default.speeddev": "0",
+            "--time-to-teleport": "-1",  # a vehicle standing still (the ego, stopped) is never removed
             "--fcd-output": fcd_file,
             # the attributes cosim reads back; SUMO's default set costs 2.3 us more a step
             "--fcd-output.attributes": "x,y,angle,speed,acceleration",
         }
         if route_file:
             options["--route-files"] = route_file
+        if ssm_file:
+            options.update(SSM_OPTIONS)
+            options["--device.ssm.file"] = ssm_file
         args = [*(x for kv in options.items() for x in kv), *extra]
         try:
             if SumoBridge._started_once:

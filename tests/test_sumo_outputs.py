@@ -104,3 +104,22 @@ def test_the_ego_keeps_its_speed_when_it_comes_back_onto_its_lanes(tmp_path):
     assert abs(ego.speed_mps[100] - want[99]) <= 0.006
     # SUMO's acceleration is 0 on the step off the road and stale on the step back; right everywhere else
     assert np.abs(ego.accel_mps2 - a).drop([0, 50, 100]).max() <= 0.006
+
+
+def test_sumo_ssm_device_agrees_with_cosim_ttc_on_a_same_lane_case(workspace):
+    """ncap_cbla: the ego closes on a bicyclist ahead in its lane. SUMO's lane-based TTC and cosim's
+    footprint-based one measure the same thing there: within 10 % wherever both are defined."""
+    from cosim.ssm import read_sumo_ssm
+
+    f = workspace / "scenarios" / "ncap_cbla.toml"
+    f.write_text(f.read_text() + "\n[sumo]\nssm_device = true\n")
+    out = workspace / "out"
+    assert cli.main(["run", str(f), "--controller", "hoclf-hocbf-brake", "--out", str(out)]) == 0
+    folder = out / "ncap_cbla" / "hoclf-hocbf-brake"
+    sumo = read_sumo_ssm(folder / "ssm.xml")
+    ac = pd.read_csv(folder / "actors.csv")
+    both = ac[ac.actor == "bike"].merge(sumo[sumo.foe == "bike"], on="t_s", suffixes=("_cosim", "_sumo"))
+    both = both[(both.ttc_s_cosim > 0) & (both.ttc_s_sumo > 0)]
+    assert len(both) > 300
+    rel = (both.ttc_s_cosim - both.ttc_s_sumo).abs() / both.ttc_s_sumo
+    assert rel.max() < 0.10
