@@ -30,6 +30,13 @@ class Task:
     controller: str
 
 
+@dataclass(frozen=True)
+class RunOptions:
+    """What a run writes beyond its tables."""
+
+    fcd: bool = True  # SUMO's fcd.xml (about half of SUMO's step)
+
+
 def prepare(path: str | Path) -> scenario.Scenario:
     """Load a scenario, rebuilding its network first when the network's sources changed (said on stderr)."""
     sc = scenario.load(path)
@@ -47,23 +54,29 @@ def run_folder(out: Path, scenario_name: str, controller: str) -> Path:
     return out / scenario_name / controller
 
 
-def execute(scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge) -> dict:
+def execute(
+    scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge, options: RunOptions = RunOptions()
+) -> dict:
     """Run one scene with one controller and write its files; returns its summary row, never raises."""
     sc = scene.scenario
     folder = run_folder(out, sc.name, controller)
-    names = {"fcd": "fcd.xml", "log": "sumo.log", "routes": "actors.rou.xml"}  # report.SUMO_FILES
+    names = {"log": "sumo.log", "routes": "actors.rou.xml"}  # report.SUMO_FILES
+    if options.fcd:
+        names["fcd"] = "fcd.xml"
     if sc.sumo.ssm_device:
         names["ssm"] = SSM_FILE
     sumo_files = [folder / n for n in names.values()]
     tmps = [report.part_name(f) for f in sumo_files]
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        files = simulate.RunFiles(**{key: str(tmp) for key, tmp in zip(names, tmps, strict=True)})
+        files = simulate.RunFiles(**{"fcd": None, **{key: str(tmp) for key, tmp in zip(names, tmps, strict=True)}})
         rec = simulate.run(scene, controller, bridge, files)
         tab = metrics.tables(rec)
         row = metrics.summarize(rec, tab)
         for tmp, final in zip(tmps, sumo_files, strict=True):
             os.replace(tmp, final)
+        for stale in {"fcd.xml", SSM_FILE} - set(names.values()):  # not written this time: not left from before
+            (folder / stale).unlink(missing_ok=True)
         write_provenance(folder, scene, controller, bridge.sumo_version())
         report.write_run(folder, rec, tab.timeseries, tab.actors, row)
         return row
@@ -97,7 +110,7 @@ _bridge: SumoBridge | None = None  # this process's SUMO (libsumo: one simulatio
 _last_scene: tuple[tuple[str, int], scenes.Scene] | None = None  # (file, mtime) of the last scene built here
 
 
-def _worker_run(task: Task, out: str) -> dict:
+def _worker_run(task: Task, out: str, options: RunOptions) -> dict:
     global _bridge
     if _bridge is None:
         _bridge = SumoBridge()
@@ -107,7 +120,7 @@ def _worker_run(task: Task, out: str) -> dict:
         return metrics.failed_row(task.name, task.controller, str(e))
     except Exception as e:  # a bug must not take the rest of a batch with it
         return metrics.failed_row(task.name, task.controller, f"{type(e).__name__}: {e}")
-    return execute(scene, task.controller, Path(out), _bridge)
+    return execute(scene, task.controller, Path(out), _bridge, options)
 
 
 def _scene(path: str) -> scenes.Scene:
@@ -153,7 +166,7 @@ def plan(files: list[Path], only: str | None = None) -> tuple[list[Task], list[d
     return tasks, rows
 
 
-def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick) -> dict[int, dict]:
+def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick, options: RunOptions) -> dict[int, dict]:
     """Run tasks ``todo`` in worker processes; a worker that dies (SUMO or a solver crashing the process)
     breaks the pool, so the unfinished tasks run again, each alone, and only the one that dies alone
     becomes an error row."""
@@ -161,7 +174,7 @@ def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick) ->
     done: dict[int, dict] = {}
     broken: list[int] = []
     with cf.ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
-        futures = {pool.submit(_worker_run, tasks[i], str(out)): i for i in todo}
+        futures = {pool.submit(_worker_run, tasks[i], str(out), options): i for i in todo}
         for fut in cf.as_completed(futures):
             i = futures[fut]
             try:
@@ -175,7 +188,7 @@ def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick) ->
     for i in sorted(broken):
         with cf.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
             try:
-                done[i] = pool.submit(_worker_run, tasks[i], str(out)).result()
+                done[i] = pool.submit(_worker_run, tasks[i], str(out), options).result()
             except cf.process.BrokenProcessPool as e:
                 done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"worker process died: {e}")
             except Exception as e:
@@ -184,17 +197,20 @@ def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick) ->
     return done
 
 
-def run_batch(files: list[Path], out: Path, jobs: int, only: str | None = None, progress: bool = True) -> list[dict]:
+def run_batch(
+    files: list[Path], out: Path, jobs: int, only: str | None = None, progress: bool = True,
+    options: RunOptions = RunOptions(),
+) -> list[dict]:  # fmt: skip
     """Every scenario x controller of ``files`` into ``out``; returns the summary rows in task order."""
     tasks, rows = plan(files, only)
     todo = [i for i, r in enumerate(rows) if r is None]
     bar = tqdm(total=len(todo), desc="runs", unit="run", disable=not progress, file=sys.stderr)
     if jobs <= 1 or len(todo) <= 1:
         for i in todo:
-            rows[i] = _worker_run(tasks[i], str(out))
+            rows[i] = _worker_run(tasks[i], str(out), options)
             bar.update()
     else:
-        for i, row in _run_pool(tasks, todo, out, jobs, bar.update).items():
+        for i, row in _run_pool(tasks, todo, out, jobs, bar.update, options).items():
             rows[i] = row
     bar.close()
     done = [r for r in rows if r is not None]

@@ -48,7 +48,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     controllers = [args.controller] if args.controller else list(sc.controllers)
     sn = scene.build(sc)
     bridge = SumoBridge()
-    rows = [batch.execute(sn, c, Path(args.out), bridge) for c in controllers]
+    options = batch.RunOptions(fcd=not args.no_fcd)
+    rows = [batch.execute(sn, c, Path(args.out), bridge, options) for c in controllers]
     _print_rows(rows)
     print(f"wrote {Path(args.out) / sc.name}/")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
@@ -61,7 +62,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
     if not files:
         raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
     jobs = args.jobs or os.cpu_count() or 1
-    rows = batch.run_batch(files, Path(args.out), jobs, progress=not args.quiet)
+    options = batch.RunOptions(fcd=not args.no_fcd)
+    rows = batch.run_batch(files, Path(args.out), jobs, progress=not args.quiet, options=options)
     _print_rows(rows)
     from cosim.report import write_report
 
@@ -152,12 +154,14 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("scenario")
     r.add_argument("--controller", default=None)
     r.add_argument("--out", default="results")
+    r.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("batch", help="run scenarios x controllers in worker processes")
     b.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
     b.add_argument("--out", default="results")
     b.add_argument("--jobs", type=int, default=0, help="worker processes (default: number of cores)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     b.set_defaults(func=cmd_batch)
     c = sub.add_parser("check", help="validate scenario files without running them (exit 0, or 2 with one line each)")
     c.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")

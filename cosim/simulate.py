@@ -45,7 +45,7 @@ from cosim.vehicle import ConstantSpeed, PlantState, Rates, VariableSpeed, later
 class RunFiles:
     """The files SUMO reads and writes during a run."""
 
-    fcd: str  # SUMO's FCD output
+    fcd: str | None  # SUMO's FCD output (None: none)
     log: str  # SUMO's log
     routes: str  # the actors' route file, written before SUMO starts
     ssm: str | None = None  # SUMO's SSM device output for the ego, when asked for

@@ -168,7 +168,7 @@ class SumoBridge:
         net_file: str,
         dt_s: float,
         seed: int,
-        fcd_file: str,
+        fcd_file: str | None,
         log_file: str,
         route_file: str | None = None,
         extra: tuple[str, ...] = (),
@@ -195,10 +195,11 @@ class SumoBridge:
             "--collision.mingap-factor": "0",
             "--default.speeddev": "0",
             "--time-to-teleport": "-1",  # a vehicle standing still (the ego, stopped) is never removed
-            "--fcd-output": fcd_file,
-            # the attributes cosim reads back; SUMO's default set costs 2.3 us more a step
-            "--fcd-output.attributes": "x,y,angle,speed,acceleration",
         }
+        if fcd_file:  # about half of SUMO's step with one road user: optional
+            options["--fcd-output"] = fcd_file
+            # the attributes cosim reads back; SUMO's default set costs 2.3 us more a step
+            options["--fcd-output.attributes"] = "x,y,angle,speed,acceleration"
         if route_file:
             options["--route-files"] = route_file
         if ssm_file:
