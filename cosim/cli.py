@@ -79,7 +79,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     import pandas as pd
 
-    from cosim.report import REPORT_COLUMNS, write_report
+    from cosim.report import report_columns, write_report
 
     folder = Path(args.dir)
     try:
@@ -88,10 +88,11 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise InputError(str(e)) from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, KeyError) as e:
         raise InputError(f"{folder}: summary.csv is not a cosim summary ({type(e).__name__}: {e})") from None
-    with pd.option_context("display.width", 200, "display.max_columns", 20):
+    cols = ["controller", *report_columns(df)]
+    with pd.option_context("display.width", 250, "display.max_columns", len(cols)):
         for name, g in df.groupby("scenario", sort=False):
             print(f"== {name}")
-            print(g[["controller", *REPORT_COLUMNS]].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+            print(g[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     print(f"wrote {out} and {folder / 'comparison.png'}")
     return 0
 
