@@ -732,7 +732,7 @@ def _limit_lines(ax: plt.Axes, value: float) -> None:
     ax.axhline(value, color="k", lw=0.8, ls="--")
     ax.axhline(-value, color="k", lw=0.8, ls="--")
     ax.yaxis.set_major_locator(FixedLocator([-value, 0.0, value]))
-    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
     ax.set_ylim(-1.15 * value, 1.15 * value)
 
 
