@@ -255,13 +255,13 @@ class Controller:
         if hard is not None:
             sol, layout = hard
             solve_us += sol.solve_us
-            if sol.status == piqp.PIQP_SOLVED and _finite(sol.x):
+            if sol.status == piqp.PIQP_SOLVED and math.isfinite(sum(sol.x)):
                 return self._command(sol.x, layout, v, steer, "solved", solve_us, False)
         ws = self._workspace(len(rows), len(rows), len(road))
         ws.fill(blocks or self._blocks(v, v_des, track, steer, friction, barriers))
         relaxed = ws.solve()
         solve_us += relaxed.solve_us
-        if relaxed.status == piqp.PIQP_SOLVED and _finite(relaxed.x):
+        if relaxed.status == piqp.PIQP_SOLVED and math.isfinite(sum(relaxed.x)):
             return self._command(relaxed.x, ws.layout, v, steer, "relaxed", solve_us, True)
         name = "nonfinite" if relaxed.status == piqp.PIQP_SOLVED else qp.status_name(relaxed.status)
         return self._last_resort(v, rt, steer, barriers, name, solve_us)
@@ -288,11 +288,11 @@ class Controller:
             ws.set_slack("tracking", "track_slack")
             ws.set_fixed("steer", "steer", (1.0, -1.0))
         # entry by entry: four scalars cost less than numpy slices
-        r_track, r_steer = ws.layout.row_index["tracking"], ws.layout.row_index["steer"]
-        ws.G[r_track, ws.layout.col_index["steer"]] = track.gd
-        ws.h_u[r_track] = track.b
-        ws.h_u[r_steer] = box[1]  # delta <= hi
-        ws.h_u[r_steer + 1] = -box[0]  # -delta <= -lo
+        lay = ws.layout
+        ws.G[lay.tracking_row, lay.steer_col] = track.gd
+        ws.h_u[lay.tracking_row] = track.b
+        ws.h_u[lay.steer_row] = box[1]  # delta <= hi
+        ws.h_u[lay.steer_row + 1] = -box[0]  # -delta <= -lo
         return ws.solve(), ws.layout
 
     def _last_resort(
@@ -333,15 +333,10 @@ class Controller:
         self, x: list[float], layout: qp.Layout, v: float, steer: Interval, status: str, solve_us: float, relaxed: bool
     ) -> Command:
         """The solution ``x``'s inputs, clipped to the exact limits (not to the solver's tolerance)."""
-        at = layout.col_index
-        d = min(max(x[at["steer"]], steer[0]), steer[1])
+        d = min(max(x[layout.steer_col], steer[0]), steer[1])
         accel = 0.0
         if self.accel_input:
             lo, hi = self.accel_interval(v)
-            accel = min(max(x[at["accel"]], lo), hi)
+            accel = min(max(x[layout.accel_col], lo), hi)
         self.steer_prev_rad = d
-        return Command(d, accel, x[at["track_slack"]], status, solve_us, relaxed, False)
-
-
-def _finite(x: list[float]) -> bool:
-    return math.isfinite(sum(x))
+        return Command(d, accel, x[layout.slack_col], status, solve_us, relaxed, False)

@@ -25,12 +25,14 @@ def along(x: float, y: float, yaw_rad: float, distance_m: float) -> tuple[float,
 
 def center_from_front(xf: float, yf: float, yaw_rad: float, length_m: float) -> tuple[float, float]:
     """Footprint centre [m] of a vehicle of ``length_m`` whose front bumper is at (xf, yf)."""
-    return along(xf, yf, yaw_rad, -0.5 * length_m)
+    d = -0.5 * length_m  # written out, not through along(): the bridge calls it for every road user every tick
+    return xf + d * math.cos(yaw_rad), yf + d * math.sin(yaw_rad)
 
 
 def front_from_cg(p: VehicleParams, x: float, y: float, yaw_rad: float) -> tuple[float, float]:
     """Front-bumper centre [m] of the ego whose CG is at (x, y)."""
-    return along(x, y, yaw_rad, p.cg_to_front_m)
+    d = p.cg_to_front_m  # written out, not through along(): every tick
+    return x + d * math.cos(yaw_rad), y + d * math.sin(yaw_rad)
 
 
 def cg_from_front(p: VehicleParams, xf: float, yf: float, yaw_rad: float) -> tuple[float, float]:

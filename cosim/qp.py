@@ -56,6 +56,12 @@ class Layout:
         # the first index of every block, for entry-by-entry access where a numpy slice costs more
         self.row_index = {name: sl.start for name, sl in self.row.items()}
         self.col_index = {name: sl.start for name, sl in self.col.items()}
+        # the indices the controller reads or writes every tick, looked up once
+        self.steer_col = self.col_index["steer"]
+        self.accel_col = self.col_index.get("accel", -1)
+        self.slack_col = self.col_index["track_slack"]
+        self.tracking_row = self.row_index["tracking"]
+        self.steer_row = self.row_index["steer"]
 
     def rows(self, block: str) -> int:
         """Number of rows of a row block."""

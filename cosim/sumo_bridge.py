@@ -160,6 +160,7 @@ class SumoBridge:
         self.static: list[StaticObstacle] = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
         self._ego_sent: tuple[float, float] | None = None  # (speed [m/s], accel [m/s^2]) of the last place_ego
+        self._ego_speed_sumo: float | None = None  # the ego's speed in SUMO after its last step, if read
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -218,6 +219,7 @@ class SumoBridge:
         self.static = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
         self._ego_sent = None
+        self._ego_speed_sumo = None
 
     def close(self) -> None:
         """End the run; SUMO writes and closes its output files."""
@@ -306,8 +308,11 @@ class SumoBridge:
         """
         v = libsumo.vehicle
         sent = self._ego_sent
-        if sent is not None and abs(v.getSpeed(EGO) - sent[0]) > 1e-9:
-            v.setPreviousSpeed(EGO, *sent)
+        if sent is not None:
+            now = self._ego_speed_sumo if self._ego_speed_sumo is not None else v.getSpeed(EGO)
+            if abs(now - sent[0]) > 1e-9:
+                v.setPreviousSpeed(EGO, *sent)
+        self._ego_speed_sumo = None  # read again (by actors()) after the next step
         v.moveToXY(EGO, "", 0, xf, yf, frames.sumo_angle(yaw_rad), 3)
         v.setSpeed(EGO, speed_mps)
         self._ego_sent = (speed_mps, accel_mps2)
@@ -328,7 +333,8 @@ class SumoBridge:
         out = []
         dims = self._dims
         for vid, v in libsumo.vehicle.getContextSubscriptionResults(EGO).items():
-            if vid == EGO:
+            if vid == EGO:  # the subscription holds the ego too: its speed as SUMO has it now
+                self._ego_speed_sumo = v[_SPD]
                 continue
             d = dims.get(vid)
             if d is None:  # length, width and class do not change: read once per road user
