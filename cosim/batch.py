@@ -35,6 +35,7 @@ class RunOptions:
     """What a run writes beyond its tables."""
 
     fcd: bool = True  # SUMO's fcd.xml (about half of SUMO's step)
+    figures: bool = True  # trajectory.png, distance.png, controls.png (about 0.4 s a run)
 
 
 def prepare(path: str | Path) -> scenario.Scenario:
@@ -78,7 +79,7 @@ def execute(
         for stale in {"fcd.xml", SSM_FILE} - set(names.values()):  # not written this time: not left from before
             (folder / stale).unlink(missing_ok=True)
         write_provenance(folder, scene, controller, bridge.sumo_version())
-        report.write_run(folder, rec, tab.timeseries, tab.actors, row)
+        report.write_run(folder, rec, tab.timeseries, tab.actors, row, figures=options.figures)
         return row
     except (InputError, SumoError, ValueError, OSError) as e:
         error = str(e)

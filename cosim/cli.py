@@ -48,7 +48,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     controllers = [args.controller] if args.controller else list(sc.controllers)
     sn = scene.build(sc)
     bridge = SumoBridge()
-    options = batch.RunOptions(fcd=not args.no_fcd)
+    options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
     rows = [batch.execute(sn, c, Path(args.out), bridge, options) for c in controllers]
     _print_rows(rows)
     print(f"wrote {Path(args.out) / sc.name}/")
@@ -62,7 +62,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     if not files:
         raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
     jobs = args.jobs or os.cpu_count() or 1
-    options = batch.RunOptions(fcd=not args.no_fcd)
+    options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
     rows = batch.run_batch(files, Path(args.out), jobs, progress=not args.quiet, options=options)
     _print_rows(rows)
     from cosim.report import write_report
@@ -103,6 +103,11 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise InputError(str(e)) from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, KeyError) as e:
         raise InputError(f"{folder}: summary.csv is not a cosim summary ({type(e).__name__}: {e})") from None
+    if args.markdown:  # one table of every run, as the README's measured tables are made
+        from cosim.report import markdown_table
+
+        print(markdown_table(df, ["scenario", "controller", *report_columns(df), "status"]))
+        return 0
     cols = ["controller", *report_columns(df)]
     with pd.option_context("display.width", 250, "display.max_columns", len(cols)):
         for name, g in df.groupby("scenario", sort=False):
@@ -156,6 +161,7 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--controller", default=None)
     r.add_argument("--out", default="results")
     r.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
+    r.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("batch", help="run scenarios x controllers in worker processes")
     b.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
@@ -163,12 +169,14 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--jobs", type=int, default=0, help="worker processes (default: number of cores)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
+    b.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
     b.set_defaults(func=cmd_batch)
     c = sub.add_parser("check", help="validate scenario files without running them (exit 0, or 2 with one line each)")
     c.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
     c.set_defaults(func=cmd_check)
     rp = sub.add_parser("report", help="tables, a comparison figure and report.md for a results folder")
     rp.add_argument("dir", nargs="?", default="results")
+    rp.add_argument("--markdown", action="store_true", help="print one markdown table of every run instead")
     rp.set_defaults(func=cmd_report)
     n = sub.add_parser("networks", help="list networks, or rebuild them with netconvert")
     n.add_argument("action", choices=["build", "list"])

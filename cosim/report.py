@@ -100,13 +100,18 @@ def summary_frame(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
 
 
-def write_run(folder: Path, rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict) -> None:
-    """timeseries.csv, actors.csv, summary.csv and the three figures of one run into ``folder``."""
+def write_run(folder: Path, rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict, figures: bool = True) -> None:
+    """timeseries.csv, actors.csv, summary.csv and (with ``figures``) the three figures of one run into
+    ``folder``; without figures, none is left from an earlier run."""
     write_csv(folder / "timeseries.csv", ts)
     write_csv(folder / "actors.csv", ac)
-    write_figure(folder / "trajectory.png", trajectory_figure(rec, ts, ac, row))
-    write_figure(folder / "distance.png", distance_figure(rec, ac, row))
-    write_figure(folder / "controls.png", controls_figure(rec, ts, ac, row))
+    if figures:
+        write_figure(folder / "trajectory.png", trajectory_figure(rec, ts, ac, row))
+        write_figure(folder / "distance.png", distance_figure(rec, ac, row))
+        write_figure(folder / "controls.png", controls_figure(rec, ts, ac, row))
+    else:
+        for name in RUN_FIGURES:
+            (folder / name).unlink(missing_ok=True)
     write_csv(folder / "summary.csv", summary_frame([row]))  # last: its presence marks a complete run
 
 

@@ -96,13 +96,14 @@ def test_a_worker_parses_a_shared_network_once(workspace):
     assert len(pd.read_csv(workspace / "out" / "summary.csv")) == 8
 
 
-def test_no_fcd_changes_nothing_but_the_fcd_file(workspace):
+def test_no_fcd_and_no_figures_change_nothing_but_those_files(workspace):
     f = str(workspace / "scenarios" / "fars220.toml")
     out = workspace / "out"
     assert cli.main(["run", f, "--controller", "hoclf-hocbf-brake", "--out", str(out)]) == 0
     folder = out / "fars220" / "hoclf-hocbf-brake"
     with_fcd = pd.read_csv(folder / "summary.csv").drop(columns=TIMING)
     assert (folder / "fcd.xml").exists()
-    assert cli.main(["run", f, "--controller", "hoclf-hocbf-brake", "--out", str(out), "--no-fcd"]) == 0
+    assert cli.main(["run", f, "--controller", "hoclf-hocbf-brake", "--out", str(out), "--no-fcd", "--no-figures"]) == 0
     assert not (folder / "fcd.xml").exists()  # no stale one from the run before
+    assert not list(folder.glob("*.png"))
     pd.testing.assert_frame_equal(with_fcd, pd.read_csv(folder / "summary.csv").drop(columns=TIMING))
