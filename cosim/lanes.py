@@ -102,9 +102,12 @@ def oncoming_segments(areas: list[LaneArea], path_xy: np.ndarray, path_psi: np.n
 class LaneUse:
     """The areas of one scene (one network and one reference path), prepared for per-tick tests."""
 
-    def __init__(self, net: sumolib.net.Net, drivable: shapely.Geometry, path_xy: np.ndarray, path_psi: np.ndarray):
-        areas = lane_areas(net)
-        junctions = junction_shapes(net)
+    def __init__(
+        self, areas: list[LaneArea], junctions: list[shapely.Geometry], drivable: shapely.Geometry,
+        path_xy: np.ndarray, path_psi: np.ndarray,
+    ):  # fmt: skip
+        """``areas`` and ``junctions`` of the network (:func:`lane_areas`, :func:`junction_shapes`), its
+        ``drivable`` road, and the reference path's vertices (N, 2) [m] and headings (N,) [rad]."""
         by_kind = {k: [a.polygon for a in areas if a.kind == k] for k in KINDS}
         self.areas: dict[str, shapely.Geometry] = {
             "oncoming": _union(oncoming_segments(areas, path_xy, path_psi)),

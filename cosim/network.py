@@ -10,6 +10,7 @@ can save plain XML: File > Save plain XML) or delete the sources to make the net
 from __future__ import annotations
 
 import collections
+import functools
 import hashlib
 import math
 import os
@@ -21,6 +22,7 @@ import numpy as np
 import shapely
 import sumolib
 
+from cosim import lanes
 from cosim.errors import InputError
 
 SOURCE_SUFFIXES = (".nod.xml", ".edg.xml", ".con.xml", ".typ.xml", ".tll.xml")
@@ -119,19 +121,25 @@ class NetworkData:
     """A parsed network and what cosim derives from it, built once per network and process.
 
     ``net``: the sumolib network with internal (junction) lanes; ``sha256``: the built net file's hash,
-    the cache key; ``drivable``: :func:`drivable_area` for passenger cars, computed on first use.
+    the cache key; computed on first use: ``drivable`` (:func:`drivable_area` for passenger cars),
+    ``lane_areas`` and ``junction_shapes`` (:mod:`cosim.lanes`).
     """
 
     def __init__(self, net: sumolib.net.Net, sha256: str):
         self.net = net
         self.sha256 = sha256
-        self._drivable: shapely.Geometry | None = None
 
-    @property
+    @functools.cached_property
     def drivable(self) -> shapely.Geometry:
-        if self._drivable is None:
-            self._drivable = drivable_area(self.net)
-        return self._drivable
+        return drivable_area(self.net)
+
+    @functools.cached_property
+    def lane_areas(self) -> list[lanes.LaneArea]:
+        return lanes.lane_areas(self.net)
+
+    @functools.cached_property
+    def junction_shapes(self) -> list[shapely.Geometry]:
+        return lanes.junction_shapes(self.net)
 
 
 _CACHE_SIZE = 16

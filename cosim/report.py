@@ -31,7 +31,6 @@ from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator  # noqa: E402
 from matplotlib.transforms import Bbox  # noqa: E402
 
-from cosim.lanes import junction_shapes, lane_areas  # noqa: E402
 from cosim.network import NetworkData  # noqa: E402
 from cosim.simulate import Record  # noqa: E402
 from cosim.ssm import footprints  # noqa: E402
@@ -226,9 +225,9 @@ def network_layers(nd: NetworkData) -> dict[str, np.ndarray]:
 
     Computed once per network and process (keyed by the net's SHA-256)."""
     if nd.sha256 not in _LAYERS:
-        areas = lane_areas(nd.net)
+        areas = nd.lane_areas
         layers = {k: np.array([a.polygon for a in areas if a.kind == k], dtype=object) for k in LANE_STYLE}
-        junction = shapely.union_all([*layers["junction"], *junction_shapes(nd.net)])
+        junction = shapely.union_all([*layers["junction"], *nd.junction_shapes])
         layers["junction"] = np.array([junction], dtype=object)
         _LAYERS[nd.sha256] = layers
     return _LAYERS[nd.sha256]

@@ -53,7 +53,8 @@ class Scene:
     @functools.cached_property
     def lane_use(self) -> LaneUse:
         """The network's lane areas, with the oncoming lanes of this reference path, for per-tick tests."""
-        return LaneUse(self.network.net, self.network.drivable, self.path.points, self.path.headings)
+        nd = self.network
+        return LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, self.path.points, self.path.headings)
 
 
 def build(sc: Scenario) -> Scene:

@@ -17,7 +17,7 @@ EAST = ReferencePath(np.array([[0.0, -4.8], [400.0, -4.8]]))  # E0 lane 2, eastb
 @pytest.fixture(scope="module")
 def use() -> LaneUse:
     nd = load_network(NETWORKS / "urban_straight" / "urban_straight.net.xml")
-    return LaneUse(nd.net, nd.drivable, EAST.points, EAST.headings)
+    return LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, EAST.points, EAST.headings)
 
 
 # footprint centre y [m] -> the flags that hold (lanes: E0 sidewalk y < -7.9, bike lane -7.9..-6.4,
@@ -44,6 +44,6 @@ def test_footprint_lane_use(use, y, flags):
 def test_oncoming_lanes_follow_the_path_direction():
     nd = load_network(NETWORKS / "urban_straight" / "urban_straight.net.xml")
     west = ReferencePath(np.array([[400.0, 4.8], [0.0, 4.8]]))
-    lu = LaneUse(nd.net, nd.drivable, west.points, west.headings)
+    lu = LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, west.points, west.headings)
     fp = footprints(np.array([200.0, 200.0]), np.array([-4.8, 4.8]), np.zeros(2), np.full(2, 4.5), np.full(2, 1.6))
     assert list(lu.classify(fp)["oncoming"]) == [True, False]

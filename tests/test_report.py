@@ -29,9 +29,9 @@ def runs(tmp_path_factory) -> tuple[Path, dict]:
     seen: dict[str, tuple] = {}
     write_run = report.write_run
 
-    def capture(folder, rec, ts, ac, row):
+    def capture(folder, rec, ts, ac, row, figures=True):
         seen[rec.controller] = (rec, ts, ac, row)
-        write_run(folder, rec, ts, ac, row)
+        write_run(folder, rec, ts, ac, row, figures)
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(report, "write_run", capture)
