@@ -191,9 +191,10 @@ class SumoBridge:
             "--duration-log.disable": "true",
             "--no-warnings": "true",  # SUMO's lane-based collision warnings for the ego are noise here
             "--log": log_file,
-            "--collision.action": "warn",  # the default (teleport) would hide collisions
-            "--collision.check-junctions": "true",
-            "--collision.mingap-factor": "0",
+            # no collision checks in SUMO: cosim finds contacts from the footprints, and SUMO's lane-based
+            # checks of the remote-controlled ego report overlaps that are not there (and cost step time);
+            # the default action (teleport) would also remove the vehicles that collide
+            "--collision.action": "none",
             "--default.speeddev": "0",
             "--time-to-teleport": "-1",  # a vehicle standing still (the ego, stopped) is never removed
         }
@@ -302,7 +303,7 @@ class SumoBridge:
         """Move the ego's front bumper to (xf, yf) [m] with yaw ``yaw_rad`` and speed ``speed_mps`` [m/s],
         reached with ``accel_mps2`` [m/s^2] over the step; takes effect at the next step.
 
-        SUMO's outputs (FCD, SSM, collisions) and the other vehicles then see this speed, and SUMO's
+        SUMO's outputs (FCD, SSM) and the other vehicles then see this speed, and SUMO's
         acceleration, the speed's change over the step, is ``accel_mps2``. First the state SUMO reached
         in its last step is checked against the previous call, and restored if SUMO kept a stale speed.
         """
