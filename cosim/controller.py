@@ -34,8 +34,6 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import piqp
-
 from cosim import qp
 from cosim.barriers import Terms
 from cosim.config import CONTROLLERS, Gains, Limits
@@ -67,6 +65,10 @@ assert tuple(DESIGNS) == CONTROLLERS, "cosim.config.CONTROLLERS names the design
 
 ROAD_PENALTY_FACTOR = 1e3  # the ego does not leave the road to ease an obstacle barrier
 RELAXED_TRACKING_WEIGHT = 1e-6  # relaxed: safety first, the tracking slacks weigh next to nothing
+# relaxed QP, steer's linear cost: where the steer cannot change a barrier's margin (heading straight at a
+# road user, L_g L_f h = 0) the relaxed optimum is symmetric; this breaks the tie to the left, the overtaking
+# side in right-hand traffic, by LEFT_TIE_BREAK / 2 rad, instead of leaving it to the solver's rounding
+LEFT_TIE_BREAK = 2e-3
 RELAXED_BRAKE_COST = 10.0  # c of a in the relaxed braking QP: with w_a = 0.01 the optimum is a = -500 m/s^2
 
 
@@ -182,7 +184,7 @@ class Controller:
             "track_slack": 2.0 * w * g.slack_weight,
             "relax": [penalty] * (nsoft - n_road) + [ROAD_PENALTY_FACTOR * penalty] * n_road,
         }
-        linear = {}
+        linear = {"steer": -LEFT_TIE_BREAK} if relaxed else {}
         if self.accel_input:
             weights["accel"] = 2.0 * g.accel_weight
             weights["speed_slack"] = 2.0 * w * g.speed_slack_weight
@@ -255,15 +257,15 @@ class Controller:
         if hard is not None:
             sol, layout = hard
             solve_us += sol.solve_us
-            if sol.status == piqp.PIQP_SOLVED and math.isfinite(sum(sol.x)):
+            if sol.status == qp.SOLVED and math.isfinite(sum(sol.x)):
                 return self._command(sol.x, layout, v, steer, "solved", solve_us, False)
         ws = self._workspace(len(rows), len(rows), len(road))
         ws.fill(blocks or self._blocks(v, v_des, track, steer, friction, barriers))
         relaxed = ws.solve()
         solve_us += relaxed.solve_us
-        if relaxed.status == piqp.PIQP_SOLVED and math.isfinite(sum(relaxed.x)):
+        if relaxed.status == qp.SOLVED and math.isfinite(sum(relaxed.x)):
             return self._command(relaxed.x, ws.layout, v, steer, "relaxed", solve_us, True)
-        name = "nonfinite" if relaxed.status == piqp.PIQP_SOLVED else qp.status_name(relaxed.status)
+        name = "nonfinite" if relaxed.status == qp.SOLVED else qp.status_name(relaxed.status)
         return self._last_resort(v, rt, steer, barriers, name, solve_us)
 
     def _solve_interval(

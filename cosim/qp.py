@@ -16,17 +16,34 @@ knows a row or column index. The controllers' layout (:func:`controller_layout`)
 
 Limits are rows of ``G`` rather than variable bounds: PIQP is faster here without infinite bounds on
 the free slacks (measured: 10.6 us against 15.5 us for a three-row problem).
+
+PIQP ships builds for several instruction sets and ``import piqp`` picks the widest the CPU has
+(AVX-512 here). For these tiny dense QPs its plain build is faster (measured on this 2-core machine,
+setup + solve: the 3-row box QP 8.0 against 14.4 us, the 4-variable braking QP with 10 rows 14.3 against
+17.3 us), so cosim uses it where it is installed (:data:`BUILD`).
 """
 
 from __future__ import annotations
 
+import importlib
 import time
 from collections.abc import Sequence
+from types import ModuleType
 from typing import NamedTuple
 
 import numpy as np
 import piqp
 
+
+def _plain_build() -> ModuleType:
+    try:
+        return importlib.import_module("piqp.piqp_python")
+    except ImportError:  # a PIQP without the plain build: the one ``import piqp`` chose
+        return piqp
+
+
+BUILD = _plain_build()  # the PIQP module whose DenseSolver every QP uses
+SOLVED = BUILD.PIQP_SOLVED
 STATUS = {
     piqp.PIQP_SOLVED: "solved",
     piqp.PIQP_MAX_ITER_REACHED: "max_iter",
@@ -131,7 +148,7 @@ class Workspace:
         self._steer_col = layout.col_index["steer"]
         has_accel = "accel" in layout.col and layout.cols("accel") > 0
         self._accel_col = layout.col_index["accel"] if has_accel else None  # the columns that change every tick
-        self.solver = piqp.DenseSolver()
+        self.solver = BUILD.DenseSolver()
         self.solver.settings.verbose = False
         self.solver.settings.eps_abs = TOLERANCE
         self.solver.settings.eps_rel = TOLERANCE
