@@ -112,7 +112,10 @@ class ReferencePath:
         else:
             i = min(hint, n - 1)
             d2 = d2f(i, x, y)
+            start = i
             for step in (1, -1):
+                if step < 0 and i != start:
+                    break  # it moved forward: the segment behind is the one it left, farther
                 while 0 <= i + step < n:
                     d2n = d2f(i + step, x, y)
                     if d2n >= d2:

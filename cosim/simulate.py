@@ -20,9 +20,11 @@ sensor's random generator, the commands in flight, the scripts still pending.
 
 from __future__ import annotations
 
+import functools
 import gc
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -152,6 +154,7 @@ class Loop:
     v_des_mps: float  # the ego's desired speed (the speed CLF's target)
     goal_tolerance_m: float | None  # tracking = "goal": the run ends this close to the goal; else None
     end_s_m: float  # path tracking: the run ends when the ego's projection passes this arc length
+    radii: Callable[[list[Actor]], list[float]]  # each sensed road user's barrier radius [m]
 
 
 def row_sources(design: Design, scene: Scene) -> tuple[constraints.ObstacleRows, constraints.RoadRows]:
@@ -222,6 +225,7 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
         v_des_mps=v0,
         goal_tolerance_m=ref.goal_tolerance_m if ref.tracking == "goal" else None,
         end_s_m=scene.path.length_m - p.cg_to_front_m - 0.5,
+        radii=functools.partial(constraints.barrier_radii, sc.gains, p.circumradius_m),
     )
 
 
@@ -260,7 +264,7 @@ def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]
 def sense(lp: Loop) -> Sensed:
     """SUMO's road users within the sensing range and the static obstacles, true and as sensed."""
     truth = lp.bridge.actors()
-    return Sensed(truth, lp.sensor(truth))
+    return Sensed(truth, lp.sensor(truth) if lp.sensor.noisy else truth)
 
 
 def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
@@ -268,7 +272,7 @@ def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
     s, v = ego.state, ego.speed_mps
     rt = lp.plant.rates(s, v)
     tr = lp.tracker(s, v, rt, lp.design.accel_input)
-    radii = constraints.barrier_radii(lp.scene.scenario.gains, lp.scene.params.circumradius_m, sensed.seen)
+    radii = lp.radii(sensed.seen)
     return Rows(rt, tr, lp.obstacle_rows(s, v, rt, sensed.seen, radii), lp.road_rows(tr.proj, tr.lat), radii)
 
 
