@@ -20,7 +20,7 @@ from tqdm import tqdm
 from cosim import metrics, provenance, report, scenario, simulate
 from cosim import scene as scenes
 from cosim.errors import InputError
-from cosim.sumo_bridge import SumoBridge, SumoError
+from cosim.sumo_bridge import RunFiles, SumoBridge, SumoError
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ def execute(
     tmps = [report.part_name(f) for f in sumo_files]
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        files = simulate.RunFiles(**{"fcd": None, **{key: str(tmp) for key, tmp in zip(names, tmps, strict=True)}})
+        files = RunFiles(**{"fcd": None, **{key: str(tmp) for key, tmp in zip(names, tmps, strict=True)}})
         rec = simulate.run(scene, controller, bridge, files)
         tab = metrics.tables(rec)
         row = metrics.summarize(rec, tab)

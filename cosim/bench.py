@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim import batch, scene, simulate
-from cosim.sumo_bridge import SumoBridge
+from cosim.sumo_bridge import RunFiles, SumoBridge
 
 
 def bench(scenario_path: str, controller: str, repeat: int = 3) -> dict:
@@ -30,7 +30,7 @@ def bench(scenario_path: str, controller: str, repeat: int = 3) -> dict:
     with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
         for i in range(max(repeat, 1)):
             t0 = time.perf_counter()
-            files = simulate.RunFiles(*(str(Path(tmp) / f"{n}{i}") for n in ("fcd", "log", "rou")))
+            files = RunFiles(*(str(Path(tmp) / f"{n}{i}") for n in ("fcd", "log", "rou")))
             rec = simulate.run(sn, controller, bridge, files)
             wall = time.perf_counter() - t0
             ctl += [t.controller_us for t in rec.ticks]

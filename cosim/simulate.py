@@ -36,21 +36,11 @@ from cosim.config import Robustness, VehicleParams
 from cosim.controller import DESIGNS, Command, Controller, Design
 from cosim.scene import Scene
 from cosim.scripts import ScriptRunner
-from cosim.sumo_bridge import Actor, SumoBridge, write_routes
+from cosim.sumo_bridge import Actor, RunFiles, SumoBridge, write_routes
 from cosim.tables import ActorRow, TickRow
 from cosim.tracking import Tracker, Tracking
 from cosim.tyres import Tyres
 from cosim.vehicle import ConstantSpeed, PlantState, Rates, VariableSpeed, lateral_accel
-
-
-@dataclass(frozen=True)
-class RunFiles:
-    """The files SUMO reads and writes during a run."""
-
-    fcd: str | None  # SUMO's FCD output (None: none)
-    log: str  # SUMO's log
-    routes: str  # the actors' route file, written before SUMO starts
-    ssm: str | None = None  # SUMO's SSM device output for the ego, when asked for
 
 
 @dataclass
@@ -174,8 +164,7 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
     lp = _setup(scene, DESIGNS[kind], bridge)
     write_routes(files.routes, list(scene.actor_routes))
     sc = scene.scenario
-    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files.fcd, files.log, files.routes, sc.sumo.arguments(),
-                 files.ssm)  # fmt: skip
+    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files, sc.sumo.arguments())
     try:
         ego = _insert(lp)
         # the loop allocates only acyclic tuples: the cyclic collector's pauses would only add jitter

@@ -43,6 +43,7 @@ import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -69,34 +70,27 @@ def _support(nx: np.ndarray, ny: np.ndarray, yaw: np.ndarray, half_l: np.ndarray
     return half_l[:, None] * np.abs(nx * c + ny * s) + half_w[:, None] * np.abs(ny * c - nx * s)
 
 
-def ttc_s(
-    *,
-    ego_x_m: np.ndarray,
-    ego_y_m: np.ndarray,
-    ego_yaw_rad: np.ndarray,
-    ego_vx_mps: np.ndarray,
-    ego_vy_mps: np.ndarray,
-    ego_length_m: np.ndarray,
-    ego_width_m: np.ndarray,
-    x_m: np.ndarray,
-    y_m: np.ndarray,
-    yaw_rad: np.ndarray,
-    vx_mps: np.ndarray,
-    vy_mps: np.ndarray,
-    length_m: np.ndarray,
-    width_m: np.ndarray,
-    horizon_s: float = HORIZON_S,
-) -> np.ndarray:
-    """Footprint time to collision [s] under constant velocities, one value per row.
+class Box(NamedTuple):
+    """Footprint rectangles moving at constant velocity; every field of shape (N,) or broadcasting to it."""
 
-    Every input is of shape (N,) (or broadcasts to it): the ego's footprint centre, yaw, velocity and
-    size, then the road user's. Returns shape (N,): 0 where the footprints touch or overlap, NaN where
-    they never meet within ``horizon_s`` (or an input is not finite), else the first time they touch.
+    x_m: np.ndarray  # centre
+    y_m: np.ndarray
+    yaw_rad: np.ndarray
+    vx_mps: np.ndarray  # velocity
+    vy_mps: np.ndarray
+    length_m: np.ndarray
+    width_m: np.ndarray
+
+
+def ttc_s(ego: Box, other: Box, horizon_s: float = HORIZON_S) -> np.ndarray:
+    """Footprint time to collision [s] of ``ego`` and ``other`` under constant velocities, one value per row.
+
+    Returns shape (N,): 0 where the footprints touch or overlap, NaN where they never meet within
+    ``horizon_s`` (or an input is not finite), else the first time they touch.
     """
     if not horizon_s > 0:
         raise ValueError(f"horizon_s must be positive, got {horizon_s}")
-    args = (ego_x_m, ego_y_m, ego_yaw_rad, ego_vx_mps, ego_vy_mps, ego_length_m, ego_width_m)
-    args += (x_m, y_m, yaw_rad, vx_mps, vy_mps, length_m, width_m)
+    args = (*ego, *other)
     arrays = [np.atleast_1d(a).astype(float) for a in np.broadcast_arrays(*(np.asarray(a, float) for a in args))]
     ex, ey, eyaw, evx, evy, el, ew, ax, ay, ayaw, avx, avy, al, aw = arrays
     yaws = np.stack([eyaw, eyaw + 0.5 * np.pi, eyaw + np.pi, eyaw - 0.5 * np.pi], axis=1)
@@ -209,23 +203,15 @@ def run_measures(
     evx, evy = ego_velocity(ego["ego_v_mps"].to_numpy(), ego["ego_psi_rad"].to_numpy(), ego["ego_beta_rad"].to_numpy())
     moving = ac["kind"].to_numpy() != "static"
     avx, avy = np.where(moving, ac["vx_mps"].to_numpy(), 0.0), np.where(moving, ac["vy_mps"].to_numpy(), 0.0)
-    ttc = ttc_s(
-        ego_x_m=ego["ego_cx_m"].to_numpy(),
-        ego_y_m=ego["ego_cy_m"].to_numpy(),
-        ego_yaw_rad=ego["ego_psi_rad"].to_numpy(),
-        ego_vx_mps=evx,
-        ego_vy_mps=evy,
-        ego_length_m=ego_length_m,
-        ego_width_m=ego_width_m,
-        x_m=ac["x_m"].to_numpy(),
-        y_m=ac["y_m"].to_numpy(),
-        yaw_rad=ac["heading_rad"].to_numpy(),
-        vx_mps=avx,
-        vy_mps=avy,
-        length_m=ac["length_m"].to_numpy(),
-        width_m=ac["width_m"].to_numpy(),
-        horizon_s=horizon_s,
-    )
+    ego_box = Box(
+        ego["ego_cx_m"].to_numpy(), ego["ego_cy_m"].to_numpy(), ego["ego_psi_rad"].to_numpy(), evx, evy,
+        ego_length_m, ego_width_m,
+    )  # fmt: skip
+    actor_box = Box(
+        ac["x_m"].to_numpy(), ac["y_m"].to_numpy(), ac["heading_rad"].to_numpy(), avx, avy,
+        ac["length_m"].to_numpy(), ac["width_m"].to_numpy(),
+    )  # fmt: skip
+    ttc = ttc_s(ego_box, actor_box, horizon_s)
     if np.isfinite(ttc).any():
         out["min_ttc_s"] = float(np.nanmin(ttc))
     act_polys = footprints(ac["x_m"], ac["y_m"], ac["heading_rad"], ac["length_m"], ac["width_m"])

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import libsumo
@@ -45,6 +46,16 @@ SSM_OPTIONS = {  # SUMO's SSM device on the ego, every step of every encounter
     "--device.ssm.trajectories": "true",
     "--device.ssm.range": "50",
 }
+
+
+@dataclass(frozen=True)
+class RunFiles:
+    """The files SUMO reads and writes during a run."""
+
+    fcd: str | None  # SUMO's FCD output (None: none)
+    log: str  # SUMO's log
+    routes: str | None  # the actors' route file, written before SUMO starts (None: no road users)
+    ssm: str | None = None  # SUMO's SSM device output for the ego, when asked for
 
 
 class SumoError(RuntimeError):
@@ -164,20 +175,10 @@ class SumoBridge:
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
-    def start(
-        self,
-        net_file: str,
-        dt_s: float,
-        seed: int,
-        fcd_file: str | None,
-        log_file: str,
-        route_file: str | None = None,
-        extra: tuple[str, ...] = (),
-        ssm_file: str | None = None,
-    ) -> None:
+    def start(self, net_file: str, dt_s: float, seed: int, files: RunFiles, extra: tuple[str, ...] = ()) -> None:
         """Load a network into SUMO with this project's options; SUMO's own time starts at 0.
 
-        ``ssm_file``: SUMO's own SSM device on the ego (TTC, DRAC, PET against the vehicles within
+        ``files.ssm``: SUMO's own SSM device on the ego (TTC, DRAC, PET against the vehicles within
         50 m, per step), for comparing with cosim's measures; its logic is lane-based (FACTS.md).
         """
         if self.running:
@@ -190,7 +191,7 @@ class SumoBridge:
             "--no-step-log": "true",
             "--duration-log.disable": "true",
             "--no-warnings": "true",  # SUMO's lane-based collision warnings for the ego are noise here
-            "--log": log_file,
+            "--log": files.log,
             # no collision checks in SUMO: cosim finds contacts from the footprints, and SUMO's lane-based
             # checks of the remote-controlled ego report overlaps that are not there (and cost step time);
             # the default action (teleport) would also remove the vehicles that collide
@@ -198,15 +199,15 @@ class SumoBridge:
             "--default.speeddev": "0",
             "--time-to-teleport": "-1",  # a vehicle standing still (the ego, stopped) is never removed
         }
-        if fcd_file:  # about half of SUMO's step with one road user: optional
-            options["--fcd-output"] = fcd_file
+        if files.fcd:  # about half of SUMO's step with one road user: optional
+            options["--fcd-output"] = files.fcd
             # the attributes cosim reads back; SUMO's default set costs 2.3 us more a step
             options["--fcd-output.attributes"] = "x,y,angle,speed,acceleration"
-        if route_file:
-            options["--route-files"] = route_file
-        if ssm_file:
+        if files.routes:
+            options["--route-files"] = files.routes
+        if files.ssm:
             options.update(SSM_OPTIONS)
-            options["--device.ssm.file"] = ssm_file
+            options["--device.ssm.file"] = files.ssm
         args = [*(x for kv in options.items() for x in kv), *extra]
         try:
             if SumoBridge._started_once:

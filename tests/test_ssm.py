@@ -16,9 +16,7 @@ from cosim import ssm
 
 def ttc(ego=(0.0, 0.0, 0.0, 0.0, 0.0, 4.0, 2.0), actor=(10.0, 0.0, 0.0, 0.0, 0.0, 2.0, 1.0), **kw) -> float:
     """TTC of one case; ego and actor are (x, y, yaw, vx, vy, length, width)."""
-    names = ("x_m", "y_m", "yaw_rad", "vx_mps", "vy_mps", "length_m", "width_m")
-    args = {f"ego_{n}": v for n, v in zip(names, ego, strict=True)} | dict(zip(names, actor, strict=True))
-    out = ssm.ttc_s(**args, **kw)
+    out = ssm.ttc_s(ssm.Box(*ego), ssm.Box(*actor), **kw)
     assert out.shape == (1,)
     return float(out[0])
 
@@ -127,10 +125,15 @@ def distance_at(case: dict[str, np.ndarray], i: int, t: np.ndarray) -> np.ndarra
     return shapely.distance(ego, act)
 
 
+def boxes(case: dict) -> tuple[ssm.Box, ssm.Box]:
+    """The ego's and the road user's boxes of a case dict (``ego_x_m``, ..., ``x_m``, ...)."""
+    return ssm.Box(*(case[f"ego_{n}"] for n in ssm.Box._fields)), ssm.Box(*(case[n] for n in ssm.Box._fields))
+
+
 def test_agrees_with_brute_force_sampling():
     horizon, dt, n = 4.0, 2e-3, 300
     case = random_cases(n, seed=20261212)
-    got = ssm.ttc_s(**case, horizon_s=horizon)
+    got = ssm.ttc_s(*boxes(case), horizon_s=horizon)
     grid = np.linspace(0.0, horizon, round(horizon / dt) + 1)
     kinds = {"overlap": 0, "hit": 0, "miss": 0}
     for i in range(n):
@@ -160,7 +163,7 @@ def test_symmetric_in_ego_and_road_user():
     swapped = {}
     for k, v in case.items():
         swapped[k[4:] if k.startswith("ego_") else f"ego_{k}"] = v
-    a, b = ssm.ttc_s(**case), ssm.ttc_s(**swapped)
+    a, b = ssm.ttc_s(*boxes(case)), ssm.ttc_s(*boxes(swapped))
     np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
     np.testing.assert_allclose(a[~np.isnan(a)], b[~np.isnan(b)], atol=1e-9)
     assert np.isfinite(a).sum() >= 50

@@ -13,7 +13,7 @@ from conftest import NETWORKS, SCENARIOS
 
 from cosim import cli, scenario
 from cosim.config import CONTROLLERS
-from cosim.sumo_bridge import SumoBridge
+from cosim.sumo_bridge import RunFiles, SumoBridge
 
 SPEED_TOL_MPS = 0.05  # fcd.xml rounds speeds to 0.01 m/s
 STEP_SLACK_M = 0.02  # a tick's step may exceed speed x dt by this (fcd.xml rounds positions to 0.01 m)
@@ -88,7 +88,8 @@ def test_the_ego_keeps_its_speed_when_it_comes_back_onto_its_lanes(tmp_path):
     dt, a, v0 = 0.01, -2.0, 10.0
     bridge = SumoBridge()
     fcd = tmp_path / "fcd.xml"
-    bridge.start(str(NETWORKS / "urban_straight" / "urban_straight.net.xml"), dt, 1, str(fcd), str(tmp_path / "log"))
+    net = str(NETWORKS / "urban_straight" / "urban_straight.net.xml")
+    bridge.start(net, dt, 1, RunFiles(str(fcd), str(tmp_path / "log"), None))
     bridge.add_ego(["E0"], 2, 30.0, 4.5, 1.6, v0)
     bridge.insert(30.0, -4.8, 0.0, v0)
     x, v = 30.0, v0
