@@ -17,7 +17,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from cosim import metrics, provenance, report, scenario, simulate
+from cosim import metrics, provenance, report, scenario, simulate, tables
 from cosim import scene as scenes
 from cosim.errors import InputError
 from cosim.sumo_bridge import RunFiles, SumoBridge, SumoError
@@ -196,6 +196,28 @@ def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick, op
                 done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"{type(e).__name__}: {e}")
         tick()
     return done
+
+
+def merge_summary(out: Path, rows: list[dict]) -> None:
+    """Merge ``rows`` into ``out/summary.csv``: they replace the rows of the same scenario and controller;
+    rows whose run folder no longer holds a summary (and is not an error row) are dropped."""
+    import pandas as pd
+
+    new = report.summary_frame(rows)
+    path = out / "summary.csv"
+    if path.exists():
+        try:
+            old = pd.read_csv(path)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError):
+            old = new.iloc[0:0]
+        if set(tables.SUMMARY_COLUMNS) <= set(old.columns):
+            keys = set(zip(new["scenario"], new["controller"], strict=True))
+            keep = [
+                (s, c) not in keys and (str(st).startswith("error") or (run_folder(out, s, c) / "summary.csv").exists())
+                for s, c, st in zip(old["scenario"], old["controller"], old["status"], strict=True)
+            ]
+            new = pd.concat([old[keep][list(tables.SUMMARY_COLUMNS)], new], ignore_index=True)
+    report.write_csv(path, new)
 
 
 def run_batch(

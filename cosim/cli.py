@@ -51,7 +51,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
     rows = [batch.execute(sn, c, Path(args.out), bridge, options) for c in controllers]
     _print_rows(rows)
-    print(f"wrote {Path(args.out) / sc.name}/")
+    out = Path(args.out)
+    if out.is_dir():  # (not when --out names a file: the run's error row says so)
+        batch.merge_summary(out, rows)  # the folder's summary and report stay consistent
+        from cosim.report import write_report
+
+        _, md = write_report(out)
+        print(f"wrote {out / sc.name}/, {out / 'summary.csv'} and {md}")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 

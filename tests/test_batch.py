@@ -107,3 +107,25 @@ def test_no_fcd_and_no_figures_change_nothing_but_those_files(workspace):
     assert not (folder / "fcd.xml").exists()  # no stale one from the run before
     assert not list(folder.glob("*.png"))
     pd.testing.assert_frame_equal(with_fcd, pd.read_csv(folder / "summary.csv").drop(columns=TIMING))
+
+
+def test_run_keeps_the_folder_summary_and_report_consistent(workspace):
+    """cosim run merges its rows into the folder's summary.csv and report.md: its rows, no stale ones."""
+    out = workspace / "out"
+    files = [str(workspace / "scenarios" / f) for f in ("path_tracking.toml", "fars310.toml")]
+    assert cli.main(["batch", *files, "--out", str(out), "--jobs", "1", "--quiet", "--no-figures"]) == 0
+    before = pd.read_csv(out / "summary.csv")
+    f = workspace / "scenarios" / "fars310.toml"
+    f.write_text(f.read_text().replace("speed_mps = 10.0", "speed_mps = 9.0", 1))  # a different run
+    assert cli.main(["run", str(f), "--controller", "hoclf-hocbf", "--out", str(out), "--no-figures"]) == 0
+    after = pd.read_csv(out / "summary.csv")
+    assert len(after) == len(before) == 5
+    pairs = lambda df: sorted(zip(df.scenario, df.controller, strict=True))  # noqa: E731
+    assert pairs(after) == pairs(before)
+    new = after[(after.scenario == "fars310") & (after.controller == "hoclf-hocbf")].iloc[0]
+    old = before[(before.scenario == "fars310") & (before.controller == "hoclf-hocbf")].iloc[0]
+    assert new.min_gap_m != old.min_gap_m  # the new run's row, not the stale one
+    run = pd.read_csv(out / "fars310" / "hoclf-hocbf" / "summary.csv").iloc[0]
+    assert new.min_gap_m == run.min_gap_m
+    md = (out / "report.md").read_text()
+    assert f"{new.min_gap_m:.3f}" in md and f"{old.min_gap_m:.3f}" not in md
