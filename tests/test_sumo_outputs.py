@@ -124,3 +124,21 @@ def test_sumo_ssm_device_agrees_with_cosim_ttc_on_a_same_lane_case(workspace):
     assert len(both) > 300
     rel = (both.ttc_s_cosim - both.ttc_s_sumo).abs() / both.ttc_s_sumo
     assert rel.max() < 0.10
+
+
+def test_a_standing_ego_stays_in_sumo(workspace):
+    """The braking controller stops before the static obstacle and waits there for over 300 s, SUMO's
+    default time-to-teleport for a vehicle standing still: it must not vanish from SUMO."""
+    src = (workspace / "scenarios" / "static_obstacle.toml").read_text()
+    text = "\n".join(
+        'duration_s = 320.0' if ln.startswith("duration_s") else 'dt_s = 0.1' if ln.startswith("dt_s")
+        else 'controllers = ["hoclf-hocbf-brake"]' if ln.startswith("controllers") else ln
+        for ln in src.splitlines()
+    )  # fmt: skip
+    f = workspace / "scenarios" / "still.toml"
+    f.write_text(text + "\n")
+    out = workspace / "out"
+    assert cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd"]) == 0
+    r = pd.read_csv(out / "still" / "hoclf-hocbf-brake" / "summary.csv").iloc[0]
+    assert r.status == "ok" and r.ticks == 3200 and r.end_reason == "duration"
+    assert r.min_speed_mps < 1e-6 and not r.collided  # it stood still before the obstacle to the end
