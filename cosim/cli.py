@@ -137,7 +137,8 @@ def cmd_networks(args: argparse.Namespace) -> int:
             n.build()
             print(f"built {n.net_file}")
         else:
-            print(f"{n.name}: {'stale' if n.is_stale() else 'up to date'} ({n.net_file})")
+            state = f"stale: changed {', '.join(n.changed_files())}" if n.is_stale() else "up to date"
+            print(f"{n.name}: {state} ({n.net_file})")
     return 0
 
 

@@ -1,10 +1,12 @@
 """SUMO networks: build them with netconvert when their sources change, read them with sumolib.
 
 A network lives in ``networks/<name>/``: plain-XML sources (``<name>.nod.xml``, ``<name>.edg.xml``, and
-optionally ``<name>.con.xml``, ``<name>.typ.xml``, ``<name>.tll.xml``) and the built ``<name>.net.xml``.
-``<name>.net.sha256`` holds the SHA-256 of the sources the net was built from; a mismatch means the net
-is stale. Editing the net itself in netedit is fine too: save it, then keep the sources in step (netedit
-can save plain XML: File > Save plain XML) or delete the sources to make the net the only truth.
+optionally ``<name>.con.xml``, ``<name>.typ.xml``, ``<name>.tll.xml``, ``<name>.netccfg``) and the built
+``<name>.net.xml``. ``<name>.net.sha256`` holds the SHA-256 of the sources and netconvert options the net
+was built from (first line), then one line per file; a mismatch means the net is stale, and the per-file
+lines say which file changed. A rebuild whose net equals the old one but for netconvert's time stamp
+keeps the old file byte for byte. A folder with only ``<name>.net.xml`` (say, edited in netedit) has it
+as its source: it runs as it is, never rebuilt.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import functools
 import hashlib
 import math
 import os
+import re
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,7 +28,7 @@ import sumolib
 from cosim import lanes
 from cosim.errors import InputError
 
-SOURCE_SUFFIXES = (".nod.xml", ".edg.xml", ".con.xml", ".typ.xml", ".tll.xml")
+SOURCE_SUFFIXES = (".nod.xml", ".edg.xml", ".con.xml", ".typ.xml", ".tll.xml", ".netccfg")
 NETCONVERT_OPTIONS = (
     "--no-warnings",
     "--output.street-names", "true",
@@ -66,13 +69,34 @@ class Network:
             h.update(p.read_bytes())
         return h.hexdigest()
 
+    def file_hashes(self) -> dict[str, str]:
+        """SHA-256 of each source file (by name) and of the netconvert options (``options``)."""
+        out = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in self.sources()}
+        out["options"] = hashlib.sha256(" ".join(NETCONVERT_OPTIONS).encode()).hexdigest()
+        return out
+
+    def _recorded(self) -> tuple[str, dict[str, str]]:
+        """The combined hash and the per-file hashes of the last build (``.net.sha256``)."""
+        lines = self.hash_file.read_text().split("\n")
+        per_file = dict(reversed(ln.split(maxsplit=1)) for ln in lines[1:] if ln.strip())
+        return lines[0].strip(), per_file
+
     def is_stale(self) -> bool:
-        """True when the net is missing or was built from other sources than those on disk."""
+        """True when the net is missing or was built from other sources than those on disk. A folder with
+        only a ``.net.xml`` (edited in netedit, say) has it as its source: never stale."""
         if not self.sources():
             return not self.net_file.exists()
         if not self.net_file.exists() or not self.hash_file.exists():
             return True
-        return self.hash_file.read_text().strip() != self.source_hash()
+        return self._recorded()[0] != self.source_hash()
+
+    def changed_files(self) -> list[str]:
+        """The sources (or ``options``) that differ from the last build, added or removed ones included."""
+        if not self.hash_file.exists():
+            return [p.name for p in self.sources()]
+        recorded = self._recorded()[1]
+        now = self.file_hashes()
+        return sorted(n for n in set(recorded) | set(now) if recorded.get(n) != now.get(n))
 
     def build(self) -> None:
         """Run netconvert on the sources; the net and its hash are replaced only when it succeeds."""
@@ -89,19 +113,28 @@ class Network:
         tmp = self.net_file.with_suffix(".xml.part")
         cmd = [sumo_binary("netconvert")]
         for suf, p in src.items():
-            cmd += [opt[suf], str(p)]
+            if suf in opt:
+                cmd += [opt[suf], str(p)]
         cmd += ["--output-file", str(tmp), *NETCONVERT_OPTIONS]
-        cfg = self.folder / f"{self.name}.netccfg"
-        if cfg.exists():
-            cmd += ["--configuration-file", str(cfg)]
+        if ".netccfg" in src:
+            cmd += ["--configuration-file", str(src[".netccfg"])]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             tmp.unlink(missing_ok=True)
             lines = (proc.stderr + proc.stdout).strip().splitlines()
             errors = [ln for ln in lines if ln.startswith("Error")] or lines or [f"exit {proc.returncode}"]
             raise InputError(f"{self.folder}: netconvert failed: {errors[0]}")
-        os.replace(tmp, self.net_file)
-        self.hash_file.write_text(self.source_hash() + "\n")
+        if self.net_file.exists() and _without_stamp(tmp.read_bytes()) == _without_stamp(self.net_file.read_bytes()):
+            tmp.unlink()  # the same net: keep the old file byte for byte (only netconvert's header differs)
+        else:
+            os.replace(tmp, self.net_file)
+        record = [self.source_hash(), *(f"{h}  {name}" for name, h in self.file_hashes().items())]
+        self.hash_file.write_text("\n".join(record) + "\n")
+
+
+def _without_stamp(xml: bytes) -> bytes:
+    """A built net without netconvert's leading comment (the time it ran, the paths it read)."""
+    return re.sub(rb"<!-- generated on .*?-->", b"", xml, count=1, flags=re.DOTALL)
 
 
 def find_network(name: str, search: list[Path]) -> Network | None:

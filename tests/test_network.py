@@ -63,3 +63,43 @@ def test_lane_geometry_from_sumolib():
     assert (x, y, yaw) == pytest.approx((100.0, -4.8 + 0.5, 0.0))
     pts = route_polyline(net, ["E0"], 3)
     assert pts[0] == pytest.approx([0.0, -1.6]) and pts[-1] == pytest.approx([400.0, -1.6])
+
+
+def test_a_network_of_only_a_net_file_runs_without_a_rebuild(workspace):
+    """A folder holding only <name>.net.xml (edited in netedit, say): its net is the source."""
+    import shutil
+
+    solo = workspace / "networks" / "solo"
+    solo.mkdir()
+    shutil.copy(workspace / "networks" / "urban_straight" / "urban_straight.net.xml", solo / "solo.net.xml")
+    before = (solo / "solo.net.xml").stat().st_mtime_ns
+    f = workspace / "scenarios" / "path_tracking.toml"
+    f.write_text(f.read_text().replace('network = "urban_straight"', 'network = "solo"'))
+    out = workspace / "out"
+    assert cli.main(["run", str(f), "--controller", "hoclf", "--out", str(out), "--no-figures"]) == 0
+    assert sorted(p.name for p in solo.iterdir()) == ["solo.net.xml"]  # no hash file, no rebuild
+    assert (solo / "solo.net.xml").stat().st_mtime_ns == before
+
+
+def test_netccfg_is_a_source_and_list_names_the_changed_file(workspace, capsys):
+    net = Network("urban_straight", workspace / "networks" / "urban_straight")
+    assert not net.is_stale()
+    cfg = net.folder / "urban_straight.netccfg"
+    cfg.write_text('<configuration>\n    <processing>\n        <no-turnarounds value="true"/>\n'
+                   '    </processing>\n</configuration>\n')  # fmt: skip
+    assert net.is_stale() and net.changed_files() == ["urban_straight.netccfg"]
+    assert cli.main(["networks", "list", "--dir", str(workspace / "networks")]) == 0
+    assert "urban_straight: stale: changed urban_straight.netccfg" in capsys.readouterr().out
+    net.build()
+    assert not net.is_stale()
+    edg = net.folder / "urban_straight.edg.xml"
+    edg.write_text(edg.read_text() + "\n")
+    assert net.changed_files() == ["urban_straight.edg.xml"]
+
+
+def test_rebuilding_unchanged_sources_leaves_the_net_byte_identical(workspace):
+    net = Network("urban_straight", workspace / "networks" / "urban_straight")
+    before_net, before_hash = net.net_file.read_bytes(), net.hash_file.read_bytes()
+    net.build()  # netconvert writes a new time stamp; the net is otherwise the same
+    assert net.net_file.read_bytes() == before_net
+    assert net.hash_file.read_bytes() == before_hash  # the shipped record is the current format
