@@ -47,7 +47,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     sc = batch.prepare(args.scenario)
     controllers = [args.controller] if args.controller else list(sc.controllers)
     sn = scene.build(sc)
-    bridge = SumoBridge()
+    # --gui: the same run through TraCI, live in sumo-gui at the scenario's step (real time)
+    bridge = SumoBridge("traci", "sumo-gui", 1000.0 * sc.dt_s) if args.gui else SumoBridge()
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
     rows = [batch.execute(sn, c, Path(args.out), bridge, options) for c in controllers]
     _print_rows(rows)
@@ -169,6 +170,7 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="results")
     r.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     r.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
+    r.add_argument("--gui", action="store_true", help="watch the run live in sumo-gui (through TraCI, real time)")
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("batch", help="run scenarios x controllers in worker processes")
     b.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")

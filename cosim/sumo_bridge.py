@@ -28,12 +28,14 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from types import ModuleType
 from typing import NamedTuple
 
 import libsumo
-from libsumo import constants as tc
+from libsumo import constants as tc  # the same values as traci.constants
 
 from cosim import frames
+from cosim.network import sumo_binary
 
 EGO = "ego"
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
@@ -153,19 +155,48 @@ def write_routes(path: str, actors: list[ActorRoute]) -> None:
     ET.ElementTree(root).write(path, encoding="UTF-8", xml_declaration=True)
 
 
+def _traci() -> ModuleType:
+    import traci  # SUMO's socket client: only for watching a run in sumo-gui (or checking that path)
+
+    return traci
+
+
+def _sumo_errors() -> tuple[type[Exception], ...]:
+    import traci.exceptions
+
+    return (libsumo.TraCIException, traci.exceptions.TraCIException, traci.exceptions.FatalTraCIError)
+
+
+CLIENTS = ("libsumo", "traci")
+PROGRAMS = ("sumo", "sumo-gui")
+SUMO_ERRORS = _sumo_errors()  # what either client raises when SUMO refuses a command
+
+
 def _call(what: str, fn, *args, **kwargs):
     try:
         return fn(*args, **kwargs)
-    except libsumo.TraCIException as e:
+    except SUMO_ERRORS as e:
         raise SumoError(f"SUMO refused {what}: {e}") from None
 
 
 class SumoBridge:
-    """One SUMO simulation at a time in this process."""
+    """One SUMO simulation at a time in this process.
+
+    ``client``: ``libsumo`` (in-process, the default) or ``traci`` (SUMO as its own program, over a socket,
+    about 35 times slower a step); both offer the same calls. ``program``: the SUMO program TraCI starts,
+    ``sumo`` or ``sumo-gui`` (to watch a run live; ``gui_delay_ms`` between steps).
+    """
 
     _started_once = False  # libsumo can be started once per process; later runs use load()
 
-    def __init__(self) -> None:
+    def __init__(self, client: str = "libsumo", program: str = "sumo", gui_delay_ms: float = 0.0) -> None:
+        if client not in CLIENTS or program not in PROGRAMS:
+            raise ValueError(f"client in {CLIENTS} and program in {PROGRAMS}, got {client!r}, {program!r}")
+        if client == "libsumo" and program != "sumo":
+            raise ValueError("libsumo runs SUMO in-process without its GUI: use client='traci' for sumo-gui")
+        self.client, self.program, self.gui_delay_ms = client, program, gui_delay_ms
+        self._s = libsumo if client == "libsumo" else _traci()
+        self._version = ""
         self.running = False
         self.sensing_range_m = 40.0
         self.static: list[StaticObstacle] = []
@@ -210,12 +241,9 @@ class SumoBridge:
             options["--device.ssm.file"] = files.ssm
         args = [*(x for kv in options.items() for x in kv), *extra]
         try:
-            if SumoBridge._started_once:
-                libsumo.load(args)
-            else:
-                libsumo.start(["sumo", *args])
-                SumoBridge._started_once = True
-        except libsumo.TraCIException as e:
+            self._launch(args)
+            self._version = self._s.getVersion()[1]
+        except SUMO_ERRORS as e:
             raise SumoError(f"SUMO could not load {net_file}: {e}") from None
         self.running = True
         self.static = []
@@ -223,10 +251,24 @@ class SumoBridge:
         self._ego_sent = None
         self._ego_speed_sumo = None
 
+    def _launch(self, args: list[str]) -> None:
+        """libsumo: start once per process, then load; TraCI: a SUMO program per run."""
+        if self.client == "traci":
+            gui = ["--start", "--quit-on-end", "--delay", repr(self.gui_delay_ms)] if self.program == "sumo-gui" else []
+            self._s.start([sumo_binary(self.program), *args, *gui])
+        elif SumoBridge._started_once:
+            libsumo.load(args)
+        else:
+            libsumo.start(["sumo", *args])
+            SumoBridge._started_once = True
+
     def close(self) -> None:
         """End the run; SUMO writes and closes its output files."""
         if self.running:
-            libsumo.simulation.close()
+            if self.client == "traci":
+                self._s.close()
+            else:
+                libsumo.simulation.close()
             self.running = False
 
     # --- scene set-up ------------------------------------------------------------------------------
@@ -239,17 +281,17 @@ class SumoBridge:
         SUMO refuses a departure faster than the lane's speed limit times the type's speed factor; the
         factor is raised to allow ``speed_mps`` (the ego's speed is the model's, never SUMO's choice).
         """
-        _call("the ego's route", libsumo.route.add, "ego_route", route)
-        _call("the ego's type", libsumo.vehicletype.copy, "DEFAULT_VEHTYPE", "cosim_ego")
-        vt = libsumo.vehicletype
+        _call("the ego's route", self._s.route.add, "ego_route", route)
+        _call("the ego's type", self._s.vehicletype.copy, "DEFAULT_VEHTYPE", "cosim_ego")
+        vt = self._s.vehicletype
         vt.setLength("cosim_ego", length_m)
         vt.setWidth("cosim_ego", width_m)
         vt.setColor("cosim_ego", (220, 30, 30, 255))
-        limit = _call("the ego's lane", libsumo.lane.getMaxSpeed, f"{route[0]}_{lane}")
+        limit = _call("the ego's lane", self._s.lane.getMaxSpeed, f"{route[0]}_{lane}")
         vt.setSpeedFactor("cosim_ego", max(1.0, 1.01 * speed_mps / limit))
         _call(
             "the ego",
-            libsumo.vehicle.add,
+            self._s.vehicle.add,
             EGO,
             "ego_route",
             typeID="cosim_ego",
@@ -258,14 +300,14 @@ class SumoBridge:
             departPos=repr(depart_pos_m),
             departSpeed=repr(speed_mps),
         )
-        libsumo.vehicle.setSpeedMode(EGO, 0)
-        libsumo.vehicle.setLaneChangeMode(EGO, 0)
+        self._s.vehicle.setSpeedMode(EGO, 0)
+        self._s.vehicle.setLaneChangeMode(EGO, 0)
 
     def add_obstacle(self, obstacle_id: str, shape: list[tuple[float, float]]) -> None:
         """A static obstacle: a filled SUMO polygon of type ``cosim.obstacle`` (visible in sumo-gui)."""
         _call(
             f"obstacle {obstacle_id}",
-            libsumo.polygon.add,
+            self._s.polygon.add,
             obstacle_id,
             shape,
             (255, 140, 0, 255),
@@ -277,10 +319,10 @@ class SumoBridge:
     def read_static(self) -> None:
         """Every polygon of type ``cosim.obstacle`` (the scenario's and any from additional files)."""
         self.static = []
-        for pid in libsumo.polygon.getIDList():
-            if libsumo.polygon.getType(pid) != OBSTACLE_POLYGON_TYPE:
+        for pid in self._s.polygon.getIDList():
+            if self._s.polygon.getType(pid) != OBSTACLE_POLYGON_TYPE:
                 continue
-            shape = tuple(libsumo.polygon.getShape(pid))
+            shape = tuple(self._s.polygon.getShape(pid))
             pts = shape[:-1] if len(shape) > 1 and shape[0] == shape[-1] else shape
             cx = sum(p[0] for p in pts) / len(pts)
             cy = sum(p[1] for p in pts) / len(pts)
@@ -295,9 +337,9 @@ class SumoBridge:
         self._ego_sent = None  # not in SUMO yet: nothing to check
         self.place_ego(xf, yf, yaw_rad, speed_mps, 0.0)
         self.step()
-        if EGO not in libsumo.vehicle.getIDList():
+        if EGO not in self._s.vehicle.getIDList():
             raise SumoError("SUMO did not insert the ego vehicle")
-        libsumo.vehicle.subscribeContext(EGO, tc.CMD_GET_VEHICLE_VARIABLE, self.sensing_range_m, _VARS)
+        self._s.vehicle.subscribeContext(EGO, tc.CMD_GET_VEHICLE_VARIABLE, self.sensing_range_m, _VARS)
         self.read_static()
 
     def place_ego(self, xf: float, yf: float, yaw_rad: float, speed_mps: float, accel_mps2: float) -> None:
@@ -308,7 +350,7 @@ class SumoBridge:
         acceleration, the speed's change over the step, is ``accel_mps2``. First the state SUMO reached
         in its last step is checked against the previous call, and restored if SUMO kept a stale speed.
         """
-        v = libsumo.vehicle
+        v = self._s.vehicle
         sent = self._ego_sent
         if sent is not None:
             now = self._ego_speed_sumo if self._ego_speed_sumo is not None else v.getSpeed(EGO)
@@ -320,28 +362,27 @@ class SumoBridge:
         self._ego_sent = (speed_mps, accel_mps2)
 
     def step(self) -> None:
-        libsumo.simulationStep()
+        self._s.simulationStep()
 
-    @staticmethod
-    def sumo_version() -> str:
-        """SUMO's own version string, e.g. "SUMO 1.28.0"."""
-        return libsumo.getVersion()[1]
+    def sumo_version(self) -> str:
+        """SUMO's own version string, e.g. "SUMO 1.28.0" (of the last run: TraCI asks a running SUMO)."""
+        return self._version
 
     def time_s(self) -> float:
-        return libsumo.simulation.getTime()
+        return self._s.simulation.getTime()
 
     def actors(self) -> list[Actor]:
         """SUMO road users within the sensing range of the ego, then every static obstacle."""
         out = []
         dims = self._dims
-        for vid, v in libsumo.vehicle.getContextSubscriptionResults(EGO).items():
+        for vid, v in self._s.vehicle.getContextSubscriptionResults(EGO).items():
             if vid == EGO:  # the subscription holds the ego too: its speed as SUMO has it now
                 self._ego_speed_sumo = v[_SPD]
                 continue
             d = dims.get(vid)
             if d is None:  # length, width and class do not change: read once per road user
-                ln, wd = libsumo.vehicle.getLength(vid), libsumo.vehicle.getWidth(vid)
-                d = dims[vid] = (ln, wd, libsumo.vehicle.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
+                ln, wd = self._s.vehicle.getLength(vid), self._s.vehicle.getWidth(vid)
+                d = dims[vid] = (ln, wd, self._s.vehicle.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
             ln, wd, vcl, rad = d
             spd, acc = v[_SPD], v[_ACC]
             yaw = frames.yaw_from_sumo(v[_ANG])
@@ -353,12 +394,12 @@ class SumoBridge:
 
     def present(self) -> set[str]:
         """Ids of the road users in the simulation now."""
-        return set(libsumo.vehicle.getIDList())
+        return set(self._s.vehicle.getIDList())
 
     def centre(self, vid: str) -> tuple[float, float]:
         """Footprint centre [m] of road user ``vid``, sensed or not (for script triggers)."""
-        yaw = frames.yaw_from_sumo(libsumo.vehicle.getAngle(vid))
-        return frames.center_from_front(*libsumo.vehicle.getPosition(vid), yaw, libsumo.vehicle.getLength(vid))
+        yaw = frames.yaw_from_sumo(self._s.vehicle.getAngle(vid))
+        return frames.center_from_front(*self._s.vehicle.getPosition(vid), yaw, self._s.vehicle.getLength(vid))
 
     def command(
         self,
@@ -370,7 +411,7 @@ class SumoBridge:
         route: tuple[str, ...] | None = None,
     ) -> None:
         """A scripted manoeuvre of road user ``vid``; lane changes ignore the others ("without looking")."""
-        v = libsumo.vehicle
+        v = self._s.vehicle
         if speed_mode is not None:
             _call(f"speed mode {speed_mode} for {vid}", v.setSpeedMode, vid, speed_mode)
         if route:

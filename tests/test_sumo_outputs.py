@@ -142,3 +142,21 @@ def test_a_standing_ego_stays_in_sumo(workspace):
     r = pd.read_csv(out / "still" / "hoclf-hocbf-brake" / "summary.csv").iloc[0]
     assert r.status == "ok" and r.ticks == 3200 and r.end_reason == "duration"
     assert r.min_speed_mps < 1e-6 and not r.collided  # it stood still before the obstacle to the end
+
+
+def test_the_traci_path_of_gui_runs_gives_the_libsumo_summary(tmp_path):
+    """`cosim run --gui` drives sumo-gui through TraCI with the same calls as libsumo. Headless, the same
+    path with the `sumo` program must give the same summary as libsumo for fars210 (timing aside)."""
+    from cosim import batch, scene
+
+    sc = batch.prepare(SCENARIOS / "fars210.toml")
+    sn = scene.build(sc)
+    rows = {}
+    for client in ("libsumo", "traci"):
+        bridge = SumoBridge(client, "sumo")
+        out = tmp_path / client
+        rows[client] = [batch.execute(sn, c, out, bridge, batch.RunOptions(figures=False)) for c in sc.controllers]
+    timing = ["median_solve_us", "median_controller_us"]
+    a, b = (pd.DataFrame(rows[c]).drop(columns=timing) for c in ("libsumo", "traci"))
+    assert (a.status == "ok").all()
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
