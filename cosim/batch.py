@@ -79,6 +79,8 @@ def execute(
         for stale in {"fcd.xml", SSM_FILE} - set(names.values()):  # not written this time: not left from before
             (folder / stale).unlink(missing_ok=True)
         write_provenance(folder, scene, controller, bridge.sumo_version())
+        obstacles = json.dumps({k: [list(p) for p in v] for k, v in rec.static_shapes.items()})
+        report.atomic_write(folder / "obstacles.json", lambda tmp: tmp.write_text(obstacles, encoding="utf-8"))
         report.write_run(folder, rec, tab.timeseries, tab.actors, row, figures=options.figures)
         return row
     except (InputError, SumoError, ValueError, OSError) as e:
@@ -87,7 +89,12 @@ def execute(
         error = f"{type(e).__name__}: {e}"
     try:
         bridge.close()
-        for name in (*report.RUN_FILES, *provenance.FILES, SSM_FILE):  # no stale results next to an error row
+        for name in (
+            *report.RUN_FILES,
+            *provenance.FILES,
+            SSM_FILE,
+            "obstacles.json",
+        ):  # no stale results next to an error row
             (folder / name).unlink(missing_ok=True)
         for tmp in tmps:
             tmp.unlink(missing_ok=True)

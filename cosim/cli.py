@@ -79,6 +79,20 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 
+def cmd_replay(args: argparse.Namespace) -> int:
+    """A finished run again in SUMO (sumo-gui with --gui), from its fcd.xml."""
+    from cosim.replay import replay
+    from cosim.sumo_bridge import SumoBridge
+
+    folder = Path(args.run_dir)
+    if not folder.is_dir():
+        raise InputError(f"{folder}: no such run folder")
+    bridge = SumoBridge("traci", "sumo-gui", args.delay_ms) if args.gui else SumoBridge()
+    worst = replay(folder, bridge)
+    print(f"replayed {folder}: every vehicle within {worst:.3f} m of fcd.xml")
+    return 0
+
+
 def cmd_check(args: argparse.Namespace) -> int:
     """Validate scenario files without running them: one line per file, exit 2 if any is bad."""
     from cosim import batch, scene
@@ -180,6 +194,11 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     b.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
     b.set_defaults(func=cmd_batch)
+    rpl = sub.add_parser("replay", help="replay a finished run in SUMO from its fcd.xml (sumo-gui with --gui)")
+    rpl.add_argument("run_dir", help="a run folder: DIR/<scenario>/<controller>/")
+    rpl.add_argument("--gui", action="store_true", help="in sumo-gui, the view following the ego")
+    rpl.add_argument("--delay-ms", type=float, default=10.0, help="sumo-gui's pause between steps [ms] (default 10)")
+    rpl.set_defaults(func=cmd_replay)
     c = sub.add_parser("check", help="validate scenario files without running them (exit 0, or 2 with one line each)")
     c.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
     c.set_defaults(func=cmd_check)

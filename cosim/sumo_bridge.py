@@ -330,6 +330,46 @@ class SumoBridge:
             act = Actor(pid, "static", cx, cy, 0.0, 2 * rad, 2 * rad, 0.0, 0.0, 0.0, 0.0, 0.0, rad)
             self.static.append(StaticObstacle(act, shape))
 
+    # --- replay: vehicles placed where a record says ------------------------------------------------
+
+    def place_recorded(self, vid: str, xf: float, yf: float, angle_deg: float, size: tuple[float, float, str]) -> None:
+        """Put vehicle ``vid`` (length, width [m], vClass) with its front bumper at (xf, yf) [m] and SUMO angle
+        ``angle_deg``; added on its first call. Takes effect at the next step."""
+        v = self._s.vehicle
+        if vid not in self._replayed:
+            length, width, vclass = size
+            vt = f"replay_{vid}"
+            _call(f"the type of {vid}", self._s.vehicletype.copy, "DEFAULT_VEHTYPE", vt)
+            self._s.vehicletype.setVehicleClass(vt, vclass)
+            self._s.vehicletype.setLength(vt, length)
+            self._s.vehicletype.setWidth(vt, width)
+            _call(f"the vehicle {vid}", v.add, vid, "replay_route", typeID=vt, depart="now", departSpeed="0")
+            v.setSpeedMode(vid, 0)
+            v.setLaneChangeMode(vid, 0)
+            self._replayed.add(vid)
+        v.moveToXY(vid, "", 0, xf, yf, angle_deg, 2)  # exactly there, any lane, no route to keep
+
+    def start_replay(self, net_file: str, dt_s: float, log_file: str) -> None:
+        """SUMO with the network only, for :meth:`place_recorded`; a route over one edge for every vehicle."""
+        self.start(net_file, dt_s, 0, RunFiles(None, log_file, None))
+        self._replayed: set[str] = set()
+        edge = next(e for e in self._s.edge.getIDList() if not e.startswith(":"))
+        self._s.route.add("replay_route", [edge])
+
+    def remove_recorded(self, vid: str) -> None:
+        if vid in self._replayed:
+            self._s.vehicle.remove(vid)
+            self._replayed.discard(vid)
+
+    def front_positions(self) -> dict[str, tuple[float, float]]:
+        """Front bumper [m] of every vehicle in SUMO now."""
+        return {vid: self._s.vehicle.getPosition(vid) for vid in self._s.vehicle.getIDList()}
+
+    def follow(self, vid: str) -> None:
+        """In sumo-gui, keep the view on ``vid``."""
+        if self.program == "sumo-gui":
+            self._s.gui.trackVehicle("View #0", vid)
+
     # --- per tick ----------------------------------------------------------------------------------
 
     def insert(self, xf: float, yf: float, yaw_rad: float, speed_mps: float) -> None:

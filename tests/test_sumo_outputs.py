@@ -160,3 +160,16 @@ def test_the_traci_path_of_gui_runs_gives_the_libsumo_summary(tmp_path):
     a, b = (pd.DataFrame(rows[c]).drop(columns=timing) for c in ("libsumo", "traci"))
     assert (a.status == "ok").all()
     pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_replay_puts_every_vehicle_where_fcd_has_it(tmp_path, capsys):
+    """cosim replay of fars210: every vehicle, every step, within 0.01 m of the run's fcd.xml."""
+    out = tmp_path / "out"
+    assert cli.main(["run", str(SCENARIOS / "fars210.toml"), "--controller", "hoclf", "--out", str(out)]) == 0
+    folder = out / "fars210" / "hoclf"
+    assert cli.main(["replay", str(folder)]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith(f"replayed {folder}: every vehicle within ")
+    assert float(line.split("within ")[1].split(" m")[0]) <= 0.01
+    assert not list(folder.glob(".*"))  # the replay leaves nothing behind
+    assert cli.main(["replay", str(tmp_path)]) == 2  # not a run folder
