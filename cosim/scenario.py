@@ -49,8 +49,9 @@ from cosim.config import (
     check_number,
 )
 from cosim.errors import InputError
+from cosim.meet import ActorMotion, EgoMotion, MeetError, Meeting, MeetSpec, solve
 from cosim.network import Network, find_network, load_network, route_polyline
-from cosim.reference import ReferencePath
+from cosim.reference import ReferencePath, blend
 
 # documented ranges of what a scenario may set (README: Writing a scenario)
 DT_RANGE_S = (0.001, 0.1)  # SUMO's 1 ms grid; above 0.1 s the discrete-time barrier conditions are too coarse
@@ -79,7 +80,7 @@ def check_name(obj: object, name: str, what: str) -> None:
 class EgoSpec:
     route: tuple[str, ...]  # SUMO edge ids
     lane: int  # lane index on the first edge
-    depart_pos_m: float  # front bumper's position along that lane
+    depart_pos_m: float | None  # front bumper's position along that lane; None (omitted): an actor's meet places it
     speed_mps: float
     lateral_offset_m: float = 0.0  # start offset to the left of the lane centre
     heading_offset_deg: float = 0.0  # start heading relative to the lane, counter-clockwise
@@ -192,7 +193,7 @@ class ActorSpec:
     id: str
     route: tuple[str, ...]
     lane: int
-    depart_pos_m: float  # front bumper
+    depart_pos_m: float | None  # front bumper; None (omitted): placed by ``meet``
     speed_mps: float  # the actor's desired (and departure) speed
     vclass: str = "bicycle"  # bicycle | passenger
     depart_s: float = 0.0
@@ -200,9 +201,19 @@ class ActorSpec:
     accel_mps2: float | None = None  # SUMO's maximum acceleration (vType accel); default: the vClass's
     depart_speed_mps: float | None = None  # default: speed_mps
     script: tuple[ScriptStep, ...] = ()  # [[actors.script]] tables
+    meet: MeetSpec | None = None  # instead of depart_pos_m: when and where it meets the ego (cosim.meet)
+    # the meeting the loader resolved (depart_pos_m, depart_s, depart_lat_m are then its values); not a TOML key
+    meeting: Meeting | None = field(default=None, metadata={"toml": False})
 
     def __post_init__(self) -> None:
         check_name(self, "id", "a SUMO id")
+        if self.meeting is None and (self.depart_pos_m is None) == (self.meet is None):
+            raise ConfigError("depart_pos_m", "expected exactly one of depart_pos_m and meet")
+        if self.meet is not None and self.meeting is None:
+            if self.depart_speed_mps is not None:
+                raise ConfigError("depart_speed_mps", "meet needs the actor at speed_mps from its departure: omit it")
+            if self.depart_s != 0.0:
+                raise ConfigError("depart_s", "meet sets the departure: omit it")
         if self.id == "ego":
             raise ConfigError("id", "'ego' is the reserved id of the ego vehicle")
         if self.vclass not in VCLASSES:
@@ -237,6 +248,8 @@ class Scenario:
 
     def __post_init__(self) -> None:
         check_name(self, "name", "a folder name")
+        if self.ego.depart_pos_m is None and not any(a.meet is not None for a in self.actors):
+            raise ConfigError("ego.depart_pos_m", "missing required key (only an actor's meet may place the ego)")
         check_number(self, "dt_s", low=DT_RANGE_S[0], allow_low=True, high=DT_RANGE_S[1])
         if abs(self.dt_s * 1000.0 - round(self.dt_s * 1000.0)) > 1e-6:
             raise ConfigError("dt_s", f"expected a whole number of ms (SUMO's time resolution), got {self.dt_s}")
@@ -337,22 +350,28 @@ def _convert(value: object, tp: object, where: str, src: Path) -> object:
     raise TypeError(f"unsupported field type {_type_name(tp)} at {where}")
 
 
+def _optional(tp: object) -> bool:
+    return typing.get_origin(tp) in (typing.Union, types.UnionType) and type(None) in typing.get_args(tp)
+
+
 def _build(cls: type, table: dict, where: str, src: Path, extra: dict | None = None) -> object:
     """An instance of dataclass ``cls`` from a TOML table; ``extra`` supplies fields not read from TOML."""
     extra = extra or {}
     skip = tuple(extra)
     hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)} - set(skip)
+    names = {f.name for f in dataclasses.fields(cls) if f.metadata.get("toml", True)} - set(skip)
     prefix = f"{where}." if where else ""
     for key in table:
         if key not in names:
             raise InputError(f"{src}: {prefix}{key}: unknown key (expected one of: {', '.join(sorted(names))})")
     kwargs = {}
     for f in dataclasses.fields(cls):
-        if f.name in skip:
+        if f.name in skip or f.name not in names:
             continue
         if f.name in table:
             kwargs[f.name] = _convert(table[f.name], hints[f.name], prefix + f.name, src)
+        elif _optional(hints[f.name]) and f.default is dataclasses.MISSING:
+            kwargs[f.name] = None  # ``X | None`` without a default: may be omitted (the type says when)
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise InputError(f"{src}: {prefix}{f.name}: missing required key")
     try:
@@ -396,27 +415,100 @@ def load(path: str | Path) -> Scenario:
             f"{src}: network: no network folder {net_name!r} in {', '.join(map(str, _network_search(src)))}"
         )
     sc = _build(Scenario, raw, "", src, extra={"path": src, "network": network})
-    _check_network(sc)
-    return sc
+    return _check_network(sc)
 
 
-def _check_network(sc: Scenario) -> None:
-    """What needs the network: edges, lanes, positions, routes, lane classes, the route's curves."""
+def _check_network(sc: Scenario) -> Scenario:
+    """What needs the network: edges, lanes, positions, routes, lane classes, the route's curves; and the
+    actors' meetings (:func:`resolve_meetings`). Returns the scenario with its meetings resolved."""
     src = sc.path
     if sc.network.is_stale() and not sc.network.sources():
         raise InputError(f"{src}: network: {sc.network.folder} has neither sources nor a built net")
     if sc.network.is_stale():
-        return  # built (and checked again) by the runner; a failed build is reported there
+        return sc  # built (and loaded again) by the runner; a failed build is reported there
     try:
         net = load_network(sc.network.net_file).net
     except Exception as e:  # sumolib raises the XML parser's errors
         raise InputError(f"{src}: network: cannot read {sc.network.net_file}: {e}") from None
+    if any(a.meet is not None for a in sc.actors):
+        chk = _NetworkChecks(sc, net)
+        chk.route("ego", sc.ego.route, sc.ego.lane)
+        for i, a in enumerate(sc.actors):
+            if a.meet is not None:
+                chk.route(f"actors[{i}]", a.route, a.lane)
+        sc = resolve_meetings(sc, net)
     chk = _NetworkChecks(sc, net)
     chk.ego()
     for i, o in enumerate(sc.obstacles):
         chk.lane(f"obstacles[{i}]", o.edge, o.lane, f"obstacles[{i}].pos_m", o.pos_m)
     for i, a in enumerate(sc.actors):
         chk.actor(i, a)
+    return sc
+
+
+def ego_polyline(net, sc: Scenario):
+    """The ego's reference path before resampling, (N, 2) [m]: its route's lane, with its lane change."""
+    ref = route_polyline(net, list(sc.ego.route), sc.ego.lane)
+    lc = sc.reference.lane_change
+    if lc is not None:
+        ref = blend(ref, route_polyline(net, list(sc.ego.route), lc.to_lane), lc.start_m, lc.length_m)
+    return ref
+
+
+def default_lat_m(vclass: str, lane_width_m: float) -> float:
+    """Where SUMO puts a road user without ``depart_lat_m``: a bicycle at its lane's right edge, others centred."""
+    return -0.5 * (lane_width_m - VCLASS_SIZE_M[vclass][1]) if vclass == "bicycle" else 0.0
+
+
+def resolve_meetings(sc: Scenario, net) -> Scenario:
+    """The scenario with every ``meet`` turned into the actor's depart position, time and lateral offset
+    (and the ego's depart position, when a crossing meeting places it): :func:`cosim.meet.solve`."""
+    src, p = sc.path, sc.vehicle
+    ego_path = ego_polyline(net, sc)
+    ego_depart, actors = sc.ego.depart_pos_m, list(sc.actors)
+    for i, a in enumerate(actors):
+        if a.meet is None:
+            continue
+        lane = net.getEdge(a.route[0]).getLane(a.lane)
+        length, width = VCLASS_SIZE_M[a.vclass]
+        lat = default_lat_m(a.vclass, lane.getWidth()) if a.depart_lat_m is None else a.depart_lat_m
+        ego = EgoMotion(ego_path, sc.ego.speed_mps, p.cg_to_front_m, p.width_m, sc.ego.depart_pos_m)
+        actor = ActorMotion(route_polyline(net, list(a.route), a.lane), a.speed_mps, length, width, lat,
+                            a.depart_lat_m is None)  # fmt: skip
+        try:
+            m = solve(ego, actor, a.meet.impact_point, a.meet.lead_s, sc.dt_s)
+        except MeetError as e:
+            where = e.field if e.field.startswith("ego.") else f"actors[{i}].{e.field}"
+            raise InputError(f"{src}: {where}: {e.reason}") from None
+        first = lane.getLength()
+        if not 0.0 <= m.actor_depart_pos_m <= first:
+            raise InputError(
+                f"{src}: actors[{i}].meet: the actor would start {m.actor_depart_pos_m:.1f} m along lane "
+                f"{lane.getID()}, beyond its 0..{first:.1f} m: lengthen its first edge or shorten the ride"
+            )
+        if abs(m.actor_lat_m) > 0.5 * lane.getWidth():
+            raise InputError(
+                f"{src}: actors[{i}].meet.impact_point: puts the actor {m.actor_lat_m:+.2f} m off the centre of "
+                f"lane {lane.getID()}, beyond its half width {0.5 * lane.getWidth():g} m"
+            )
+        if m.actor_depart_s > sc.duration_s or m.time_s > sc.duration_s:
+            raise InputError(
+                f"{src}: actors[{i}].meet: the meeting is at t = {m.time_s:.2f} s, beyond duration_s = {sc.duration_s:g}"
+            )
+        if sc.ego.depart_pos_m is None:
+            ego_first = net.getEdge(sc.ego.route[0]).getLane(sc.ego.lane)
+            if m.ego_depart_pos_m > ego_first.getLength():
+                raise InputError(
+                    f"{src}: actors[{i}].meet.lead_s: puts the ego's start {m.ego_depart_pos_m:.1f} m along lane "
+                    f"{ego_first.getID()}, beyond its {ego_first.getLength():.1f} m: lengthen lead_s"
+                )
+            if ego_depart is not None and abs(ego_depart - m.ego_depart_pos_m) > 1e-6:
+                raise InputError(f"{src}: actors[{i}].meet: a second meeting that places the ego elsewhere")
+            ego_depart = m.ego_depart_pos_m
+        actors[i] = dataclasses.replace(a, depart_pos_m=m.actor_depart_pos_m, depart_s=m.actor_depart_s,
+                                        depart_lat_m=m.actor_lat_m, meeting=m)  # fmt: skip
+    ego = dataclasses.replace(sc.ego, depart_pos_m=ego_depart)
+    return dataclasses.replace(sc, ego=ego, actors=tuple(actors))
 
 
 class _NetworkChecks:

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 
-<!-- generated on 2026-12-12T19:57:53.470229+00:00 by Eclipse SUMO netconvert 1.28.0
+<!-- generated on 2026-12-15T01:40:21.040493+00:00 by Eclipse SUMO netconvert 1.28.0
 <netconvertConfiguration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/netconvertConfiguration.xsd">
 
     <input>
@@ -116,7 +116,7 @@
         <lane id=":C_24_0" index="0" allow="passenger" speed="7.03" length="5.80" width="3.20" shape="141.80,148.40 142.48,148.38 143.12,148.33 143.72,148.24 144.29,148.11 144.82,147.94 145.31,147.74 145.77,147.50 146.19,147.23 146.57,146.92 146.92,146.57 147.04,146.42"/>
     </edge>
     <edge id=":C_25" function="internal">
-        <lane id=":C_25_0" index="0" allow="passenger" speed="13.89" length="16.40" width="3.20" shape="141.80,148.40 158.20,148.40"/>
+        <lane id=":C_25_0" index="0" allow="passenger bicycle" speed="13.89" length="16.40" width="3.20" shape="141.80,148.40 158.20,148.40"/>
     </edge>
     <edge id=":C_26" function="internal">
         <lane id=":C_26_0" index="0" allow="passenger" speed="8.23" length="4.46" width="3.20" shape="141.80,148.40 142.53,148.44 143.27,148.57 144.01,148.76 144.74,149.04 145.46,149.37 146.02,149.69"/>
@@ -152,7 +152,7 @@
     <edge id="C2E" from="C" to="E" name="Main Street eastbound" priority="3">
         <lane id="C2E_0" index="0" allow="pedestrian" speed="13.89" length="141.80" width="2.00" shape="158.20,144.30 300.00,144.30"/>
         <lane id="C2E_1" index="1" allow="bicycle" speed="13.89" length="141.80" width="1.50" shape="158.20,146.05 300.00,146.05"/>
-        <lane id="C2E_2" index="2" allow="passenger" speed="13.89" length="141.80" width="3.20" shape="158.20,148.40 300.00,148.40"/>
+        <lane id="C2E_2" index="2" allow="passenger bicycle" speed="13.89" length="141.80" width="3.20" shape="158.20,148.40 300.00,148.40"/>
     </edge>
     <edge id="C2N" from="C" to="N" name="Oak Street northbound" priority="1">
         <lane id="C2N_0" index="0" allow="pedestrian" speed="13.89" length="141.80" width="2.00" shape="155.70,158.20 155.70,300.00"/>
@@ -187,7 +187,7 @@
     <edge id="W2C" from="W" to="C" name="Main Street eastbound" priority="3">
         <lane id="W2C_0" index="0" allow="pedestrian" speed="13.89" length="141.80" width="2.00" shape="0.00,144.30 141.80,144.30"/>
         <lane id="W2C_1" index="1" allow="bicycle" speed="13.89" length="141.80" width="1.50" shape="0.00,146.05 141.80,146.05"/>
-        <lane id="W2C_2" index="2" allow="passenger" speed="13.89" length="141.80" width="3.20" shape="0.00,148.40 141.80,148.40"/>
+        <lane id="W2C_2" index="2" allow="passenger bicycle" speed="13.89" length="141.80" width="3.20" shape="0.00,148.40 141.80,148.40"/>
     </edge>
 
     <junction id="C" type="priority" x="150.00" y="150.00" incLanes="N2C_0 N2C_1 N2C_2 E2C_0 E2C_1 E2C_2 S2C_0 S2C_1 S2C_2 W2C_0 W2C_1 W2C_2" intLanes=":C_0_0 :C_1_0 :C_2_0 :C_3_0 :C_4_0 :C_5_0 :C_6_0 :C_7_0 :C_8_0 :C_28_0 :C_29_0 :C_11_0 :C_30_0 :C_31_0 :C_14_0 :C_15_0 :C_16_0 :C_17_0 :C_18_0 :C_19_0 :C_20_0 :C_21_0 :C_22_0 :C_32_0 :C_33_0 :C_25_0 :C_34_0 :C_35_0" shape="143.30,158.20 156.70,158.20 156.87,157.37 157.07,157.07 157.37,156.87 157.74,156.74 158.20,156.70 158.20,143.30 157.37,143.13 157.07,142.93 156.87,142.63 156.74,142.26 156.70,141.80 143.30,141.80 143.13,142.63 142.93,142.93 142.63,143.13 142.26,143.26 141.80,143.30 141.80,156.70 142.63,156.87 142.93,157.07 143.13,157.37 143.26,157.74">
