@@ -3,11 +3,13 @@
 
 Holds the cosim version and, when cosim runs from a git checkout, its commit (with ``-dirty`` when the
 checkout has uncommitted changes); the SUMO, PIQP, numpy, shapely and Python versions; the scenario
-file; the network and the SHA-256 of its built net file; the controller; when the run ended (UTC).
+file; the network and the SHA-256 of its built net file; the controller; the meetings ``meet`` resolved
+(where each such actor and the ego start); when the run ended (UTC).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import functools
 import importlib.metadata
@@ -63,6 +65,8 @@ def record(scene: Scene, controller: str, sumo_version: str) -> dict:
         "scenario": sc.name,
         "scenario_file": str(sc.path),
         "controller": controller,
+        # the placements meet resolved (cosim.meet.Meeting), per actor
+        "meetings": {a.id: dataclasses.asdict(a.meeting) for a in sc.actors if a.meeting is not None},
         "network": sc.network.name,
         "net_file": str(sc.network.net_file),
         "net_sha256": scene.network.sha256,
