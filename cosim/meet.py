@@ -192,8 +192,9 @@ def solve(ego: EgoMotion, actor: ActorMotion, impact_point: float, lead_s: float
             T = lead_s
             s_cg0 = s_cg - ego.speed_mps * T
             if s_cg0 + c < 0.0:
-                raise MeetError("meet.lead_s", f"the ego would start {-(s_cg0 + c):.1f} m before its route's start "
-                                f"({lead_s:g} s at {ego.speed_mps:g} m/s before the meeting); shorten lead_s")  # fmt: skip
+                why = f"{lead_s:g} s at {ego.speed_mps:g} m/s before the meeting"
+                before = f"{-(s_cg0 + c):.1f} m before its route's start"
+                raise MeetError("meet.lead_s", f"the ego would start {before} ({why}); shorten lead_s")
         else:
             if lead_s is not None:
                 t_ego = (s_cg - s_from) / ego.speed_mps
@@ -203,8 +204,9 @@ def solve(ego: EgoMotion, actor: ActorMotion, impact_point: float, lead_s: float
             T = (s_cg - s_cg0) / ego.speed_mps
     else:
         if not actor.lat_free:
-            raise MeetError("meet", f"the actor's route ({actor.lat_m:+.2f} m off its lane centre) never meets the "
-                            f"ego's front at impact point {impact_point:g}; omit depart_lat_m to let meet set it")  # fmt: skip
+            off = f"{actor.lat_m:+.2f} m off its lane centre"
+            raise MeetError("meet", f"the actor's route ({off}) never meets the ego's front at impact point "
+                            f"{impact_point:g}; omit depart_lat_m to let meet set it")  # fmt: skip
         if ego.depart_pos_m is None:
             raise MeetError("ego.depart_pos_m", "missing: an actor riding along the ego's path (meet) needs the "
                             "ego's start")  # fmt: skip

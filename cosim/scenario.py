@@ -493,7 +493,8 @@ def resolve_meetings(sc: Scenario, net) -> Scenario:
             )
         if m.actor_depart_s > sc.duration_s or m.time_s > sc.duration_s:
             raise InputError(
-                f"{src}: actors[{i}].meet: the meeting is at t = {m.time_s:.2f} s, beyond duration_s = {sc.duration_s:g}"
+                f"{src}: actors[{i}].meet: the meeting is at t = {m.time_s:.2f} s, "
+                f"beyond duration_s = {sc.duration_s:g}"
             )
         if sc.ego.depart_pos_m is None:
             ego_first = net.getEdge(sc.ego.route[0]).getLane(sc.ego.lane)

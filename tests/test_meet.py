@@ -114,7 +114,8 @@ def contact_point(run) -> tuple[float, float]:
 @pytest.mark.parametrize(("speed", "p"), [(5.556, 0.25), (11.11, 0.9), (16.667, 0.1)])
 def test_cbna_baseline_strikes_where_meet_put_the_bicyclist(workspace, speed, p):
     text = (SCENARIOS / "ncap_cbna.toml").read_text()
-    text = text.replace("speed_mps = 11.11", f"speed_mps = {speed}").replace("impact_point = 0.5", f"impact_point = {p}")
+    text = text.replace("speed_mps = 11.11", f"speed_mps = {speed}")
+    text = text.replace("impact_point = 0.5", f"impact_point = {p}")
     path = write(workspace, text)
     out = workspace / "out"
     assert cli.main(["run", str(path), "--controller", "hoclf", "--out", str(out), "--no-fcd", "--no-figures"]) == 0
