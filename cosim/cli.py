@@ -167,8 +167,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
             f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}"
         )
     try:
-        result = bench(args.scenario, args.controller, args.repeat)
-    except (SumoError, ValueError) as e:
+        if args.peer:
+            from cosim.peer import compare  # the optional extra (cvxpy): imported only here
+
+            result = compare(args.scenario, args.controller, args.peer_ticks, args.repeat, args.peer_solver)
+        else:
+            result = bench(args.scenario, args.controller, args.repeat)
+    except ImportError as e:
+        print(f'cosim: bench --peer needs the peer extra (pip install -e ".[peer]"): {e}', file=sys.stderr)
+        return 1
+    except (SumoError, ValueError, RuntimeError) as e:
         print(f"cosim: bench failed: {str(e).splitlines()[0]}", file=sys.stderr)
         return 1
     print(json.dumps(result, indent=None))
@@ -215,6 +223,13 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("--scenario", default="scenarios/dynamic_obstacle.toml")
     m.add_argument("--controller", default="hoclf-hocbf")
     m.add_argument("--repeat", type=int, default=3, help="runs; the medians are over all their ticks")
+    m.add_argument(
+        "--peer",
+        action="store_true",
+        help="also run it through TraCI + cvxpy (rebuilt, parametrised): medians, ratios, deviations",
+    )
+    m.add_argument("--peer-ticks", type=int, default=0, help="with --peer: measure the first N ticks (0: all)")
+    m.add_argument("--peer-solver", default=None, help="with --peer: cvxpy's solver (default: PIQP if installed)")
     m.set_defaults(func=cmd_bench)
     return p
 

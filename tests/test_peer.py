@@ -1,0 +1,35 @@
+"""The peer stack of ``cosim bench --peer`` (TraCI + cvxpy) solves the same QP as cosim (libsumo + PIQP).
+
+Skipped where the ``peer`` extra (cvxpy, traci) is not installed.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("cvxpy")
+pytest.importorskip("traci")
+
+from cosim import peer  # noqa: E402
+
+TICKS = 40  # includes the first relaxed tick of dynamic_obstacle (t = 0.25 s): both QPs are exercised
+
+
+@pytest.fixture(scope="module")
+def compared() -> dict:
+    return peer.compare("scenarios/dynamic_obstacle.toml", "hoclf-hocbf", ticks=TICKS, repeat=1)
+
+
+@pytest.mark.parametrize("variant", ["traci_cvxpy_rebuilt", "traci_cvxpy_param"])
+def test_peer_steers_as_cosim(compared: dict, variant: str) -> None:
+    r = compared[variant]
+    assert r["ticks_compared"] == TICKS
+    assert r["max_steer_deviation_rad"] < 1e-4  # PIQP's tolerance in cosim is 1e-6
+    assert r["max_position_deviation_m"] < 1e-3
+    assert r["relaxed_ticks"] >= 1  # the bicyclist's barrier made the hard QP infeasible at least once
+    assert r["qp_mismatch_ticks"] <= 1  # a barely (in)feasible tick may go either way within tolerance
+
+
+def test_peer_rejects_the_braking_controller() -> None:
+    with pytest.raises(ValueError, match="steer-only"):
+        peer.compare("scenarios/dynamic_obstacle.toml", "hoclf-hocbf-brake", ticks=5, repeat=1)
