@@ -109,33 +109,18 @@ def ttc_s(ego: Box, other: Box, horizon_s: float = HORIZON_S) -> np.ndarray:
     return np.where(hit, t_in, np.nan)
 
 
-def swept_area(polys: np.ndarray) -> shapely.Geometry:
-    """The area a road user's footprints (shapely polygons, shape (T,)) cover over a run."""
-    return shapely.union_all(polys)
+def _pet(t_a: np.ndarray, polys_a: np.ndarray, t_b: np.ndarray, polys_b: np.ndarray) -> float:
+    """PET [s] of two road users given their ticks and footprints (see the module docstring).
 
-
-def occupancy(t_s: np.ndarray, polys: np.ndarray, area: shapely.Geometry) -> tuple[float, float]:
-    """(first, last) tick [s] at which a footprint of ``polys`` (shape (T,), at ``t_s``) touches ``area``.
-
-    NaN, NaN when none does.
+    Without forming the swept areas: a footprint of a lies in a's swept area, so it touches the conflict
+    area (a's swept area and b's) exactly when it touches one of b's footprints. One STRtree query gives
+    every touching pair (the unions cost about 80 ms a road user, the query about 1 ms).
     """
-    shapely.prepare(area)
-    inside = shapely.intersects(area, polys)
-    if not inside.any():
-        return np.nan, np.nan
-    t = np.asarray(t_s, float)[inside]
-    return float(t.min()), float(t.max())
-
-
-def _pet(t_a: np.ndarray, polys_a: np.ndarray, swept_a, t_b: np.ndarray, polys_b: np.ndarray, swept_b) -> float:
-    """PET [s] of two road users given their ticks, footprints and swept areas (see the module docstring)."""
-    conflict = shapely.intersection(swept_a, swept_b)
-    if conflict.is_empty:
+    ia, ib = shapely.STRtree(polys_b).query(polys_a, predicate="intersects")
+    if ia.size == 0:
         return np.nan
-    in_a, out_a = occupancy(t_a, polys_a, conflict)
-    in_b, out_b = occupancy(t_b, polys_b, conflict)
-    if np.isnan(in_a) or np.isnan(in_b):
-        return np.nan
+    ta, tb = np.asarray(t_a, float)[ia], np.asarray(t_b, float)[ib]
+    in_a, out_a, in_b, out_b = ta.min(), ta.max(), tb.min(), tb.max()
     gap = in_b - out_a if in_a <= in_b else in_a - out_b
     return float(max(gap, 0.0))
 
@@ -149,7 +134,7 @@ def post_encroachment_time_s(t_a: np.ndarray, polys_a: np.ndarray, t_b: np.ndarr
     such tick), 0 when they occupy it at a common tick, NaN when their swept areas do not meet.
     """
     polys_a, polys_b = np.asarray(polys_a, dtype=object), np.asarray(polys_b, dtype=object)
-    return _pet(t_a, polys_a, swept_area(polys_a), t_b, polys_b, swept_area(polys_b))
+    return _pet(t_a, polys_a, t_b, polys_b)
 
 
 def first_contact(
@@ -219,10 +204,10 @@ def run_measures(
         act_polys[~moving & (ac["actor"].to_numpy() == sid)] = shapely.Polygon(shape)
     ego_polys = footprints(ts["ego_cx_m"], ts["ego_cy_m"], ts["ego_psi_rad"], ego_length_m, ego_width_m)
     t_ac, gap = ac["t_s"].to_numpy(), ac["gap_m"].to_numpy()
-    ego_run = (ts["t_s"].to_numpy(), ego_polys, swept_area(ego_polys))
+    ego_run = (ts["t_s"].to_numpy(), ego_polys)
     pets, contacts = [], []
     for rows in ac.groupby("actor", sort=False).indices.values():
-        pets.append(_pet(*ego_run, t_ac[rows], act_polys[rows], swept_area(act_polys[rows])))
+        pets.append(_pet(*ego_run, t_ac[rows], act_polys[rows]))
         contacts.append(first_contact(t_ac[rows], gap[rows], evx[rows] - avx[rows], evy[rows] - avy[rows]))
     if np.isfinite(pets).any():
         out["pet_s"] = float(np.nanmin(pets))
