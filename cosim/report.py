@@ -18,28 +18,48 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
-import matplotlib
+import numpy as np
+import pandas as pd
+import shapely
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import shapely  # noqa: E402
-from matplotlib.collections import PolyCollection  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator  # noqa: E402
-from matplotlib.transforms import Bbox  # noqa: E402
+from cosim.network import NetworkData
+from cosim.simulate import Record
+from cosim.ssm import footprints
+from cosim.tables import SUMMARY_COLUMNS
 
-from cosim.network import NetworkData  # noqa: E402
-from cosim.simulate import Record  # noqa: E402
-from cosim.ssm import footprints  # noqa: E402
-from cosim.tables import SUMMARY_COLUMNS  # noqa: E402
+
+def _load_matplotlib() -> None:
+    """Import matplotlib (Agg backend) and the names the figures use, on the first figure.
+
+    About 0.6 s a process: a batch without figures (and its worker processes) never pays it.
+    """
+    global plt, PolyCollection, Line2D, Patch, FixedLocator, FuncFormatter, MaxNLocator, NullLocator, Bbox
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator
+    from matplotlib.transforms import Bbox
+
+
+class _Pyplot:
+    """Stands in for ``matplotlib.pyplot`` until the first figure: any use imports it (and replaces this)."""
+
+    def __getattr__(self, name: str):
+        _load_matplotlib()
+        return getattr(plt, name)
+
+
+plt = _Pyplot()
 
 SUMO_FILES = ("fcd.xml", "sumo.log", "actors.rou.xml")  # written by (or for) SUMO during the run
 RUN_FIGURES = ("trajectory.png", "distance.png", "controls.png")
 RUN_FILES = ("timeseries.csv", "actors.csv", "summary.csv", *RUN_FIGURES, *SUMO_FILES)
 SAFETY_DISTANCE_M = 2.0  # the paper's socially acceptable lower bound (Fig. 7)
+PNG_OPTIONS = {"compress_level": 1}
 DPI = 90  # figure resolution [dots per inch]: savefig time grows with the pixel count
 
 EGO_COLOUR, REFERENCE_COLOUR, CONTACT_COLOUR = "tab:red", "tab:blue", "red"
@@ -104,9 +124,12 @@ def write_csv(path: Path, df: pd.DataFrame) -> None:
 
 
 def write_figure(path: Path, fig: plt.Figure) -> None:
-    """Save ``fig`` as a PNG at :data:`DPI` and close it."""
+    """Save ``fig`` as a PNG at :data:`DPI` and close it.
+
+    zlib level 1 (PIL's default is 6): 8 % larger files, a quarter of the encoding time (a tenth of savefig).
+    """
     try:
-        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png", pil_kwargs=PNG_OPTIONS))
     finally:
         plt.close(fig)
 
