@@ -203,6 +203,7 @@ class PeerTick(NamedTuple):
     tick_us: float  # the whole tick [us]
     controller_us: float  # the cvxpy part: build (or set parameters), canonicalise, solve, all QPs [us]
     sumo_step_us: float  # SUMO's step over TraCI [us]
+    traci_us: float  # every TraCI command of the tick after sensing: moveToXY, setSpeed, the step [us]
 
 
 def run_peer(sn: scene.Scene, kind: str, ctl: PeerController, files: RunFiles, ticks: int) -> list[PeerTick]:
@@ -255,12 +256,23 @@ def run_peer(sn: scene.Scene, kind: str, ctl: PeerController, files: RunFiles, t
                     bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
             nxt = plant.step(s, v, cmd.steer_rad, 0.0, sc.dt_s)
             ns = nxt.state
+            t_place = perf()
             bridge.place_ego(*frames.front_from_cg(p, ns.x, ns.y, ns.psi), ns.psi, nxt.speed_mps, 0.0)
             t1 = perf()
             bridge.step()
             t2 = perf()
             out.append(
-                PeerTick(t_s, s.x, s.y, cmd.steer_rad, cmd.status, (t2 - t0) * 1e-3, cmd.solve_us, (t2 - t1) * 1e-3)
+                PeerTick(
+                    t_s,
+                    s.x,
+                    s.y,
+                    cmd.steer_rad,
+                    cmd.status,
+                    (t2 - t0) * 1e-3,
+                    cmd.solve_us,
+                    (t2 - t1) * 1e-3,
+                    (t2 - t_place) * 1e-3,
+                )
             )
             ego = nxt
             goal_tol = sc.reference.goal_tolerance_m if sc.reference.tracking == "goal" else None
@@ -340,6 +352,7 @@ def compare(scenario_path: str, kind: str = "hoclf-hocbf", ticks: int = 0, repea
             "tick_us_median": tick,
             "controller_us_median": _median([t.controller_us for t in pt]),
             "sumo_step_us_median": _median([t.sumo_step_us for t in pt]),
+            "traci_us_median": _median([t.traci_us for t in pt]),
             "ratio_to_cosim": round(tick / cosim_tick, 1),
             **deviations(pt, ref),
         }
