@@ -43,6 +43,12 @@ def check_number(obj: object, name: str, *, low: float = 0.0, allow_low: bool = 
         raise ConfigError(name, f"expected {lo}{hi}, got {value}")
 
 
+def check_ranges(obj: object, ranges: dict[str, tuple[float, float]]) -> None:
+    """Each field named in ``ranges`` lies in its documented ``(low, high)`` (both allowed)."""
+    for name, (low, high) in ranges.items():
+        check_number(obj, name, low=low, allow_low=True, high=high)
+
+
 def check_choice(obj: object, name: str, choices: tuple[str, ...]) -> None:
     value = getattr(obj, name)
     if value not in choices:
@@ -77,8 +83,17 @@ class VehicleParams:
     front_overhang_m: float = 0.854  # front axle to front bumper
     tyre: str = "fiala"  # the plant's tyres: fiala (saturating, the default) | linear (the paper's eq. 4)
 
+    # documented ranges (README: Writing a scenario): a bicycle-sized car to a heavy truck; outside them
+    # the single-track terms overflow or divide by zero
+    RANGES = {
+        "mass_kg": (100.0, 60000.0), "yaw_inertia_kgm2": (10.0, 1.0e6), "lf_m": (0.1, 10.0), "lr_m": (0.1, 10.0),
+        "cf_n_per_rad": (1.0e3, 1.0e7), "cr_n_per_rad": (1.0e3, 1.0e7), "length_m": (0.5, 30.0),
+        "width_m": (0.3, 3.5), "front_overhang_m": (0.0, 5.0),
+    }  # fmt: skip
+
     def __post_init__(self) -> None:
         check_positive_fields(self, zero_ok=("front_overhang_m",))
+        check_ranges(self, self.RANGES)
         check_choice(self, "tyre", TYRES)
         body = self.lf_m + self.lr_m + self.front_overhang_m  # front bumper to rear axle
         if body > self.length_m:
@@ -167,8 +182,13 @@ class Gains:
     road_margin_m: float = 0.3  # kept between the footprint's side and the drivable edge
     kinematic_below_mps: float = 3.0  # below this speed the kinematic single-track model runs
 
+    # documented ranges of the lengths (README: Writing a scenario); beyond them squares overflow
+    RANGES = {"barrier_margin_m": (0.0, 10.0), "barrier_radius_m": (0.0, 100.0), "sensing_range_m": (1.0, 1000.0),
+              "road_margin_m": (0.0, 5.0)}  # fmt: skip
+
     def __post_init__(self) -> None:
         check_positive_fields(self, zero_ok=("barrier_margin_m", "barrier_radius_m", "road_margin_m", "accel_weight"))
+        check_ranges(self, self.RANGES)
         check_choice(self, "barrier_model", BARRIER_MODELS)
         # below it the dynamic model's 1/v terms are too stiff for RK4 at a 0.01 s tick
         check_number(self, "kinematic_below_mps", low=0.5, allow_low=True)

@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import sys
 import tomllib
 import types
 import typing
@@ -252,6 +253,8 @@ class Scenario:
                 raise ConfigError(
                     f"controllers[{i}]", f"unknown controller {c!r}, expected one of {', '.join(CONTROLLERS)}"
                 )
+            if c in self.controllers[:i]:  # both runs would write into one folder
+                raise ConfigError(f"controllers[{i}]", f"{c!r} is listed twice")
         ids = [a.id for a in self.actors] + [o.id for o in self.obstacles]
         for i, o in enumerate(self.obstacles):
             if ids.count(o.id) > 1:
@@ -321,6 +324,10 @@ def _convert(value: object, tp: object, where: str, src: Path) -> object:
             ) from None
         if not math.isfinite(number):
             raise InputError(f"{src}: {where}: expected a finite number, got {value!r}")
+        if 0.0 < abs(number) < sys.float_info.min:  # SUMO's number parser rejects subnormal numbers
+            raise InputError(
+                f"{src}: {where}: expected 0 or at least {sys.float_info.min:g} in magnitude, got {number!r}"
+            )
         return number
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -382,6 +389,8 @@ def load(path: str | Path) -> Scenario:
         raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{src}: not valid TOML: {e}") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise InputError(f"{src}: not valid TOML: arrays or inline tables nested too deep") from None
     raw.setdefault("name", src.stem)
     if "network" in raw and not isinstance(raw["network"], str):
         raise InputError(f"{src}: network: expected a string, got {raw['network']!r}")

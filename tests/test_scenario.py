@@ -187,6 +187,33 @@ CASES = [
         "gains.barrier_radius_m: expected at least 3.45",
     ),
     (
+        "arrays nested too deep for the TOML parser",
+        lambda t: t + "[gains]\nzz = " + "[" * 2000 + "]" * 2000 + "\n",
+        "not valid TOML: arrays or inline tables nested too deep",
+    ),
+    (
+        "subnormal number (SUMO cannot read it)",
+        lambda t: t.replace("depart_pos_m = 40.0", "depart_pos_m = 5e-324"),
+        "actors[0].depart_pos_m: expected 0 or at least 2.22507e-308 in magnitude",
+    ),
+    (
+        "controller listed twice",
+        lambda t: t.replace('"hoclf-hocbf"]', '"hoclf-hocbf", "hoclf"]'),
+        "controllers[2]: 'hoclf' is listed twice",
+    ),
+    *[
+        (f"vehicle.{key} = {value}", (lambda k, v: lambda t: t + f"[vehicle]\n{k} = {v}\n")(key, value), message)
+        for key, value, message in [
+            ("mass_kg", "1e-300", "vehicle.mass_kg: expected at least 100 and at most 60000"),
+            ("lf_m", "1e-300", "vehicle.lf_m: expected at least 0.1 and at most 10"),
+            ("cf_n_per_rad", "1e300", "vehicle.cf_n_per_rad: expected at least 1000 and at most 1e+07"),
+            ("width_m", "1e300", "vehicle.width_m: expected at least 0.3 and at most 3.5"),
+            ("length_m", "1e300", "vehicle.length_m: expected at least 0.5 and at most 30"),
+        ]
+    ],
+    ("huge barrier margin", lambda t: t + "[gains]\nbarrier_margin_m = 1e300\n", "gains.barrier_margin_m: expected at"),
+    ("huge barrier radius", lambda t: t + "[gains]\nbarrier_radius_m = 1e300\n", "gains.barrier_radius_m: expected at"),
+    (
         "script lane",
         lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 7\n",
         "actors[0].script[0].lane: the route's edges have lanes 0..3, got 7",
