@@ -449,7 +449,7 @@ class _NetworkChecks:
             self.fail(pos_field, f"expected 0..{ln.getLength():.2f} m along lane {edge}_{lane}, got {pos}")
         return ln
 
-    def route(self, where: str, route: tuple[str, ...], lane: int, pos: float | None = None):
+    def route(self, where: str, route: tuple[str, ...], lane: int, pos: float | None = None, lane_field: str = ""):
         """Known, connected edges, the first lane (and depart position); returns the first lane."""
         if not route:
             self.fail(f"{where}.route", "expected at least one edge")
@@ -457,7 +457,7 @@ class _NetworkChecks:
             if not self.net.hasEdge(e):
                 self.fail(f"{where}.route[{j}]", f"no edge {e!r} in network {self.sc.network.name}")
         pos_field = f"{where}.depart_pos_m" if pos is not None else ""
-        first = self.lane(f"{where}.lane", route[0], lane, pos_field, pos or 0.0)
+        first = self.lane(lane_field or f"{where}.lane", route[0], lane, pos_field, pos or 0.0)
         try:
             route_polyline(self.net, list(route), lane)
         except ValueError as e:
@@ -477,7 +477,10 @@ class _NetworkChecks:
             self.fail("ego.lane", f"lane {first.getID()} does not allow passenger cars (a sidewalk or bike lane)")
         self.offset("ego.lateral_offset_m", first, sc.ego.lateral_offset_m)
         if sc.reference.lane_change is not None:
-            self.route("reference.lane_change.to_lane", sc.ego.route, sc.reference.lane_change.to_lane)
+            lc = sc.reference.lane_change
+            to = self.route("ego", sc.ego.route, lc.to_lane, lane_field="reference.lane_change.to_lane")
+            if not to.allows("passenger"):
+                self.fail("reference.lane_change.to_lane", f"lane {to.getID()} does not allow passenger cars")
         if sc.reference.goal is not None:
             gp = sc.reference.goal
             self.lane("reference.goal", gp.edge, gp.lane, "reference.goal.pos_m", gp.pos_m)

@@ -214,6 +214,16 @@ CASES = [
     ("huge barrier margin", lambda t: t + "[gains]\nbarrier_margin_m = 1e300\n", "gains.barrier_margin_m: expected at"),
     ("huge barrier radius", lambda t: t + "[gains]\nbarrier_radius_m = 1e300\n", "gains.barrier_radius_m: expected at"),
     (
+        "lane change to a lane the route lacks",
+        lambda t: t + "[reference]\nlane_change = { start_m = 30.0, length_m = 20.0, to_lane = 9 }\n",
+        "reference.lane_change.to_lane: edge 'E0' has lanes 0..3, got lane 9",
+    ),
+    (
+        "lane change onto the bike lane",
+        lambda t: t + "[reference]\nlane_change = { start_m = 30.0, length_m = 20.0, to_lane = 1 }\n",
+        "reference.lane_change.to_lane: lane E0_1 does not allow passenger cars",
+    ),
+    (
         "script lane",
         lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 7\n",
         "actors[0].script[0].lane: the route's edges have lanes 0..3, got 7",
