@@ -61,6 +61,7 @@ MAX_ACTOR_SPEED_MPS = 50.0
 MAX_HEADING_OFFSET_DEG = 45.0
 MAX_NAME_LENGTH = 100
 MAX_OBSTACLE_RADIUS_M = 5.0
+MAX_LATERAL_M = 50.0  # a static obstacle or goal point beside its lane: at most this far from its centre
 CURVE_WINDOW_M = 5.0  # the route's curvature is measured over this much arc length
 # SUMO's default footprint of each vehicle class a scenario may use (length, width) [m]
 VCLASS_SIZE_M = {"bicycle": (1.6, 0.65), "passenger": (5.0, 1.8)}
@@ -110,6 +111,9 @@ class LanePoint:
     pos_m: float  # along the lane
     lat_m: float = 0.0  # to the left of the lane centre
 
+    def __post_init__(self) -> None:
+        check_number(self, "lat_m", low=-MAX_LATERAL_M, allow_low=True, high=MAX_LATERAL_M)
+
 
 @dataclass(frozen=True)
 class ReferenceSpec:
@@ -141,6 +145,7 @@ class ObstacleSpec:
     def __post_init__(self) -> None:
         check_name(self, "id", "a SUMO id")
         check_number(self, "radius_m", high=MAX_OBSTACLE_RADIUS_M)
+        check_number(self, "lat_m", low=-MAX_LATERAL_M, allow_low=True, high=MAX_LATERAL_M)
 
 
 TRIGGERS = ("at_s", "ego_distance_m", "ego_time_to_conflict_s")

@@ -224,6 +224,11 @@ CASES = [
         "reference.lane_change.to_lane: lane E0_1 does not allow passenger cars",
     ),
     (
+        "obstacle far beside its lane",
+        lambda t: t + '[[obstacles]]\nid = "o"\nedge = "E0"\nlane = 2\npos_m = 60.0\nradius_m = 0.5\nlat_m = 1e300\n',
+        "obstacles[0].lat_m: expected at least -50 and at most 50",
+    ),
+    (
         "script lane",
         lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 7\n",
         "actors[0].script[0].lane: the route's edges have lanes 0..3, got 7",
