@@ -6,6 +6,8 @@ Shared by the suite's fuzz test and the outside campaign.
 from __future__ import annotations
 
 import csv
+import json
+import re
 from pathlib import Path
 
 TOP_FILES = {"summary.csv", "report.md", "comparison.png"}
@@ -32,6 +34,8 @@ def csv_problems(path: Path) -> list[str]:
         header = next(rows, [])
         ok = EMPTY_OK.get(path.name, set())
         for r, row in enumerate(rows, 2):
+            if len(row) != len(header):
+                problems.append(f"{path.name}:{r}: {len(row)} cells, {len(header)} columns")
             failed = path.name == "summary.csv" and row[header.index("status")].startswith("error")
             for col, cell in zip(header, row, strict=False):
                 if cell.strip().lower() in NOT_NUMBERS:
@@ -50,7 +54,7 @@ def empty_columns(path: Path) -> set[str]:
 
 
 def inspect_output(out: Path) -> tuple[list[str], list[str]]:
-    """Stray files and CSV problems under a run's output folder."""
+    """Stray files, and NaN, inf or undocumented empty cells (CSV, JSON, XML), under a run's output folder."""
     stray, bad = [], []
     if not out.exists():
         return stray, bad
@@ -63,4 +67,21 @@ def inspect_output(out: Path) -> tuple[list[str], list[str]]:
             stray.append(str(rel))
         if p.suffix == ".csv":
             bad += [f"{rel.parent}/{x}" for x in csv_problems(p)]
+        elif p.suffix == ".json":
+            bad += [f"{rel}: {x}" for x in json_problems(p)]
+        elif p.suffix == ".xml" and XML_NOT_NUMBER.search(p.read_text(encoding="utf-8", errors="replace")):
+            bad.append(f"{rel}: an attribute is nan or inf")
     return stray, bad
+
+
+XML_NOT_NUMBER = re.compile(r'="[-+]?(nan|inf|infinity)"', re.IGNORECASE)
+
+
+def json_problems(path: Path) -> list[str]:
+    """JSON that is not JSON: NaN or Infinity (Python writes them; JSON has no such numbers)."""
+    found: list[str] = []
+    try:
+        json.loads(path.read_text(encoding="utf-8"), parse_constant=found.append)
+    except ValueError as e:
+        return [f"not JSON ({e})"]
+    return [f"{c} in it" for c in found]
