@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import sys
 import tomllib
 import types
 import typing
@@ -61,6 +62,7 @@ MAX_ACTOR_SPEED_MPS = 50.0
 MAX_HEADING_OFFSET_DEG = 45.0
 MAX_NAME_LENGTH = 100
 MAX_OBSTACLE_RADIUS_M = 5.0
+MAX_LATERAL_M = 50.0  # a static obstacle or goal point beside its lane: at most this far from its centre
 CURVE_WINDOW_M = 5.0  # the route's curvature is measured over this much arc length
 # SUMO's default footprint of each vehicle class a scenario may use (length, width) [m]
 VCLASS_SIZE_M = {"bicycle": (1.6, 0.65), "passenger": (5.0, 1.8)}
@@ -110,6 +112,9 @@ class LanePoint:
     pos_m: float  # along the lane
     lat_m: float = 0.0  # to the left of the lane centre
 
+    def __post_init__(self) -> None:
+        check_number(self, "lat_m", low=-MAX_LATERAL_M, allow_low=True, high=MAX_LATERAL_M)
+
 
 @dataclass(frozen=True)
 class ReferenceSpec:
@@ -141,6 +146,7 @@ class ObstacleSpec:
     def __post_init__(self) -> None:
         check_name(self, "id", "a SUMO id")
         check_number(self, "radius_m", high=MAX_OBSTACLE_RADIUS_M)
+        check_number(self, "lat_m", low=-MAX_LATERAL_M, allow_low=True, high=MAX_LATERAL_M)
 
 
 TRIGGERS = ("at_s", "ego_distance_m", "ego_time_to_conflict_s")
@@ -265,6 +271,8 @@ class Scenario:
                 raise ConfigError(
                     f"controllers[{i}]", f"unknown controller {c!r}, expected one of {', '.join(CONTROLLERS)}"
                 )
+            if c in self.controllers[:i]:  # both runs would write into one folder
+                raise ConfigError(f"controllers[{i}]", f"{c!r} is listed twice")
         ids = [a.id for a in self.actors] + [o.id for o in self.obstacles]
         for i, o in enumerate(self.obstacles):
             if ids.count(o.id) > 1:
@@ -334,6 +342,10 @@ def _convert(value: object, tp: object, where: str, src: Path) -> object:
             ) from None
         if not math.isfinite(number):
             raise InputError(f"{src}: {where}: expected a finite number, got {value!r}")
+        if 0.0 < abs(number) < sys.float_info.min:  # SUMO's number parser rejects subnormal numbers
+            raise InputError(
+                f"{src}: {where}: expected 0 or at least {sys.float_info.min:g} in magnitude, got {number!r}"
+            )
         return number
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -401,6 +413,8 @@ def load(path: str | Path) -> Scenario:
         raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{src}: not valid TOML: {e}") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise InputError(f"{src}: not valid TOML: arrays or inline tables nested too deep") from None
     raw.setdefault("name", src.stem)
     if "network" in raw and not isinstance(raw["network"], str):
         raise InputError(f"{src}: network: expected a string, got {raw['network']!r}")
@@ -533,7 +547,7 @@ class _NetworkChecks:
             self.fail(pos_field, f"expected 0..{ln.getLength():.2f} m along lane {edge}_{lane}, got {pos}")
         return ln
 
-    def route(self, where: str, route: tuple[str, ...], lane: int, pos: float | None = None):
+    def route(self, where: str, route: tuple[str, ...], lane: int, pos: float | None = None, lane_field: str = ""):
         """Known, connected edges, the first lane (and depart position); returns the first lane."""
         if not route:
             self.fail(f"{where}.route", "expected at least one edge")
@@ -541,7 +555,7 @@ class _NetworkChecks:
             if not self.net.hasEdge(e):
                 self.fail(f"{where}.route[{j}]", f"no edge {e!r} in network {self.sc.network.name}")
         pos_field = f"{where}.depart_pos_m" if pos is not None else ""
-        first = self.lane(f"{where}.lane", route[0], lane, pos_field, pos or 0.0)
+        first = self.lane(lane_field or f"{where}.lane", route[0], lane, pos_field, pos or 0.0)
         try:
             route_polyline(self.net, list(route), lane)
         except ValueError as e:
@@ -561,7 +575,10 @@ class _NetworkChecks:
             self.fail("ego.lane", f"lane {first.getID()} does not allow passenger cars (a sidewalk or bike lane)")
         self.offset("ego.lateral_offset_m", first, sc.ego.lateral_offset_m)
         if sc.reference.lane_change is not None:
-            self.route("reference.lane_change.to_lane", sc.ego.route, sc.reference.lane_change.to_lane)
+            lc = sc.reference.lane_change
+            to = self.route("ego", sc.ego.route, lc.to_lane, lane_field="reference.lane_change.to_lane")
+            if not to.allows("passenger"):
+                self.fail("reference.lane_change.to_lane", f"lane {to.getID()} does not allow passenger cars")
         if sc.reference.goal is not None:
             gp = sc.reference.goal
             self.lane("reference.goal", gp.edge, gp.lane, "reference.goal.pos_m", gp.pos_m)
