@@ -10,7 +10,7 @@ outputs such as fcd.xml use the same label; ``libsumo.simulation.getTime()`` is 
     applied  = act(...)            # actuation delay; crash scripts send their SUMO commands
     nxt      = plant.step(...)     # s_{k+1}: the single-track model
     advance(...)                   # moveToXY of s_{k+1}'s front bumper, simulationStep: SUMO reaches t_{k+1}
-    record(...)                    # one TickRow, one ActorRow per road user
+    record(...)                    # what the tick's rows are made of (the rows are built after the loop)
 
 The loop ends after the scenario's ticks, when a goal is reached, or when the ego runs off the end of
 its reference path. State carried across ticks lives in the :class:`Loop`'s objects, each documented:
@@ -55,10 +55,40 @@ class Record:
     static_shapes: dict[str, tuple] = field(default_factory=dict)  # obstacle id -> polygon, as SUMO has it
     script_log: list[tuple[float, str, int]] = field(default_factory=list)  # (t [s], actor, step) fired
     end_reason: str = "duration"
+    # per tick, what its rows are made of (references, no copies); :meth:`build_rows` turns them into
+    # ``ticks`` and ``actors`` after the loop, so the tick only appends one tuple
+    raw: list[TickRaw] = field(default_factory=list)
+    tick_us: list[float] = field(default_factory=list)  # wall time of each whole tick, recording included [us]
 
     @property
     def params(self) -> VehicleParams:
         return self.scene.params
+
+    def build_rows(self) -> None:
+        """One TickRow of the ego per tick, one ActorRow per road user and tick (``h`` at the true
+        positions); empties ``raw``."""
+        actors, ticks = self.actors, self.ticks
+        for (t_s, ego, truth, rows, out), tick_us in zip(self.raw, self.tick_us, strict=True):
+            s, v = ego.state, ego.speed_mps
+            for a, rad in zip(truth, rows.radii, strict=True):
+                h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - rad**2
+                actors.append(
+                    ActorRow(t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy, rad, h)
+                )
+            tr, cmd = rows.tracking, out.cmd
+            steer, accel = out.steer_rad, out.accel_mps2
+            ticks.append(
+                TickRow(
+                    t_s=t_s, ego_x_m=s.x, ego_y_m=s.y, ego_psi_rad=s.psi, ego_beta_rad=s.beta, ego_r_radps=s.r,
+                    ego_v_mps=v, steer_rad=steer, slack=cmd.slack, lateral_error_m=tr.lateral_error_m,
+                    goal_distance_m=tr.goal_distance_m, qp_status=cmd.status, fallback=cmd.fallback,
+                    solve_us=cmd.solve_us, controller_us=out.controller_us, step_us=tick_us,
+                    sumo_step_us=out.sumo_step_us, accel_mps2=accel,
+                    lat_accel_mps2=lateral_accel(rows.rates, v, steer, accel), relaxed=cmd.relaxed,
+                    kinematic=out.next.kinematic,
+                )
+            )  # fmt: skip
+        self.raw = []
 
 
 class Sensed(NamedTuple):
@@ -84,8 +114,17 @@ class Outcome(NamedTuple):
     accel_mps2: float
     next: PlantState  # the plant's state at the next tick
     controller_us: float  # constrain + solve wall time [us]
-    step_us: float  # the whole tick [us]
     sumo_step_us: float  # SUMO's step alone [us]
+
+
+class TickRaw(NamedTuple):
+    """What one tick's rows are made of, as the tick left it (see :meth:`Record.build_rows`)."""
+
+    t_s: float  # tick label [s]
+    ego: PlantState  # the ego at t_s
+    truth: list[Actor]  # road users and static obstacles as SUMO has them
+    rows: Rows
+    out: Outcome
 
 
 class SensorModel:
@@ -183,6 +222,7 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
             lp.record.script_log = lp.scripts.fired
     finally:
         bridge.close()
+    lp.record.build_rows()
     return lp.record
 
 
@@ -245,9 +285,10 @@ def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]
     steer, accel = act(lp, t_s, ego, sensed, rows, cmd)
     nxt = lp.plant.step(ego.state, ego.speed_mps, steer, accel, lp.dt_s)
     sumo_ns = advance(lp, nxt, accel)
-    out = Outcome(cmd, steer, accel, nxt, (c1 - c0) * 1e-3, (perf() - t0) * 1e-3, sumo_ns * 1e-3)
-    record(lp, t_s, ego, sensed, rows, out)
-    return nxt, end_reason(lp, rows.tracking)
+    record(lp, t_s, ego, sensed, rows, Outcome(cmd, steer, accel, nxt, (c1 - c0) * 1e-3, sumo_ns * 1e-3))
+    end = end_reason(lp, rows.tracking)
+    lp.record.tick_us.append((perf() - t0) * 1e-3)
+    return nxt, end
 
 
 def sense(lp: Loop) -> Sensed:
@@ -290,25 +331,8 @@ def advance(lp: Loop, nxt: PlantState, accel_mps2: float) -> int:
 
 
 def record(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, out: Outcome) -> None:
-    """One TickRow of the ego at ``t_s`` and one ActorRow per road user (h at the true positions)."""
-    s, v = ego.state, ego.speed_mps
-    for a, rad in zip(sensed.truth, rows.radii, strict=True):
-        h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - rad**2
-        lp.record.actors.append(
-            ActorRow(t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy, rad, h)
-        )
-    tr, cmd = rows.tracking, out.cmd
-    steer, accel = out.steer_rad, out.accel_mps2
-    lp.record.ticks.append(
-        TickRow(
-            t_s=t_s, ego_x_m=s.x, ego_y_m=s.y, ego_psi_rad=s.psi, ego_beta_rad=s.beta, ego_r_radps=s.r,
-            ego_v_mps=v, steer_rad=steer, slack=cmd.slack, lateral_error_m=tr.lateral_error_m,
-            goal_distance_m=tr.goal_distance_m, qp_status=cmd.status, fallback=cmd.fallback, solve_us=cmd.solve_us,
-            controller_us=out.controller_us, step_us=out.step_us, sumo_step_us=out.sumo_step_us, accel_mps2=accel,
-            lat_accel_mps2=lateral_accel(rows.rates, v, steer, accel), relaxed=cmd.relaxed,
-            kinematic=out.next.kinematic,
-        )
-    )  # fmt: skip
+    """Keep what the rows of tick ``t_s`` are made of; :meth:`Record.build_rows` builds them after the loop."""
+    lp.record.raw.append(TickRaw(t_s, ego, sensed.truth, rows, out))
 
 
 def end_reason(lp: Loop, tr: Tracking) -> str | None:
