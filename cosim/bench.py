@@ -1,58 +1,206 @@
 """``cosim bench``: time the co-simulation tick loop of one scenario and controller.
 
-Medians over every tick of ``repeat`` runs (the first run warms caches and is included):
-- ``controller_us_median``: tracking HOCLF + barrier terms + QP assembly + PIQP, per tick;
-- ``step_us_median``: a whole co-simulation tick (read actors, control, integrate, moveToXY, SUMO step);
-- ``sumo_step_us_median``: ``libsumo.simulationStep`` alone, measured in the same ticks;
-- ``realtime_factor``: simulated seconds per wall-clock second of the tick loops (all ticks);
-- ``realtime_factor_median_tick``: ``dt`` over the median tick, which scheduler pauses do not move.
+One JSON object per call. Per FCD mode (``fcd``: SUMO writes its FCD output, as ``cosim run`` does by
+default; ``no_fcd``: without it), medians over every tick of ``repeat`` runs (the first run warms
+caches and is included):
+
+- ``step_us_median``: a whole tick (sense, constrain, PIQP, act, plant, moveToXY, SUMO step, record);
+- ``sumo_step_us_median``: ``simulationStep`` alone, measured in the same ticks;
+- ``piqp_us_median``: PIQP setup + solve of every QP of the tick;
+- ``controller_us_median``: tracking HOCLF + barrier terms + QP assembly + PIQP;
+- ``python_us_median``: per tick, the tick less SUMO's step less PIQP (the Python between them), and
+  ``python_share``, that over the median tick;
+- ``realtime_factor``: simulated seconds per wall-clock second of all ticks; ``realtime_factor_median_tick``:
+  ``dt`` over the median tick, which scheduler pauses do not move;
+- ``rows_us_per_tick``: building the tick's output rows after the loop, per tick;
+- ``isolated_sumo_step_us_median``: the same scene in SUMO stepped on its own, as many steps, with no
+  controller and nothing sent (:func:`cosim.simulate.sumo_alone`);
+- ``isolated_piqp_us_median``: every QP of one run solved again in a tight loop, per tick;
+- ``tick_over_isolated``: ``step_us_median`` over the sum of the two isolated medians.
+
+``actors`` (with ``--actors N,...``): the cost of extra road users. The scaling scene is
+dynamic_obstacle with N more bicyclists ahead of the ego, riding away from it
+(:func:`with_road_users`: their barriers never bind), the sensing range raised to the whole road so
+every one of them is in the QP; ``relaxed_ticks`` per N shows the controller's decisions did not change. Per N the medians above, and the least-squares slope over N of
+each [us per road user].
+
+A comparison that runs the same scenario another way adds its own top-level key: ``bench(...,
+comparisons={"name": fn})`` with ``fn(case: Case) -> dict``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import os
 import platform
 import tempfile
-import time
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from cosim import batch, scene, simulate
-from cosim.sumo_bridge import RunFiles, SumoBridge
+from cosim.scene import Scene
+from cosim.sumo_bridge import ActorRoute, RunFiles, SumoBridge
+
+SCALING_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "dynamic_obstacle.toml"
+SCALING_SENSING_RANGE_M = 500.0  # the whole 400 m road: every added road user is in the QP
+SCALING_LANES = (1, 2, 3)  # of edge E0: bike lane, the ego's car lane, the overtaking lane
+SCALING_SPAN_M = (70.0, 230.0)  # departure positions on E0 [m]; after 11 s at 13.8 m/s all still on it
+SCALING_SPEED_MPS = 13.8
+FCD_MODES = {"fcd": True, "no_fcd": False}
 
 
-def bench(scenario_path: str, controller: str, repeat: int = 3) -> dict:
-    sc = batch.prepare(scenario_path)
-    sn = scene.build(sc)
-    bridge = SumoBridge()
-    ctl, step, sumo, solve = [], [], [], []
-    sim_s = wall_s = 0.0
-    with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
-        for i in range(max(repeat, 1)):
-            t0 = time.perf_counter()
-            files = RunFiles(*(str(Path(tmp) / f"{n}{i}") for n in ("fcd", "log", "rou")))
-            rec = simulate.run(sn, controller, bridge, files)
-            wall = time.perf_counter() - t0
-            ctl += [t.controller_us for t in rec.ticks]
-            step += [t.step_us for t in rec.ticks]
-            sumo += [t.sumo_step_us for t in rec.ticks]
-            solve += [t.solve_us for t in rec.ticks]
-            loop_s = sum(t.step_us for t in rec.ticks) * 1e-6
-            sim_s += len(rec.ticks) * sc.dt_s
-            wall_s += loop_s
-            del wall  # start-up and file writing are not part of the tick loop
+class Case(NamedTuple):
+    """What one bench call times: the scene, the controller, how many runs, and a folder for SUMO's files."""
+
+    scene: Scene
+    controller: str
+    repeat: int
+    tmp: Path
+
+
+def _r(x: float) -> float:
+    return round(float(x), 2)
+
+
+def _files(tmp: Path, tag: str, fcd: bool) -> RunFiles:
+    return RunFiles(str(tmp / f"fcd_{tag}.xml") if fcd else None, str(tmp / f"log_{tag}"), str(tmp / f"rou_{tag}"))
+
+
+def tick_stats(case: Case, fcd: bool, bridge: SumoBridge) -> dict:
+    """The loop's medians over ``case.repeat`` runs (module docstring)."""
+    cols: dict[str, list[float]] = {"step": [], "sumo": [], "piqp": [], "ctl": []}
+    rows_s = 0.0
+    relaxed = 0
+    for i in range(case.repeat):
+        rec = simulate.run(case.scene, case.controller, bridge, _files(case.tmp, f"run{i}", fcd))
+        cols["step"] += [t.step_us for t in rec.ticks]
+        cols["sumo"] += [t.sumo_step_us for t in rec.ticks]
+        cols["piqp"] += [t.solve_us for t in rec.ticks]
+        cols["ctl"] += [t.controller_us for t in rec.ticks]
+        rows_s += rec.rows_s
+        relaxed += sum(t.relaxed for t in rec.ticks)
+    step, sumo, piqp = (np.asarray(cols[k]) for k in ("step", "sumo", "piqp"))
+    python = step - sumo - piqp
+    dt = case.scene.scenario.dt_s
+    step_med = float(np.median(step))
     return {
-        "scenario": sc.name,
-        "controller": controller,
-        "dt_s": sc.dt_s,
-        "runs": max(repeat, 1),
         "ticks": len(step),
-        "controller_us_median": round(float(np.median(ctl)), 2),
-        "piqp_us_median": round(float(np.median(solve)), 2),
-        "step_us_median": round(float(np.median(step)), 2),
-        "sumo_step_us_median": round(float(np.median(sumo)), 2),
-        "realtime_factor": round(sim_s / wall_s, 1),
-        # the same at the median tick: robust to the scheduler pauses of a shared machine
-        "realtime_factor_median_tick": round(sc.dt_s / (float(np.median(step)) * 1e-6), 1),
-        "python": platform.python_version(),
+        "step_us_median": _r(step_med),
+        "sumo_step_us_median": _r(np.median(sumo)),
+        "piqp_us_median": _r(np.median(piqp)),
+        "controller_us_median": _r(np.median(cols["ctl"])),
+        "python_us_median": _r(np.median(python)),
+        "python_share": round(float(np.median(python)) / step_med, 3),
+        "realtime_factor": round(len(step) * dt / (step.sum() * 1e-6), 1),
+        "realtime_factor_median_tick": round(dt / (step_med * 1e-6), 1),
+        "rows_us_per_tick": _r(rows_s * 1e6 / len(step)),
+        "relaxed_ticks": relaxed // case.repeat,  # per run
     }
+
+
+def isolated_sumo(case: Case, fcd: bool, bridge: SumoBridge) -> float:
+    """Median [us] of SUMO's step with the same scene and no controller, over ``repeat`` runs."""
+    ticks = case.scene.scenario.ticks
+    steps = [
+        us for i in range(case.repeat) for us in simulate.sumo_alone(case.scene, bridge, _files(case.tmp, f"iso{i}", fcd), ticks)
+    ]
+    return float(np.median(steps))
+
+
+def isolated_piqp(case: Case, bridge: SumoBridge) -> float:
+    """Median per tick [us] of PIQP solving the QPs of one run again, one after another in a tight loop
+    (each QP ``repeat`` times; the same workspaces, so the same setup + solve as in the loop)."""
+    trace: list[list] = []
+    simulate.run(case.scene, case.controller, bridge, _files(case.tmp, "trace", False), qp_trace=trace)
+    for tick in trace:  # stop recording: the workspaces are solved again below
+        for ws, _, _ in tick:
+            ws.trace = None
+    per_tick = []
+    for _ in range(case.repeat):
+        for tick in trace:
+            us = 0.0
+            for ws, g, h in tick:
+                ws.G[...] = g
+                ws.h_u[...] = h
+                us += ws.solve().solve_us
+            per_tick.append(us)
+    return float(np.median(per_tick))
+
+
+def with_road_users(sn: Scene, n: int) -> Scene:
+    """The scaling scene: ``sn`` (dynamic_obstacle) with ``n`` bicyclists ahead on the ego's edge (bike
+    lane and both car lanes, 50 m or more ahead of the ego at the start), riding east at 13.8 m/s, faster
+    than the ego's 12 m/s: they pull away, so their barriers never bind (oncoming ones, even 7 m beside
+    the path, made the braking-free HOCBF swerve); the sensing range covers the whole road."""
+    per_lane = -(-n // len(SCALING_LANES))  # ceil
+    spacing_m = SCALING_SPAN_M[1] - SCALING_SPAN_M[0]
+    extra = [
+        ActorRoute(
+            f"bench_{i}", "bicycle", ("E0",), SCALING_LANES[i % len(SCALING_LANES)],
+            SCALING_SPAN_M[0] + spacing_m * (i // len(SCALING_LANES)) / max(per_lane, 1), 0.0, SCALING_SPEED_MPS,
+        )
+        for i in range(n)
+    ]  # fmt: skip
+    sc = sn.scenario
+    gains = dataclasses.replace(sc.gains, sensing_range_m=SCALING_SENSING_RANGE_M)
+    return dataclasses.replace(
+        sn, scenario=dataclasses.replace(sc, gains=gains), actor_routes=(*sn.actor_routes, *extra)
+    )
+
+
+def actor_scaling(controller: str, counts: Sequence[int], repeat: int, fcd: bool, tmp: Path, bridge: SumoBridge) -> dict:
+    """Per count of added road users, the loop's medians; the least-squares slope of each over the count."""
+    base = scene.build(batch.prepare(SCALING_SCENARIO))
+    per_n = []
+    for n in counts:
+        case = Case(with_road_users(base, n), controller, repeat, tmp)
+        stats = tick_stats(case, fcd, bridge)
+        stats["isolated_sumo_step_us_median"] = _r(isolated_sumo(case, fcd, bridge))
+        per_n.append(stats)
+    keys = ("step_us_median", "sumo_step_us_median", "controller_us_median", "piqp_us_median", "python_us_median",
+            "isolated_sumo_step_us_median")  # fmt: skip
+    out: dict = {"added_road_users": list(counts)}
+    out.update({k: [s[k] for s in per_n] for k in (*keys, "relaxed_ticks")})
+    if len(counts) > 1:
+        out["slope_us_per_road_user"] = {
+            k.removesuffix("_median"): round(float(np.polyfit(counts, out[k], 1)[0]), 3) for k in keys
+        }
+    return out
+
+
+def bench(
+    scenario_path: str,
+    controller: str,
+    repeat: int = 3,
+    modes: Sequence[str] = tuple(FCD_MODES),
+    actors: Sequence[int] = (),
+    comparisons: Mapping[str, Callable[[Case], dict]] | None = None,
+) -> dict:
+    """The JSON object of the module docstring, for FCD ``modes`` (``fcd``, ``no_fcd``)."""
+    sc = batch.prepare(scenario_path)
+    bridge = SumoBridge()
+    repeat = max(repeat, 1)
+    result: dict = {"scenario": sc.name, "controller": controller, "dt_s": sc.dt_s, "runs": repeat}
+    with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
+        case = Case(scene.build(sc), controller, repeat, Path(tmp))
+        piqp_alone = isolated_piqp(case, bridge)
+        for mode in modes:
+            fcd = FCD_MODES[mode]
+            stats = tick_stats(case, fcd, bridge)
+            sumo_alone = isolated_sumo(case, fcd, bridge)
+            stats["isolated_sumo_step_us_median"] = _r(sumo_alone)
+            stats["isolated_piqp_us_median"] = _r(piqp_alone)
+            stats["tick_over_isolated"] = round(stats["step_us_median"] / (sumo_alone + piqp_alone), 2)
+            result[mode] = stats
+        if actors:
+            result["actors"] = {
+                mode: actor_scaling(controller, actors, repeat, FCD_MODES[mode], Path(tmp), bridge) for mode in modes
+            }
+        for name, fn in (comparisons or {}).items():
+            result[name] = fn(case)
+    result["machine"] = {"python": platform.python_version(), "cpu": platform.processor() or platform.machine(),
+                         "cores": os.cpu_count()}  # fmt: skip
+    return result

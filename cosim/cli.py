@@ -166,8 +166,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise InputError(
             f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}"
         )
+    modes = [m for m, on in (("fcd", args.fcd), ("no_fcd", args.no_fcd)) if on] or ["fcd", "no_fcd"]
     try:
-        result = bench(args.scenario, args.controller, args.repeat)
+        actors = [int(n) for n in args.actors.split(",")] if args.actors else []
+    except ValueError:
+        raise InputError(f"--actors: expected counts like 0,10,20, got {args.actors!r}") from None
+    if any(n < 0 for n in actors):
+        raise InputError(f"--actors: counts must be >= 0, got {args.actors!r}")
+    try:
+        result = bench(args.scenario, args.controller, args.repeat, modes, actors)
     except (SumoError, ValueError) as e:
         print(f"cosim: bench failed: {str(e).splitlines()[0]}", file=sys.stderr)
         return 1
@@ -211,10 +218,13 @@ def parser() -> argparse.ArgumentParser:
     n.add_argument("name", nargs="?")
     n.add_argument("--dir", default="networks")
     n.set_defaults(func=cmd_networks)
-    m = sub.add_parser("bench", help="time the tick loop; prints one JSON object")
+    m = sub.add_parser("bench", help="time the tick loop, with and without FCD; prints one JSON object")
     m.add_argument("--scenario", default="scenarios/dynamic_obstacle.toml")
     m.add_argument("--controller", default="hoclf-hocbf")
     m.add_argument("--repeat", type=int, default=3, help="runs; the medians are over all their ticks")
+    m.add_argument("--fcd", action="store_true", help="only with SUMO's FCD output (default: with and without)")
+    m.add_argument("--no-fcd", action="store_true", help="only without SUMO's FCD output")
+    m.add_argument("--actors", default="", help="N,N,...: road users added to dynamic_obstacle; the cost of each")
     m.set_defaults(func=cmd_bench)
     return p
 

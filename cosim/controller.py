@@ -132,6 +132,7 @@ class Controller:
         self.steer_prev_rad = 0.0
         self._ws: dict[tuple[int, int, int], Workspace] = {}
         self._box: Workspace | None = None
+        self.trace: list[list] | None = None  # see :meth:`trace_qps`
         self.warm_up()
 
     def warm_up(self, max_rows: int = 4) -> None:
@@ -153,6 +154,16 @@ class Controller:
                 self._workspace(nb, nsoft, 0).solve()
         self.steer_prev_rad = 0.0
 
+    def trace_qps(self, trace: list[list]) -> None:
+        """From now on, append one list per tick to ``trace`` with a copy of every QP solved in it
+        (:attr:`cosim.qp.Workspace.trace`)."""
+        self.trace = trace
+        for ws in self._workspaces():
+            ws.trace = trace
+
+    def _workspaces(self) -> list[Workspace]:
+        return [*self._ws.values(), *([self._box] if self._box is not None else [])]
+
     # --- the QP's pieces ---------------------------------------------------------------------------
 
     def steer_interval(self) -> Interval:
@@ -172,6 +183,7 @@ class Controller:
         ws = self._ws.get(key)
         if ws is None:
             ws = self._ws[key] = self._new_workspace(nb, nsoft, key[2])
+            ws.trace = self.trace
         return ws
 
     def _new_workspace(self, nb: int, nsoft: int, n_road: int) -> Workspace:
@@ -242,6 +254,8 @@ class Controller:
         ``v``: speed [m/s]; ``rt``: the heading-rate terms at the current state; ``v_des``: desired speed
         (braking controller). Order: the hard QP, the relaxed QP, the last resort.
         """
+        if self.trace is not None:
+            self.trace.append([])
         rows = obstacles + road
         steer = self.steer_interval()
         friction, barriers = self._limit_blocks(v, rt, rows)

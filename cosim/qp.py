@@ -148,6 +148,9 @@ class Workspace:
         self._steer_col = layout.col_index["steer"]
         has_accel = "accel" in layout.col and layout.cols("accel") > 0
         self._accel_col = layout.col_index["accel"] if has_accel else None  # the columns that change every tick
+        # None, or a list of ticks, each a list of (workspace, G, h_u) copies of the QPs solved in it
+        # (``cosim bench`` solves them again in a tight loop: PIQP's isolated time)
+        self.trace: list[list[tuple[Workspace, np.ndarray, np.ndarray]]] | None = None
         self.solver = BUILD.DenseSolver()
         self.solver.settings.verbose = False
         self.solver.settings.eps_abs = TOLERANCE
@@ -184,6 +187,8 @@ class Workspace:
         self.h_u[:n] = bound
 
     def solve(self) -> Solution:
+        if self.trace is not None:
+            self.trace[-1].append((self, self.G.copy(order="F"), self.h_u.copy()))
         t0 = time.perf_counter_ns()
         self.solver.setup(self.P, self.c, G=self.G, h_u=self.h_u)
         status = self.solver.solve()

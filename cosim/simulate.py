@@ -59,6 +59,7 @@ class Record:
     # ``ticks`` and ``actors`` after the loop, so the tick only appends one tuple
     raw: list[TickRaw] = field(default_factory=list)
     tick_us: list[float] = field(default_factory=list)  # wall time of each whole tick, recording included [us]
+    rows_s: float = 0.0  # wall time of build_rows after the loop [s]
 
     @property
     def params(self) -> VehicleParams:
@@ -198,9 +199,14 @@ def row_sources(design: Design, scene: Scene) -> tuple[constraints.ObstacleRows,
     return obstacle_rows, road_rows
 
 
-def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
-    """Run ``scene`` with controller ``kind`` through ``bridge``; SUMO writes ``files.fcd`` and ``files.log``."""
+def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, qp_trace: list | None = None) -> Record:
+    """Run ``scene`` with controller ``kind`` through ``bridge``; SUMO writes ``files.fcd`` and ``files.log``.
+
+    ``qp_trace``: a list that gets a copy of every QP the run solves (:meth:`Controller.trace_qps`).
+    """
     lp = _setup(scene, DESIGNS[kind], bridge)
+    if qp_trace is not None:
+        lp.controller.trace_qps(qp_trace)
     write_routes(files.routes, list(scene.actor_routes))
     sc = scene.scenario
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files, sc.sumo.arguments())
@@ -222,8 +228,31 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
             lp.record.script_log = lp.scripts.fired
     finally:
         bridge.close()
+    t0 = time.perf_counter()
     lp.record.build_rows()
+    lp.record.rows_s = time.perf_counter() - t0
     return lp.record
+
+
+def sumo_alone(scene: Scene, bridge: SumoBridge, files: RunFiles, ticks: int) -> list[float]:
+    """SUMO's step on its own: the scene's road users and the ego inserted as :func:`run` does, then
+    ``ticks`` steps with no controller and nothing sent (the ego keeps its start speed along its lane;
+    the context subscription around it stays). Each step's wall time [us]."""
+    lp = _setup(scene, DESIGNS["hoclf"], bridge)
+    write_routes(files.routes, list(scene.actor_routes))
+    sc = scene.scenario
+    bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files, sc.sumo.arguments())
+    perf = time.perf_counter_ns
+    out = []
+    try:
+        _insert(lp)
+        for _ in range(ticks):
+            t0 = perf()
+            bridge.step()
+            out.append((perf() - t0) * 1e-3)
+    finally:
+        bridge.close()
+    return out
 
 
 def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:

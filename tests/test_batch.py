@@ -58,11 +58,25 @@ def test_rerun_replaces_old_results(workspace):
 
 def test_bench_prints_one_json_object(workspace, capsys):
     f = str(workspace / "scenarios" / "dynamic_obstacle.toml")
-    assert cli.main(["bench", "--scenario", f, "--repeat", "1"]) == 0
+    assert cli.main(["bench", "--scenario", f, "--repeat", "1", "--no-fcd", "--actors", "0,4"]) == 0
     data = json.loads(capsys.readouterr().out)
-    for key in ("ticks", "controller_us_median", "step_us_median", "sumo_step_us_median", "realtime_factor"):
-        assert data[key] > 0
-    assert data["ticks"] == 1100
+    assert "fcd" not in data
+    run = data["no_fcd"]
+    assert run["ticks"] == 1100
+    for key in ("controller_us_median", "step_us_median", "sumo_step_us_median", "piqp_us_median",
+                "realtime_factor", "isolated_sumo_step_us_median", "isolated_piqp_us_median"):  # fmt: skip
+        assert run[key] > 0
+    # the Python rest is what the tick spends outside SUMO's step and PIQP
+    assert 0 < run["python_us_median"] < run["step_us_median"]
+    scaling = data["actors"]["no_fcd"]
+    assert scaling["added_road_users"] == [0, 4]
+    assert set(scaling["slope_us_per_road_user"]) >= {"step_us", "sumo_step_us", "controller_us"}
+    # the added road users ride away from the ego: they do not change what the controller does
+    assert abs(scaling["relaxed_ticks"][1] - scaling["relaxed_ticks"][0]) <= 10
+
+
+def test_bench_rejects_bad_actor_counts():
+    assert cli.main(["bench", "--actors", "10,x"]) == 2
 
 
 def test_duplicate_scenario_names_do_not_overwrite_each_other(workspace):
