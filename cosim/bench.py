@@ -21,8 +21,9 @@ caches and is included):
 ``actors`` (with ``--actors N,...``): the cost of extra road users. The scaling scene is
 dynamic_obstacle with N more bicyclists ahead of the ego, riding away from it
 (:func:`with_road_users`: their barriers never bind), the sensing range raised to the whole road so
-every one of them is in the QP; ``relaxed_ticks`` per N shows the controller's decisions did not change. Per N the medians above, and the least-squares slope over N of
-each [us per road user].
+every one of them is in the QP (``relaxed_ticks`` per N shows the controller's decisions hardly
+change). Per N the medians above and SUMO's isolated step, and the least-squares slope of each over N
+(``slope_us_per_road_user``).
 
 A comparison that runs the same scenario another way adds its own top-level key: ``bench(...,
 comparisons={"name": fn})`` with ``fn(case: Case) -> dict``.
@@ -105,7 +106,9 @@ def isolated_sumo(case: Case, fcd: bool, bridge: SumoBridge) -> float:
     """Median [us] of SUMO's step with the same scene and no controller, over ``repeat`` runs."""
     ticks = case.scene.scenario.ticks
     steps = [
-        us for i in range(case.repeat) for us in simulate.sumo_alone(case.scene, bridge, _files(case.tmp, f"iso{i}", fcd), ticks)
+        us
+        for i in range(case.repeat)
+        for us in simulate.sumo_alone(case.scene, bridge, _files(case.tmp, f"iso{i}", fcd), ticks)
     ]
     return float(np.median(steps))
 
@@ -151,7 +154,9 @@ def with_road_users(sn: Scene, n: int) -> Scene:
     )
 
 
-def actor_scaling(controller: str, counts: Sequence[int], repeat: int, fcd: bool, tmp: Path, bridge: SumoBridge) -> dict:
+def actor_scaling(
+    controller: str, counts: Sequence[int], repeat: int, fcd: bool, tmp: Path, bridge: SumoBridge
+) -> dict:
     """Per count of added road users, the loop's medians; the least-squares slope of each over the count."""
     base = scene.build(batch.prepare(SCALING_SCENARIO))
     per_n = []

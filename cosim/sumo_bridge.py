@@ -17,7 +17,11 @@ Conventions at this boundary (everything else in cosim uses centre positions and
   and its own width off the outermost one) and comes back: on the step out its acceleration is 0; on the
   step back in SUMO inserts it with last step's speed and acceleration, which the next ``place_ego``
   restores with ``setPreviousSpeed``.
-- Road users near the ego come from one context subscription around it, read once per step.
+- Road users near the ego are read with getters once per step (position of every vehicle, then angle,
+  speed and acceleration of those within the sensing range), not with a context subscription: libsumo's
+  subscription results cost about 1.7 us per road user and step (SUMO computing them in its step, and
+  their conversion to Python), its getters about 0.25 us a call (measured with 50 road users in range:
+  144 against 107 us for step and read; 9.3 against 8.2 us with one).
 
 A process starts libsumo once; each later run reloads it with ``libsumo.load`` (a few milliseconds).
 Each run ends with ``close()``, which flushes SUMO's output files.
@@ -32,15 +36,12 @@ from types import ModuleType
 from typing import NamedTuple
 
 import libsumo
-from libsumo import constants as tc  # the same values as traci.constants
 
 from cosim import frames
 from cosim.network import sumo_binary
 
 EGO = "ego"
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
-_VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION)  # read every step
-_POS, _ANG, _SPD, _ACC = _VARS
 SSM_OPTIONS = {  # SUMO's SSM device on the ego, every step of every encounter
     "--device.ssm.explicit": EGO,
     "--device.ssm.measures": "TTC DRAC PET",
@@ -202,7 +203,6 @@ class SumoBridge:
         self.static: list[StaticObstacle] = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
         self._ego_sent: tuple[float, float] | None = None  # (speed [m/s], accel [m/s^2]) of the last place_ego
-        self._ego_speed_sumo: float | None = None  # the ego's speed in SUMO after its last step, if read
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -249,7 +249,6 @@ class SumoBridge:
         self.static = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
         self._ego_sent = None
-        self._ego_speed_sumo = None
 
     def _launch(self, args: list[str]) -> None:
         """libsumo: start once per process, then load; TraCI: a SUMO program per run."""
@@ -373,13 +372,12 @@ class SumoBridge:
     # --- per tick ----------------------------------------------------------------------------------
 
     def insert(self, xf: float, yf: float, yaw_rad: float, speed_mps: float) -> None:
-        """Place the ego, run SUMO's first step (which inserts the vehicles), subscribe around the ego."""
+        """Place the ego, run SUMO's first step (which inserts the vehicles), read the static obstacles."""
         self._ego_sent = None  # not in SUMO yet: nothing to check
         self.place_ego(xf, yf, yaw_rad, speed_mps, 0.0)
         self.step()
         if EGO not in self._s.vehicle.getIDList():
             raise SumoError("SUMO did not insert the ego vehicle")
-        self._s.vehicle.subscribeContext(EGO, tc.CMD_GET_VEHICLE_VARIABLE, self.sensing_range_m, _VARS)
         self.read_static()
 
     def place_ego(self, xf: float, yf: float, yaw_rad: float, speed_mps: float, accel_mps2: float) -> None:
@@ -393,10 +391,8 @@ class SumoBridge:
         v = self._s.vehicle
         sent = self._ego_sent
         if sent is not None:
-            now = self._ego_speed_sumo if self._ego_speed_sumo is not None else v.getSpeed(EGO)
-            if abs(now - sent[0]) > 1e-9:
+            if abs(v.getSpeed(EGO) - sent[0]) > 1e-9:
                 v.setPreviousSpeed(EGO, *sent)
-        self._ego_speed_sumo = None  # read again (by actors()) after the next step
         v.moveToXY(EGO, "", 0, xf, yf, frames.sumo_angle(yaw_rad), 3)
         v.setSpeed(EGO, speed_mps)
         self._ego_sent = (speed_mps, accel_mps2)
@@ -412,21 +408,31 @@ class SumoBridge:
         return self._s.simulation.getTime()
 
     def actors(self) -> list[Actor]:
-        """SUMO road users within the sensing range of the ego, then every static obstacle."""
+        """SUMO road users within the sensing range of the ego, in id order, then every static obstacle.
+
+        In range: front bumper within ``sensing_range_m`` of the ego's front bumper, the test SUMO's
+        context subscription makes (and its order, by id).
+        """
+        v = self._s.vehicle
+        position = v.getPosition
+        ex, ey = position(EGO)
         out = []
         dims = self._dims
-        for vid, v in self._s.vehicle.getContextSubscriptionResults(EGO).items():
-            if vid == EGO:  # the subscription holds the ego too: its speed as SUMO has it now
-                self._ego_speed_sumo = v[_SPD]
+        for vid in sorted(v.getIDList()):
+            if vid == EGO:
+                continue
+            xf, yf = position(vid)
+            dx, dy = xf - ex, yf - ey
+            if math.sqrt(dx * dx + dy * dy) > self.sensing_range_m:
                 continue
             d = dims.get(vid)
             if d is None:  # length, width and class do not change: read once per road user
-                ln, wd = self._s.vehicle.getLength(vid), self._s.vehicle.getWidth(vid)
-                d = dims[vid] = (ln, wd, self._s.vehicle.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
+                ln, wd = v.getLength(vid), v.getWidth(vid)
+                d = dims[vid] = (ln, wd, v.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
             ln, wd, vcl, rad = d
-            spd, acc = v[_SPD], v[_ACC]
-            yaw = frames.yaw_from_sumo(v[_ANG])
-            x, y = frames.center_from_front(*v[_POS], yaw, ln)
+            spd, acc = v.getSpeed(vid), v.getAcceleration(vid)
+            yaw = frames.yaw_from_sumo(v.getAngle(vid))
+            x, y = frames.center_from_front(xf, yf, yaw, ln)
             c, s = math.cos(yaw), math.sin(yaw)
             out.append(Actor(vid, vcl, x, y, yaw, ln, wd, spd, spd * c, spd * s, acc * c, acc * s, rad))
         out.extend(o.actor for o in self.static)
