@@ -39,6 +39,7 @@ The constraint rows built from these terms (eq. 19 and 24) are
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 from cosim.vehicle import Coefficients, Rates, State
@@ -101,19 +102,36 @@ def circle_rates(s: State, v: float, rt: Rates, accel_input: bool, o: Circle, ra
 
     ``h'' = 2 e.e + 2 d.(a t + v theta' n - alpha)`` with ``t = (cos theta, sin theta)``, ``n = (-sin, cos)``.
     """
+    return circles_rates(s, v, rt, accel_input, (o,), (radius,))[0]
+
+
+def circles_rates(
+    s: State, v: float, rt: Rates, accel_input: bool, obstacles: Sequence[Circle], radii: Sequence[float]
+) -> list[Terms]:
+    """:func:`circle_rates` of every circle ``obstacles[i]`` of radius ``radii[i]`` [m]; what depends on the
+    ego alone (its velocity's heading, the heading-rate terms) is computed once for all of them."""
     th = s.beta + s.psi
     ct, st = math.cos(th), math.sin(th)
-    dx, dy = s.x - o.x, s.y - o.y
-    ex, ey = v * ct - o.vx, v * st - o.vy
-    cross = -dx * st + dy * ct  # d . n
-    along = dx * ct + dy * st  # d . t
-    return Terms(
-        value=dx * dx + dy * dy - radius * radius,
-        d1=2.0 * (dx * ex + dy * ey),
-        lf2=2.0 * (ex * ex + ey * ey) + 2.0 * (v * rt.thf * cross - dx * o.ax - dy * o.ay),
-        lglf=2.0 * v * rt.thd * cross,
-        lga=(2.0 * along if accel_input else 0.0) + 2.0 * v * rt.tha * cross,
-    )
+    vx, vy = v * ct, v * st  # the ego's velocity
+    lf2_turn = v * rt.thf  # d.n's coefficient in h''/2: the drift of the velocity's heading
+    lglf_per_cross = 2.0 * v * rt.thd
+    lga_per_cross = 2.0 * v * rt.tha
+    out = []
+    for o, radius in zip(obstacles, radii, strict=True):
+        dx, dy = s.x - o.x, s.y - o.y
+        ex, ey = vx - o.vx, vy - o.vy
+        cross = -dx * st + dy * ct  # d . n
+        along = dx * ct + dy * st  # d . t
+        out.append(
+            Terms(
+                dx * dx + dy * dy - radius * radius,  # value
+                2.0 * (dx * ex + dy * ey),  # d1
+                2.0 * (ex * ex + ey * ey) + 2.0 * (lf2_turn * cross - dx * o.ax - dy * o.ay),  # lf2
+                lglf_per_cross * cross,  # lglf
+                (2.0 * along if accel_input else 0.0) + lga_per_cross * cross,  # lga
+            )
+        )
+    return out
 
 
 def goal_point(s: State, c: Coefficients, v: float, gx: float, gy: float) -> Terms:

@@ -62,13 +62,11 @@ class RoadUserBarriers:
         self.rear_m = params.cg_to_rear_m
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
-        pairs = zip(seen, radii, strict=True)
         if self.behind_exempt:
-            pairs = [(a, r) for a, r in pairs if not wholly_behind(s, self.rear_m, a)]
-        acc, circle_rates = self.accel_input, barriers.circle_rates
-        if self.moving:
-            return [circle_rates(s, v, rt, acc, a, r) for a, r in pairs]
-        return [circle_rates(s, v, rt, acc, frozen(a), r) for a, r in pairs]
+            kept = [i for i, a in enumerate(seen) if not wholly_behind(s, self.rear_m, a)]
+            seen, radii = [seen[i] for i in kept], [radii[i] for i in kept]
+        circles = seen if self.moving else [frozen(a) for a in seen]
+        return barriers.circles_rates(s, v, rt, self.accel_input, circles, radii)
 
 
 class RoadEdgeBarriers:
