@@ -20,6 +20,7 @@ With these forces the plant's lateral dynamics are ``m v (beta' + r) = Fy_f + Fy
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 from cosim.config import G_MPS2, VehicleParams
@@ -51,12 +52,20 @@ class FialaAxle:
         self.slide_rad = math.atan(3.0 * self.mu_fz / c)  # alpha_sl: full sliding beyond it
         self.k2 = c * c / (3.0 * self.mu_fz)
         self.k3 = c**3 / (27.0 * self.mu_fz * self.mu_fz)
+        self.force = _fiala_curve(c, self.k2, self.k3, self.slide_rad, self.mu_fz)
 
-    def force(self, alpha: float) -> float:
-        if abs(alpha) >= self.slide_rad:
-            return -math.copysign(self.mu_fz, alpha)
+
+def _fiala_curve(c: float, k2: float, k3: float, slide_rad: float, mu_fz: float) -> Callable[[float], float]:
+    """The lateral force [N] of a slip angle [rad] on one Fiala curve (its constants held in the closure:
+    no attribute look-ups in the plant's 8 evaluations a tick)."""
+
+    def force(alpha: float) -> float:
+        if abs(alpha) >= slide_rad:
+            return -math.copysign(mu_fz, alpha)
         z = math.tan(alpha)
-        return (-self.c + self.k2 * abs(z) - self.k3 * z * z) * z
+        return (-c + k2 * abs(z) - k3 * z * z) * z
+
+    return force
 
 
 class Tyres:
@@ -69,6 +78,7 @@ class Tyres:
         self.fz_rear_n = p.mass_kg * G_MPS2 * p.lf_m / p.wheelbase_m
         self.front = FialaAxle(p.cf_n_per_rad, self.fz_front_n, mu)
         self.rear = FialaAxle(p.cr_n_per_rad, self.fz_rear_n, mu)
+        self.derivatives = self._lateral_dynamics()  # (beta, r, v, delta) -> (beta', r') [rad/s, rad/s^2]
 
     def slips(self, beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
         """(alpha_f, alpha_r) [rad]; 0 at rest."""
@@ -89,17 +99,29 @@ class Tyres:
         ff, fr = self.forces(af, ar)
         return AxleState(af, ar, ff, fr, abs(ff) / (self.mu * self.fz_front_n), abs(fr) / (self.mu * self.fz_rear_n))
 
-    def derivatives(self, beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
-        """(beta', r') of the lateral dynamics at constant speed [rad/s, rad/s^2] (the plant calls it four
-        times a tick: :meth:`slips` and :meth:`forces` written out)."""
+    def _lateral_dynamics(self) -> Callable[[float, float, float, float], tuple[float, float]]:
+        """(beta, r, v, delta) -> (beta', r') of the lateral dynamics at constant speed [rad/s, rad/s^2]: the
+        plant calls it four times a tick, so :meth:`slips` and :meth:`forces` are written out and the
+        constants are held in the closure."""
         p = self.params
-        lf, lr = p.lf_m, p.lr_m
-        if v < MIN_SLIP_SPEED_MPS:
-            af = ar = 0.0
-        else:
-            af, ar = beta + lf * r / v - delta, beta - lr * r / v
+        lf, lr, m, iz = p.lf_m, p.lr_m, p.mass_kg, p.yaw_inertia_kgm2
         if self.fiala:
-            ff, fr = self.front.force(af), self.rear.force(ar)
+            front, rear = self.front.force, self.rear.force
         else:
-            ff, fr = -p.cf_n_per_rad * af, -p.cr_n_per_rad * ar
-        return (ff + fr) / (p.mass_kg * v) - r, (lf * ff - lr * fr) / p.yaw_inertia_kgm2
+            cf, cr = p.cf_n_per_rad, p.cr_n_per_rad
+
+            def front(a: float) -> float:
+                return -cf * a
+
+            def rear(a: float) -> float:
+                return -cr * a
+
+        def derivatives(beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
+            if v < MIN_SLIP_SPEED_MPS:
+                af = ar = 0.0
+            else:
+                af, ar = beta + lf * r / v - delta, beta - lr * r / v
+            ff, fr = front(af), rear(ar)
+            return (ff + fr) / (m * v) - r, (lf * ff - lr * fr) / iz
+
+        return derivatives

@@ -195,44 +195,57 @@ def kinematic_step(p: VehicleParams, s: State, v: float, delta: float, accel: fl
     return State(b_end, r_end, s.x + vm * dt * math.cos(th), s.y + vm * dt * math.sin(th), psi), ve
 
 
-Lateral = Callable[[float, float, float], tuple[float, float]]  # (beta, r, v) -> (beta', r') at constant v
+Lateral = Callable[[float, float, float, float], tuple[float, float]]  # (beta, r, v, delta) -> (beta', r'), constant v
 
 
-def linear_lateral(c: Coefficients, delta: float) -> Lateral:
-    """The lateral dynamics of eq. (4) with coefficients ``c`` and steer ``delta``."""
-    return lambda b, r, v: (c.a11 * b + c.a12 * r + c.b1 * delta, c.a21 * b + c.a22 * r + c.b2 * delta)
+def linear_lateral(c: Coefficients) -> Lateral:
+    """The lateral dynamics of eq. (4) with coefficients ``c``."""
+    return lambda b, r, v, delta: (c.a11 * b + c.a12 * r + c.b1 * delta, c.a21 * b + c.a22 * r + c.b2 * delta)
 
 
-def tyre_lateral(tyres: Tyres, delta: float) -> Lateral:
-    """The lateral dynamics with the tyre model's axle forces (:meth:`cosim.tyres.Tyres.derivatives`)."""
-    return lambda b, r, v: tyres.derivatives(b, r, v, delta)
-
-
-def dynamic_step(lateral: Lateral, s: State, v: float, accel: float, dt: float) -> tuple[State, float]:
-    """One RK4 step with speed a state: ``lateral`` gives (beta', r'), ``beta`` gains ``-beta a / v``.
+def dynamic_step(lateral: Lateral, s: State, v: float, delta: float, accel: float, dt: float) -> tuple[State, float]:
+    """One RK4 step with speed a state: ``lateral`` gives (beta', r') at steer ``delta``, ``beta`` gains
+    ``-beta a / v``. Written out by hand (it runs every tick); the speed is linear in time.
 
     Braking to a stop within the step integrates only up to the stopping time; the speed never goes
     below 0 (the vehicle stops, it does not reverse).
     """
     dt_eff = min(dt, v / -accel) if accel < 0.0 else dt
-
-    def f(b: float, r: float, psi: float, vv: float) -> tuple[float, float, float, float, float, float]:
-        th = b + psi
-        db, dr = lateral(b, r, vv)
-        return (db - b * accel / vv, dr, vv * math.cos(th), vv * math.sin(th), r, accel)
-
     b0, r0, x0, y0, p0 = s
     h = 0.5 * dt_eff
-    k1 = f(b0, r0, p0, v)
-    k2 = f(b0 + h * k1[0], r0 + h * k1[1], p0 + h * k1[4], v + h * accel)
-    k3 = f(b0 + h * k2[0], r0 + h * k2[1], p0 + h * k2[4], v + h * accel)
-    k4 = f(b0 + dt_eff * k3[0], r0 + dt_eff * k3[1], p0 + dt_eff * k3[4], max(v + dt_eff * accel, 1e-9))
+    v_mid = v + h * accel
+    # stage 1
+    db, dr1 = lateral(b0, r0, v, delta)
+    db1 = db - b0 * accel / v
+    th = b0 + p0
+    dx1, dy1, dp1 = v * math.cos(th), v * math.sin(th), r0
+    # stage 2
+    be, re, pe = b0 + h * db1, r0 + h * dr1, p0 + h * dp1
+    db, dr2 = lateral(be, re, v_mid, delta)
+    db2 = db - be * accel / v_mid
+    th = be + pe
+    dx2, dy2, dp2 = v_mid * math.cos(th), v_mid * math.sin(th), re
+    # stage 3
+    be, re, pe = b0 + h * db2, r0 + h * dr2, p0 + h * dp2
+    db, dr3 = lateral(be, re, v_mid, delta)
+    db3 = db - be * accel / v_mid
+    th = be + pe
+    dx3, dy3, dp3 = v_mid * math.cos(th), v_mid * math.sin(th), re
+    # stage 4
+    be, re, pe = b0 + dt_eff * db3, r0 + dt_eff * dr3, p0 + dt_eff * dp3
+    v_end = max(v + dt_eff * accel, 1e-9)
+    db, dr4 = lateral(be, re, v_end, delta)
+    db4 = db - be * accel / v_end
+    th = be + pe
+    dx4, dy4, dp4 = v_end * math.cos(th), v_end * math.sin(th), re
     w = dt_eff / 6.0
-    out = [
-        a0 + w * (q1 + 2 * q2 + 2 * q3 + q4)
-        for a0, q1, q2, q3, q4 in zip((b0, r0, x0, y0, p0, v), k1, k2, k3, k4, strict=True)
-    ]
-    return State(*out[:5]), max(out[5], 0.0)
+    return State(
+        b0 + w * (db1 + 2 * db2 + 2 * db3 + db4),
+        r0 + w * (dr1 + 2 * dr2 + 2 * dr3 + dr4),
+        x0 + w * (dx1 + 2 * dx2 + 2 * dx3 + dx4),
+        y0 + w * (dy1 + 2 * dy2 + 2 * dy3 + dy4),
+        p0 + w * (dp1 + 2 * dp2 + 2 * dp3 + dp4),
+    ), max(v + w * (accel + 2 * accel + 2 * accel + accel), 0.0)
 
 
 def lateral_accel(rt: Rates, v: float, delta: float, accel: float) -> float:
@@ -299,5 +312,5 @@ class VariableSpeed:
         kinematic one (:func:`kinematic_step`) below it or when the step ends near standstill."""
         if integrates_kinematic(v, accel, dt, self.v_kinematic_mps):
             return PlantState(*kinematic_step(self.params, s, v, steer, accel, dt), True)
-        lateral = tyre_lateral(self.tyres, steer) if self.tyres.fiala else linear_lateral(self._coefficients(v), steer)
-        return PlantState(*dynamic_step(lateral, s, v, accel, dt), False)
+        lateral = self.tyres.derivatives if self.tyres.fiala else linear_lateral(self._coefficients(v))
+        return PlantState(*dynamic_step(lateral, s, v, steer, accel, dt), False)
