@@ -42,8 +42,14 @@ def frozen(actor: Actor) -> Circle:
 
 def wholly_behind(s: State, cg_to_rear_m: float, actor: Actor) -> bool:
     """The road user's footprint lies behind the ego's rear bumper, along the ego's heading."""
-    ahead = (actor.x - s.x) * math.cos(s.psi) + (actor.y - s.y) * math.sin(s.psi)
-    return ahead <= -(cg_to_rear_m + 0.5 * actor.length)
+    return not ahead_of_rear(s, cg_to_rear_m, [actor])[0]
+
+
+def ahead_of_rear(s: State, cg_to_rear_m: float, actors: list[Actor]) -> list[bool]:
+    """For each road user, whether any of its footprint lies ahead of the ego's rear bumper, along the ego's
+    heading (not :func:`wholly_behind`); the heading's cosine and sine computed once for all."""
+    c, sn = math.cos(s.psi), math.sin(s.psi)
+    return [(a.x - s.x) * c + (a.y - s.y) * sn > -(cg_to_rear_m + 0.5 * a.length) for a in actors]
 
 
 ObstacleRows = Callable[[State, float, Rates, list[Actor], list[float]], list[Terms]]
@@ -63,8 +69,9 @@ class RoadUserBarriers:
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
         if self.behind_exempt:
-            kept = [i for i, a in enumerate(seen) if not wholly_behind(s, self.rear_m, a)]
-            seen, radii = [seen[i] for i in kept], [radii[i] for i in kept]
+            ahead = ahead_of_rear(s, self.rear_m, seen)
+            seen = [a for a, keep in zip(seen, ahead, strict=True) if keep]
+            radii = [r for r, keep in zip(radii, ahead, strict=True) if keep]
         circles = seen if self.moving else [frozen(a) for a in seen]
         return barriers.circles_rates(s, v, rt, self.accel_input, circles, radii)
 

@@ -44,13 +44,13 @@ def coefficients(p: VehicleParams, v_mps: float) -> Coefficients:
     if v_mps <= 0.0:
         raise ValueError(f"single-track coefficients need v > 0, got {v_mps}")
     m, iz, lf, lr, cf, cr = p.mass_kg, p.yaw_inertia_kgm2, p.lf_m, p.lr_m, p.cf_n_per_rad, p.cr_n_per_rad
-    return Coefficients(
-        a11=-(cf + cr) / (m * v_mps),
-        a12=-1.0 + (cr * lr - cf * lf) / (m * v_mps * v_mps),
-        a21=(cr * lr - cf * lf) / iz,
-        a22=-(cf * lf * lf + cr * lr * lr) / (iz * v_mps),
-        b1=cf / (m * v_mps),
-        b2=cf * lf / iz,
+    return Coefficients(  # positional (the braking controller's plant evaluates them every tick)
+        -(cf + cr) / (m * v_mps),  # a11
+        -1.0 + (cr * lr - cf * lf) / (m * v_mps * v_mps),  # a12
+        (cr * lr - cf * lf) / iz,  # a21
+        -(cf * lf * lf + cr * lr * lr) / (iz * v_mps),  # a22
+        cf / (m * v_mps),  # b1
+        cf * lf / iz,  # b2
     )
 
 
