@@ -129,6 +129,10 @@ class Controller:
     def __init__(self, design: Design, gains: Gains, limits: Limits, dt: float):
         self.design, self.gains, self.limits, self.dt = design, gains, limits, dt
         self.accel_input = design.accel_input
+        # read every tick: looked up once (frozen configs)
+        self._steer_max_rad, self._steer_step_rad = limits.steer_max_rad, limits.steer_rate_max_radps * dt
+        self._lat_accel_max_mps2 = limits.lat_accel_max_mps2
+        self._cbf_a3, self._cbf_a4 = gains.cbf_a3, gains.cbf_a4
         self.steer_prev_rad = 0.0
         self._ws: dict[tuple[int, int, int], Workspace] = {}
         self._box: Workspace | None = None
@@ -168,9 +172,8 @@ class Controller:
 
     def steer_interval(self) -> Interval:
         """(lo, hi): steer angle and rate limits around the previous steer [rad]."""
-        lim = self.limits
-        step = lim.steer_rate_max_radps * self.dt
-        return max(-lim.steer_max_rad, self.steer_prev_rad - step), min(lim.steer_max_rad, self.steer_prev_rad + step)
+        dmax, step, prev = self._steer_max_rad, self._steer_step_rad, self.steer_prev_rad
+        return max(-dmax, prev - step), min(dmax, prev + step)
 
     def accel_interval(self, v: float) -> Interval:
         """Acceleration limits [m/s^2]: never more deceleration than stops the ego within the tick."""
@@ -211,10 +214,9 @@ class Controller:
 
     def _limit_blocks(self, v: float, rt: Rates, rows: list[Terms]) -> tuple[Rows, Rows]:
         """The friction and barrier blocks: the rows the steer-only interval and the full QP share."""
-        g = self.gains
-        amax = self.limits.lat_accel_max_mps2
+        amax = self._lat_accel_max_mps2
         k, f = v * rt.thd, v * rt.thf  # v theta' = f + k delta + ka a
-        a3, a4 = g.cbf_a3, g.cbf_a4
+        a3, a4 = self._cbf_a3, self._cbf_a4
         bar_steer = [-h.lglf for h in rows]
         bar_bound = [h.lf2 + a3 * h.d1 + a4 * h.value for h in rows]
         if not self.accel_input:
