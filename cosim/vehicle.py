@@ -41,17 +41,34 @@ class Coefficients(NamedTuple):
 
 def coefficients(p: VehicleParams, v_mps: float) -> Coefficients:
     """A11..B2 of eq. (4) at speed ``v_mps`` > 0."""
-    if v_mps <= 0.0:
-        raise ValueError(f"single-track coefficients need v > 0, got {v_mps}")
-    m, iz, lf, lr, cf, cr = p.mass_kg, p.yaw_inertia_kgm2, p.lf_m, p.lr_m, p.cf_n_per_rad, p.cr_n_per_rad
-    return Coefficients(  # positional (the braking controller's plant evaluates them every tick)
-        -(cf + cr) / (m * v_mps),  # a11
-        -1.0 + (cr * lr - cf * lf) / (m * v_mps * v_mps),  # a12
-        (cr * lr - cf * lf) / iz,  # a21
-        -(cf * lf * lf + cr * lr * lr) / (iz * v_mps),  # a22
-        cf / (m * v_mps),  # b1
-        cf * lf / iz,  # b2
-    )
+    return CoefficientsAtSpeed(p)(v_mps)
+
+
+class CoefficientsAtSpeed:
+    """A11..B2 of eq. (4) as a function of speed, the parts that do not depend on it computed once (the
+    braking controller's plant evaluates them every tick)."""
+
+    def __init__(self, p: VehicleParams):
+        m, iz, lf, lr, cf, cr = p.mass_kg, p.yaw_inertia_kgm2, p.lf_m, p.lr_m, p.cf_n_per_rad, p.cr_n_per_rad
+        self.m, self.iz, self.cf = m, iz, cf
+        self.a11_num = -(cf + cr)  # a11 = a11_num / (m v)
+        self.a12_num = cr * lr - cf * lf  # a12 = -1 + a12_num / (m v^2)
+        self.a22_num = -(cf * lf * lf + cr * lr * lr)  # a22 = a22_num / (Iz v)
+        self.a21 = (cr * lr - cf * lf) / iz
+        self.b2 = cf * lf / iz
+
+    def __call__(self, v_mps: float) -> Coefficients:
+        if v_mps <= 0.0:
+            raise ValueError(f"single-track coefficients need v > 0, got {v_mps}")
+        m, v = self.m, v_mps
+        return Coefficients(
+            self.a11_num / (m * v),  # a11
+            -1.0 + self.a12_num / (m * v * v),  # a12
+            self.a21,  # a21
+            self.a22_num / (self.iz * v),  # a22
+            self.cf / (m * v),  # b1
+            self.b2,  # b2
+        )
 
 
 class State(NamedTuple):
@@ -295,10 +312,11 @@ class VariableSpeed:
         self.params, self.tyres = p, tyres
         self.v_kinematic_mps = v_kinematic_mps
         self._at: tuple[float, Coefficients] | None = None
+        self._model = CoefficientsAtSpeed(p)
 
     def _coefficients(self, v: float) -> Coefficients:
         if self._at is None or self._at[0] != v:
-            self._at = (v, coefficients(self.params, v))
+            self._at = (v, self._model(v))
         return self._at[1]
 
     def rates(self, s: State, v: float) -> Rates:
