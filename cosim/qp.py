@@ -145,9 +145,13 @@ class Workspace:
         self.h_u = np.zeros(layout.n_rows)
         self._filled = [name for name in layout.row_names if name != "relax_nonneg" and layout.rows(name)]
         self._n = sum(layout.rows(name) for name in self._filled)
-        self._steer_col = layout.col_index["steer"]
+        # views of the entries fill() writes every tick: the filled rows of the steer and accel columns, and
+        # their bounds (a slice assignment to a view costs less than one through the 2-D index)
+        n = self._n
+        self._steer_entries = self.G[:n, layout.col_index["steer"]]
         has_accel = "accel" in layout.col and layout.cols("accel") > 0
-        self._accel_col = layout.col_index["accel"] if has_accel else None  # the columns that change every tick
+        self._accel_entries = self.G[:n, layout.col_index["accel"]] if has_accel else None
+        self._bound_entries = self.h_u[:n]
         # None, or a list of ticks, each a list of (workspace, G, h_u) copies of the QPs solved in it
         # (``cosim bench`` solves them again in a tight loop: PIQP's isolated time)
         self.trace: list[list[tuple[Workspace, np.ndarray, np.ndarray]]] | None = None
@@ -180,11 +184,10 @@ class Workspace:
             steer += r.steer
             accel += r.accel
             bound += r.bound
-        n = self._n
-        self.G[:n, self._steer_col] = steer
-        if self._accel_col is not None:
-            self.G[:n, self._accel_col] = accel
-        self.h_u[:n] = bound
+        self._steer_entries[:] = steer
+        if self._accel_entries is not None:
+            self._accel_entries[:] = accel
+        self._bound_entries[:] = bound
 
     def solve(self) -> Solution:
         if self.trace is not None:
