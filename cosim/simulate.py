@@ -212,7 +212,8 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, qp_trace: 
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files, sc.sumo.arguments())
     try:
         ego = _insert(lp)
-        # the loop allocates only acyclic tuples: the cyclic collector's pauses would only add jitter
+        # the loop and the rows allocate only acyclic tuples: the cyclic collector's pauses (which grow with
+        # what the run keeps) would only add jitter
         gc_was_on = gc.isenabled()
         gc.disable()
         try:
@@ -222,22 +223,22 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, qp_trace: 
                 if end:
                     lp.record.end_reason = end
                     break
+            t0 = time.perf_counter()
+            lp.record.build_rows()
+            lp.record.rows_s = time.perf_counter() - t0
         finally:
             if gc_was_on:
                 gc.enable()
             lp.record.script_log = lp.scripts.fired
     finally:
         bridge.close()
-    t0 = time.perf_counter()
-    lp.record.build_rows()
-    lp.record.rows_s = time.perf_counter() - t0
     return lp.record
 
 
 def sumo_alone(scene: Scene, bridge: SumoBridge, files: RunFiles, ticks: int) -> list[float]:
     """SUMO's step on its own: the scene's road users and the ego inserted as :func:`run` does, then
-    ``ticks`` steps with no controller and nothing sent (the ego keeps its start speed along its lane;
-    the context subscription around it stays). Each step's wall time [us]."""
+    ``ticks`` steps with no controller and nothing sent (the ego keeps its start speed along its lane).
+    Each step's wall time [us]."""
     lp = _setup(scene, DESIGNS["hoclf"], bridge)
     write_routes(files.routes, list(scene.actor_routes))
     sc = scene.scenario
