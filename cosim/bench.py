@@ -121,6 +121,8 @@ def isolated_piqp(case: Case, bridge: SumoBridge) -> float:
     for tick in trace:  # stop recording: the workspaces are solved again below
         for ws, _, _ in tick:
             ws.trace = None
+    # cosim.controller.Controller.step's interval test answers an empty steer interval without PIQP: those
+    # ticks have no QP, as in the loop (where piqp_us is then 0)
     per_tick = []
     for _ in range(case.repeat):
         for tick in trace:

@@ -158,9 +158,9 @@ class Controller:
                 self._workspace(nb, nsoft, 0).solve()
         self.steer_prev_rad = 0.0
 
-    def trace_qps(self, trace: list[list]) -> None:
+    def trace_qps(self, trace: list[list] | None) -> None:
         """From now on, append one list per tick to ``trace`` with a copy of every QP solved in it
-        (:attr:`cosim.qp.Workspace.trace`)."""
+        (:attr:`cosim.qp.Workspace.trace`); None stops it."""
         self.trace = trace
         for ws in self._workspaces():
             ws.trace = trace

@@ -194,3 +194,24 @@ def test_qp_layout_names_every_block():
     assert G[lay.row["speed_clf"], lay.col["speed_slack"]] == -1.0
     assert (G[lay.row["barriers"], lay.col["relax"]] == -1.0 * np.eye(3)).all()
     assert ws.P[6, 6] == pytest.approx(1000 * ws.P[4, 4])  # the last relaxed row is a road edge
+
+
+def test_traced_qps_solve_again_to_the_same_input():
+    """``cosim bench`` times PIQP on its own by solving a run's traced QPs again: they must be the same QPs."""
+    s = State(0.0, 0.0, 0.0, 0.0, 0.0)
+    rt = rates(s, C, V, P, False)
+    for kind, accel in (("hoclf-hocbf", False), ("hoclf-hocbf-brake", True)):
+        ctl = controller(kind, limits=Limits(steer_max_rad=0.1))
+        trace: list[list] = []
+        ctl.trace_qps(trace)
+        easy = terms(s, V, rt, [Circle(25.0, 3.0, 0, 0, 0, 0, 2.0)], accel)
+        hard = terms(s, V, rt, [Circle(6.0, 1.2, 0, 0, 0, 0, 3.0), Circle(6.0, -1.2, 0, 0, 0, 0, 3.0)], accel)
+        cmds = [ctl.step(V, rt, track(s, V, accel), hs, [], V) for hs in (easy, hard)]
+        assert [c.relaxed for c in cmds] == [False, True]
+        assert [len(qps) for qps in trace] == [1, 2 if accel else 1]  # steer-only: the empty interval needs no QP
+        ctl.trace_qps(None)
+        for cmd, qps in zip(cmds, trace, strict=True):
+            ws, g, h = qps[-1]  # the QP whose solution the tick applied
+            ws.G[...], ws.h_u[...] = g, h
+            sol = ws.solve()
+            assert sol.x[ws.layout.steer_col] == pytest.approx(cmd.steer_rad, abs=1e-12)
