@@ -70,8 +70,9 @@ class RoadUserBarriers:
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
         if self.behind_exempt:
             ahead = ahead_of_rear(s, self.rear_m, seen)
-            seen = [a for a, keep in zip(seen, ahead, strict=True) if keep]
-            radii = [r for r, keep in zip(radii, ahead, strict=True) if keep]
+            if not all(ahead):  # most ticks every road user is ahead: nothing to drop
+                seen = [a for a, keep in zip(seen, ahead, strict=True) if keep]
+                radii = [r for r, keep in zip(radii, ahead, strict=True) if keep]
         circles = seen if self.moving else [frozen(a) for a in seen]
         return barriers.circles_rates(s, v, rt, self.accel_input, circles, radii)
 
