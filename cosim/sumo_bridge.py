@@ -17,11 +17,13 @@ Conventions at this boundary (everything else in cosim uses centre positions and
   and its own width off the outermost one) and comes back: on the step out its acceleration is 0; on the
   step back in SUMO inserts it with last step's speed and acceleration, which the next ``place_ego``
   restores with ``setPreviousSpeed``.
-- Road users near the ego are read with getters once per step (position of every vehicle, then angle,
-  speed and acceleration of those within the sensing range), not with a context subscription: libsumo's
-  subscription results cost about 1.7 us per road user and step (SUMO computing them in its step, and
-  their conversion to Python), its getters about 0.25 us a call (measured with 50 road users in range:
-  144 against 107 us for step and read; 9.3 against 8.2 us with one).
+- Road users near the ego are read once per step. With libsumo by getters (position of every vehicle,
+  then angle, speed and acceleration of those within the sensing range), not a context subscription:
+  libsumo's subscription results cost about 1.7 us per road user and step (SUMO computing them in its
+  step, and their conversion to Python), its getters about 0.25 us a call (measured with 50 road users
+  in range: 144 against 107 us for step and read; 9.3 against 8.2 us with one). With TraCI, where each
+  call is a round trip over the socket, by one context subscription around the ego. Both give the
+  same road users in the same order (by id): the range test is SUMO's, front bumper to front bumper.
 
 A process starts libsumo once; each later run reloads it with ``libsumo.load`` (a few milliseconds).
 Each run ends with ``close()``, which flushes SUMO's output files.
@@ -36,11 +38,15 @@ from types import ModuleType
 from typing import NamedTuple
 
 import libsumo
+from libsumo import constants as tc  # the same values as traci.constants
 
 from cosim import frames
 from cosim.network import sumo_binary
 
 EGO = "ego"
+# TraCI only: the context subscription's variables (one round trip a step instead of four per road user)
+_VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION)
+_POS, _ANG, _SPD, _ACC = _VARS
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
 SSM_OPTIONS = {  # SUMO's SSM device on the ego, every step of every encounter
     "--device.ssm.explicit": EGO,
@@ -203,6 +209,7 @@ class SumoBridge:
         self.static: list[StaticObstacle] = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
         self._ego_sent: tuple[float, float] | None = None  # (speed [m/s], accel [m/s^2]) of the last place_ego
+        self._ego_speed_sumo: float | None = None  # TraCI: the ego's speed after the last step, from the subscription
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -378,6 +385,8 @@ class SumoBridge:
         self.step()
         if EGO not in self._s.vehicle.getIDList():
             raise SumoError("SUMO did not insert the ego vehicle")
+        if self.client == "traci":
+            self._s.vehicle.subscribeContext(EGO, tc.CMD_GET_VEHICLE_VARIABLE, self.sensing_range_m, _VARS)
         self.read_static()
 
     def place_ego(self, xf: float, yf: float, yaw_rad: float, speed_mps: float, accel_mps2: float) -> None:
@@ -391,8 +400,10 @@ class SumoBridge:
         v = self._s.vehicle
         sent = self._ego_sent
         if sent is not None:
-            if abs(v.getSpeed(EGO) - sent[0]) > 1e-9:
+            now = self._ego_speed_sumo if self._ego_speed_sumo is not None else v.getSpeed(EGO)
+            if abs(now - sent[0]) > 1e-9:
                 v.setPreviousSpeed(EGO, *sent)
+        self._ego_speed_sumo = None  # TraCI: read again by actors() after the next step
         v.moveToXY(EGO, "", 0, xf, yf, frames.sumo_angle(yaw_rad), 3)
         v.setSpeed(EGO, speed_mps)
         self._ego_sent = (speed_mps, accel_mps2)
@@ -413,11 +424,16 @@ class SumoBridge:
         In range: front bumper within ``sensing_range_m`` of the ego's front bumper, the test SUMO's
         context subscription makes (and its order, by id).
         """
+        out = self._subscribed_actors() if self.client == "traci" else self._read_actors()
+        out.extend(o.actor for o in self.static)
+        return out
+
+    def _read_actors(self) -> list[Actor]:
+        """libsumo: the road users in range, read with getters."""
         v = self._s.vehicle
         position = v.getPosition
         ex, ey = position(EGO)
         out = []
-        dims = self._dims
         for vid in sorted(v.getIDList()):
             if vid == EGO:
                 continue
@@ -425,18 +441,32 @@ class SumoBridge:
             dx, dy = xf - ex, yf - ey
             if math.sqrt(dx * dx + dy * dy) > self.sensing_range_m:
                 continue
-            d = dims.get(vid)
-            if d is None:  # length, width and class do not change: read once per road user
-                ln, wd = v.getLength(vid), v.getWidth(vid)
-                d = dims[vid] = (ln, wd, v.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
-            ln, wd, vcl, rad = d
-            spd, acc = v.getSpeed(vid), v.getAcceleration(vid)
-            yaw = frames.yaw_from_sumo(v.getAngle(vid))
-            x, y = frames.center_from_front(xf, yf, yaw, ln)
-            c, s = math.cos(yaw), math.sin(yaw)
-            out.append(Actor(vid, vcl, x, y, yaw, ln, wd, spd, spd * c, spd * s, acc * c, acc * s, rad))
-        out.extend(o.actor for o in self.static)
+            out.append(self._actor(vid, xf, yf, v.getAngle(vid), v.getSpeed(vid), v.getAcceleration(vid)))
         return out
+
+    def _subscribed_actors(self) -> list[Actor]:
+        """TraCI: the road users of the context subscription around the ego (SUMO's range test)."""
+        out = []
+        for vid, r in self._s.vehicle.getContextSubscriptionResults(EGO).items():
+            if vid == EGO:  # the subscription holds the ego too: its speed as SUMO has it now
+                self._ego_speed_sumo = r[_SPD]
+                continue
+            out.append(self._actor(vid, *r[_POS], r[_ANG], r[_SPD], r[_ACC]))
+        return out
+
+    def _actor(self, vid: str, xf: float, yf: float, angle_deg: float, speed_mps: float, accel_mps2: float) -> Actor:
+        """Road user ``vid`` with its front bumper at (xf, yf) [m], SUMO angle, speed and acceleration."""
+        d = self._dims.get(vid)
+        if d is None:  # length, width and class do not change: read once per road user
+            v = self._s.vehicle
+            ln, wd = v.getLength(vid), v.getWidth(vid)
+            d = self._dims[vid] = (ln, wd, v.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
+        ln, wd, vcl, rad = d
+        yaw = frames.yaw_from_sumo(angle_deg)
+        x, y = frames.center_from_front(xf, yf, yaw, ln)
+        c, s = math.cos(yaw), math.sin(yaw)
+        spd, acc = speed_mps, accel_mps2
+        return Actor(vid, vcl, x, y, yaw, ln, wd, spd, spd * c, spd * s, acc * c, acc * s, rad)
 
     def present(self) -> set[str]:
         """Ids of the road users in the simulation now."""
