@@ -42,8 +42,14 @@ def frozen(actor: Actor) -> Circle:
 
 def wholly_behind(s: State, cg_to_rear_m: float, actor: Actor) -> bool:
     """The road user's footprint lies behind the ego's rear bumper, along the ego's heading."""
-    ahead = (actor.x - s.x) * math.cos(s.psi) + (actor.y - s.y) * math.sin(s.psi)
-    return ahead <= -(cg_to_rear_m + 0.5 * actor.length)
+    return not ahead_of_rear(s, cg_to_rear_m, [actor])[0]
+
+
+def ahead_of_rear(s: State, cg_to_rear_m: float, actors: list[Actor]) -> list[bool]:
+    """For each road user, whether any of its footprint lies ahead of the ego's rear bumper, along the ego's
+    heading (not :func:`wholly_behind`); the heading's cosine and sine computed once for all."""
+    c, sn = math.cos(s.psi), math.sin(s.psi)
+    return [(a.x - s.x) * c + (a.y - s.y) * sn > -(cg_to_rear_m + 0.5 * a.length) for a in actors]
 
 
 ObstacleRows = Callable[[State, float, Rates, list[Actor], list[float]], list[Terms]]
@@ -62,13 +68,13 @@ class RoadUserBarriers:
         self.rear_m = params.cg_to_rear_m
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
-        pairs = zip(seen, radii, strict=True)
         if self.behind_exempt:
-            pairs = [(a, r) for a, r in pairs if not wholly_behind(s, self.rear_m, a)]
-        acc, circle_rates = self.accel_input, barriers.circle_rates
-        if self.moving:
-            return [circle_rates(s, v, rt, acc, a, r) for a, r in pairs]
-        return [circle_rates(s, v, rt, acc, frozen(a), r) for a, r in pairs]
+            ahead = ahead_of_rear(s, self.rear_m, seen)
+            if not all(ahead):  # most ticks every road user is ahead: nothing to drop
+                seen = [a for a, keep in zip(seen, ahead, strict=True) if keep]
+                radii = [r for r, keep in zip(radii, ahead, strict=True) if keep]
+        circles = seen if self.moving else [frozen(a) for a in seen]
+        return barriers.circles_rates(s, v, rt, self.accel_input, circles, radii)
 
 
 class RoadEdgeBarriers:

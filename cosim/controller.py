@@ -129,9 +129,14 @@ class Controller:
     def __init__(self, design: Design, gains: Gains, limits: Limits, dt: float):
         self.design, self.gains, self.limits, self.dt = design, gains, limits, dt
         self.accel_input = design.accel_input
+        # read every tick: looked up once (frozen configs)
+        self._steer_max_rad, self._steer_step_rad = limits.steer_max_rad, limits.steer_rate_max_radps * dt
+        self._lat_accel_max_mps2 = limits.lat_accel_max_mps2
+        self._cbf_a3, self._cbf_a4 = gains.cbf_a3, gains.cbf_a4
         self.steer_prev_rad = 0.0
         self._ws: dict[tuple[int, int, int], Workspace] = {}
         self._box: Workspace | None = None
+        self.trace: list[list] | None = None  # see :meth:`trace_qps`
         self.warm_up()
 
     def warm_up(self, max_rows: int = 4) -> None:
@@ -153,13 +158,22 @@ class Controller:
                 self._workspace(nb, nsoft, 0).solve()
         self.steer_prev_rad = 0.0
 
+    def trace_qps(self, trace: list[list] | None) -> None:
+        """From now on, append one list per tick to ``trace`` with a copy of every QP solved in it
+        (:attr:`cosim.qp.Workspace.trace`); None stops it."""
+        self.trace = trace
+        for ws in self._workspaces():
+            ws.trace = trace
+
+    def _workspaces(self) -> list[Workspace]:
+        return [*self._ws.values(), *([self._box] if self._box is not None else [])]
+
     # --- the QP's pieces ---------------------------------------------------------------------------
 
     def steer_interval(self) -> Interval:
         """(lo, hi): steer angle and rate limits around the previous steer [rad]."""
-        lim = self.limits
-        step = lim.steer_rate_max_radps * self.dt
-        return max(-lim.steer_max_rad, self.steer_prev_rad - step), min(lim.steer_max_rad, self.steer_prev_rad + step)
+        dmax, step, prev = self._steer_max_rad, self._steer_step_rad, self.steer_prev_rad
+        return max(-dmax, prev - step), min(dmax, prev + step)
 
     def accel_interval(self, v: float) -> Interval:
         """Acceleration limits [m/s^2]: never more deceleration than stops the ego within the tick."""
@@ -172,6 +186,7 @@ class Controller:
         ws = self._ws.get(key)
         if ws is None:
             ws = self._ws[key] = self._new_workspace(nb, nsoft, key[2])
+            ws.trace = self.trace
         return ws
 
     def _new_workspace(self, nb: int, nsoft: int, n_road: int) -> Workspace:
@@ -199,10 +214,9 @@ class Controller:
 
     def _limit_blocks(self, v: float, rt: Rates, rows: list[Terms]) -> tuple[Rows, Rows]:
         """The friction and barrier blocks: the rows the steer-only interval and the full QP share."""
-        g = self.gains
-        amax = self.limits.lat_accel_max_mps2
+        amax = self._lat_accel_max_mps2
         k, f = v * rt.thd, v * rt.thf  # v theta' = f + k delta + ka a
-        a3, a4 = g.cbf_a3, g.cbf_a4
+        a3, a4 = self._cbf_a3, self._cbf_a4
         bar_steer = [-h.lglf for h in rows]
         bar_bound = [h.lf2 + a3 * h.d1 + a4 * h.value for h in rows]
         if not self.accel_input:
@@ -242,6 +256,8 @@ class Controller:
         ``v``: speed [m/s]; ``rt``: the heading-rate terms at the current state; ``v_des``: desired speed
         (braking controller). Order: the hard QP, the relaxed QP, the last resort.
         """
+        if self.trace is not None:
+            self.trace.append([])
         rows = obstacles + road
         steer = self.steer_interval()
         friction, barriers = self._limit_blocks(v, rt, rows)
