@@ -1,0 +1,123 @@
+"""Footprint-tight barriers: each footprint covered by discs along its axis, one HOCBF per disc pair.
+
+The circle of the paper's eq. (20)-(23) about the ego's CG, of radius ego circumradius + road-user
+circumradius + margin, is 4.1 m for a bicyclist and 5.7 m for a car: wider than a lane. Here a
+rectangle of length ``L`` and width ``W`` is cut into ``n`` equal pieces along its axis; piece ``i``
+(length ``L/n``) lies inside the disc of radius ``hypot(L/(2n), W/2)`` about its centre, so the ``n``
+discs cover the rectangle. If every pair (ego disc ``i``, road-user disc ``j``) keeps
+``|p_i - q_j| >= r_i + r_j + margin``, the discs are disjoint and so are the footprints.
+
+Ego disc ``i`` sits ``l_i`` ahead of the CG on the body axis (yaw ``psi``, yaw rate ``r``):
+
+    p   = (x, y) + l (cos psi, sin psi)
+    p'  = v t + l r m,                    t = (cos theta, sin theta), m = (-sin psi, cos psi)
+    p'' = a t + v theta' n + l r' m - l r^2 (cos psi, sin psi),   n = (-sin theta, cos theta)
+
+with ``theta = beta + psi``, ``theta' = thf + thd delta + tha a`` (:class:`cosim.vehicle.Rates`) and
+``r' = rf + rd delta`` (:class:`YawRates`, eq. 4: ``A21 beta + A22 r + B2 delta``). A road-user disc
+``q`` moves with the road user's velocity ``w`` and acceleration ``alpha`` (its yaw rate is not
+sensed: the disc offset turns with it only through ``w``). With ``d = p - q`` and ``e = p' - w``:
+
+    h   = d.d - R^2,     h' = 2 d.e,     h'' = 2 e.e + 2 d.(p'' - alpha)
+    L_g L_f h (steer) = 2 d.(v thd n + l rd m),   (accel) = 2 d.(t + v tha n)
+
+In the kinematic model near standstill ``r`` follows the steer algebraically; there ``r'`` is taken
+as 0 (the offset's share of ``p''``, ``l r'``, is small at walking pace) and :func:`yaw_rates` says so.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from cosim.barriers import Terms
+from cosim.vehicle import Coefficients, Rates, State
+
+MAX_DISCS = 8  # per footprint; more only shrinks the radius towards W/2
+
+
+@dataclass(frozen=True)
+class DiscCover:
+    """Discs along a footprint's axis: centres ``offsets_m`` [m] ahead of the reference point, one radius."""
+
+    offsets_m: tuple[float, ...]
+    radius_m: float
+
+    def __post_init__(self) -> None:
+        if not 1 <= len(self.offsets_m) <= MAX_DISCS:
+            raise ValueError(f"a disc cover has 1 to {MAX_DISCS} discs, got {len(self.offsets_m)}")
+        if not (math.isfinite(self.radius_m) and self.radius_m > 0):
+            raise ValueError(f"radius_m must be positive and finite, got {self.radius_m}")
+
+
+def disc_count(length_m: float, width_m: float) -> int:
+    """Discs for a ``length_m`` x ``width_m`` footprint: pieces about as long as wide (``ceil(L/W)``)."""
+    return max(1, min(MAX_DISCS, math.ceil(length_m / width_m - 1e-9)))
+
+
+def cover(length_m: float, width_m: float, centre_ahead_m: float = 0.0, n: int | None = None) -> DiscCover:
+    """The ``n``-disc cover (default :func:`disc_count`) of a footprint whose centre is ``centre_ahead_m``
+    [m] ahead of the reference point (the CG for the ego, the footprint centre for a road user)."""
+    if not (length_m > 0 and width_m > 0):
+        raise ValueError(f"a footprint needs a positive length and width, got {length_m} x {width_m}")
+    n = disc_count(length_m, width_m) if n is None else n
+    half = 0.5 * length_m / n
+    offsets = tuple(centre_ahead_m - 0.5 * length_m + (2 * i + 1) * half for i in range(n))
+    return DiscCover(offsets, math.hypot(half, 0.5 * width_m))
+
+
+class YawRates(NamedTuple):
+    """Yaw acceleration ``r' = rf + rd delta`` [rad/s^2] (eq. 4's second row)."""
+
+    rf: float  # drift [rad/s^2]
+    rd: float  # per rad of steer [1/s^2]
+
+
+def yaw_rates(s: State, c: Coefficients, kinematic: bool) -> YawRates:
+    """``r'`` of the linear single-track model; 0 in the kinematic model (see the module docstring)."""
+    if kinematic:
+        return YawRates(0.0, 0.0)
+    return YawRates(c.a21 * s.beta + c.a22 * s.r, c.b2)
+
+
+class MovingPoint(NamedTuple):
+    """A road-user disc centre: position [m], velocity [m/s], acceleration [m/s^2]."""
+
+    x: float
+    y: float
+    vx: float
+    vy: float
+    ax: float
+    ay: float
+
+
+def actor_discs(x: float, y: float, heading_rad: float, cov: DiscCover, vx: float, vy: float, ax: float, ay: float) -> list[MovingPoint]:  # fmt: skip
+    """The disc centres of a road user at footprint centre ``(x, y)``, yaw ``heading_rad``, each moving
+    with the road user's velocity and acceleration."""
+    ch, sh = math.cos(heading_rad), math.sin(heading_rad)
+    return [MovingPoint(x + o * ch, y + o * sh, vx, vy, ax, ay) for o in cov.offsets_m]
+
+
+def disc_pair(s: State, v: float, rt: Rates, yr: YawRates, accel_input: bool, ahead_m: float, q: MovingPoint, radius_m: float) -> Terms:  # fmt: skip
+    """``h = |p - q|^2 - radius^2`` for the ego disc ``ahead_m`` [m] ahead of the CG and the road-user
+    disc ``q``; ``radius_m`` is the sum of both discs' radii and the margin. Terms as in :mod:`cosim.barriers`."""
+    th = s.beta + s.psi
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(s.psi), math.sin(s.psi)
+    dx = s.x + ahead_m * cp - q.x
+    dy = s.y + ahead_m * sp - q.y
+    ex = v * ct - ahead_m * s.r * sp - q.vx
+    ey = v * st + ahead_m * s.r * cp - q.vy
+    d_n = -dx * st + dy * ct  # d . n (normal to the velocity)
+    d_t = dx * ct + dy * st  # d . t
+    d_m = -dx * sp + dy * cp  # d . m (normal to the body axis)
+    d_b = dx * cp + dy * sp  # d . body axis
+    drift = v * rt.thf * d_n + ahead_m * yr.rf * d_m - ahead_m * s.r * s.r * d_b - dx * q.ax - dy * q.ay
+    return Terms(
+        value=dx * dx + dy * dy - radius_m * radius_m,
+        d1=2.0 * (dx * ex + dy * ey),
+        lf2=2.0 * (ex * ex + ey * ey) + 2.0 * drift,
+        lglf=2.0 * (v * rt.thd * d_n + ahead_m * yr.rd * d_m),
+        lga=(2.0 * d_t if accel_input else 0.0) + 2.0 * v * rt.tha * d_n,
+    )

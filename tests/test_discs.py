@@ -1,0 +1,121 @@
+"""Disc covers bound the footprints; the disc-pair HOCBF's Lie derivatives match finite differences."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import pytest
+from shapely.geometry import Polygon
+from test_barriers import P, check, check6, random_state
+
+from cosim import discs
+from cosim.vehicle import coefficients, rates
+
+
+def rectangle(cx: float, cy: float, yaw: float, length: float, width: float) -> Polygon:
+    c, s = math.cos(yaw), math.sin(yaw)
+    pts = [(sx * 0.5 * length, sy * 0.5 * width) for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+    return Polygon([(cx + x * c - y * s, cy + x * s + y * c) for x, y in pts])
+
+
+def test_the_cover_is_tighter_than_the_circumcircle():
+    ego = discs.cover(P.length_m, P.width_m)
+    bike = discs.cover(1.8, 0.65)
+    assert len(ego.offsets_m) == 3 and ego.radius_m < 0.5 * math.hypot(P.length_m, P.width_m)
+    assert len(bike.offsets_m) == 3 and bike.radius_m < 0.5 * 0.65 * math.sqrt(2) + 1e-9
+    # ego + bicyclist, 0.5 m margin: about 2.1 m between disc centres against 4.1 m for the paper's circle
+    assert ego.radius_m + bike.radius_m + 0.5 < 2.2
+
+
+@pytest.mark.parametrize("length,width", [(4.8, 1.8), (1.8, 0.65), (5.0, 2.0), (12.0, 2.5), (1.0, 1.0)])
+def test_every_point_of_the_footprint_lies_in_a_disc(length, width):
+    rng = random.Random(7)
+    cov = discs.cover(length, width, centre_ahead_m=0.3)
+    for _ in range(2000):
+        x, y = rng.uniform(-0.5, 0.5) * length + 0.3, rng.uniform(-0.5, 0.5) * width
+        assert min(math.hypot(x - o, y) for o in cov.offsets_m) <= cov.radius_m + 1e-12
+
+
+def test_separated_discs_mean_separated_footprints():
+    # sample poses: whenever every disc pair is apart, the two footprints must not touch
+    rng = random.Random(3)
+    ego_cov = discs.cover(P.length_m, P.width_m, P.cg_to_center_m)
+    bike_cov = discs.cover(1.8, 0.65)
+    apart = 0
+    for _ in range(4000):
+        psi, yaw = rng.uniform(-math.pi, math.pi), rng.uniform(-math.pi, math.pi)
+        bx, by = rng.uniform(-5, 5), rng.uniform(-5, 5)
+        ego_pts = [(o * math.cos(psi), o * math.sin(psi)) for o in ego_cov.offsets_m]
+        bike_pts = discs.actor_discs(bx, by, yaw, bike_cov, 0, 0, 0, 0)
+        limit = ego_cov.radius_m + bike_cov.radius_m
+        if all(math.hypot(ex - q.x, ey - q.y) >= limit for ex, ey in ego_pts for q in bike_pts):
+            apart += 1
+            ego = rectangle(P.cg_to_center_m * math.cos(psi), P.cg_to_center_m * math.sin(psi), psi, P.length_m, P.width_m)
+            assert not ego.intersects(rectangle(bx, by, yaw, 1.8, 0.65))
+    assert apart > 1000  # the check above ran often
+
+
+def _disc_h(ahead: float, q: discs.MovingPoint, radius: float):
+    def h(s, t):
+        px, py = s.x + ahead * math.cos(s.psi), s.y + ahead * math.sin(s.psi)
+        qx, qy = q.x + q.vx * t + 0.5 * q.ax * t * t, q.y + q.vy * t + 0.5 * q.ay * t * t
+        return (px - qx) ** 2 + (py - qy) ** 2 - radius * radius
+
+    return h
+
+
+def _random_disc(rng: random.Random) -> tuple[float, discs.MovingPoint, float]:
+    q = discs.MovingPoint(*(rng.uniform(-10, 10) for _ in range(2)), *(rng.uniform(-5, 5) for _ in range(4)))
+    return rng.uniform(-2.5, 2.5), q, rng.uniform(0.5, 3)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_disc_pair_matches_finite_differences_at_constant_speed(seed):
+    rng = random.Random(900 + seed)
+    s, v = random_state(rng), rng.uniform(3, 20)
+    ahead, q, radius = _random_disc(rng)
+    c = coefficients(P, v)
+    rt = discs.Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0)
+    terms = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, ahead, q, radius)
+    check(terms, _disc_h(ahead, q, radius), s, v)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_disc_pair_matches_finite_differences_with_acceleration_input(seed):
+    rng = random.Random(950 + seed)
+    s, v = random_state(rng), rng.uniform(4, 20)
+    ahead, q, radius = _random_disc(rng)
+    c = coefficients(P, v)
+    terms = discs.disc_pair(s, v, rates(s, c, v, P, False), discs.yaw_rates(s, c, False), True, ahead, q, radius)
+    h = _disc_h(ahead, q, radius)
+    check6(terms, lambda qs, vq, t: h(qs, t), s, v)
+
+
+def test_a_disc_at_the_cg_is_the_papers_circle():
+    from cosim import barriers
+
+    rng = random.Random(5)
+    s, v = random_state(rng), 10.0
+    c = coefficients(P, v)
+    rt = rates(s, c, v, P, False)
+    q = discs.MovingPoint(3.0, 1.0, 1.0, -2.0, 0.3, 0.1)
+    a = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), True, 0.0, q, 2.0)
+    b = barriers.circle_rates(s, v, rt, True, barriers.Circle(*q), 2.0)
+    assert a == pytest.approx(b, rel=1e-12, abs=1e-12)
+
+
+def test_a_disc_ahead_of_the_cg_gives_steering_authority_head_on():
+    # dead ahead the paper's circle has L_g L_f h = 0; a disc ahead of the CG turns with the yaw
+    s, v = discs.State(0.0, 0.0, 0.0, 0.0, 0.0), 10.0
+    c = coefficients(P, v)
+    rt = rates(s, c, v, P, False)
+    q = discs.MovingPoint(20.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    centre = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, 0.0, q, 2.0)
+    front = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, 1.5, q, 2.0)
+    assert centre.lglf == pytest.approx(0.0, abs=1e-12)
+    assert front.lglf == pytest.approx(0.0, abs=1e-12)  # on the axis: still symmetric, d . m = 0
+    off = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, 1.5, q._replace(y=0.5), 2.0)
+    assert abs(off.lglf) > abs(
+        discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, 0.0, q._replace(y=0.5), 2.0).lglf
+    )
