@@ -18,6 +18,7 @@ G_MPS2 = 9.81  # gravitational acceleration [m/s^2]
 CONTROLLERS = ("hoclf", "hoclf-hocbf", "hoclf-hocbf-brake")  # implemented in cosim.controller
 TRACKING = ("sliding", "cross_track", "lookahead", "goal")  # the HOCLF targets of cosim.tracking
 BARRIER_MODELS = ("moving", "static")
+BARRIER_SHAPES = ("circle", "discs")  # cosim.constraints: the paper's circle, or disc covers of both footprints
 TYRES = ("linear", "fiala")  # the plant's tyre models (cosim.tyres)
 
 
@@ -174,6 +175,7 @@ class Gains:
     sliding_lambda: float = 1.0  # [1/s] tracking = "sliding": the error decays as exp(-lambda t) on sigma = 0
     sliding_rate: float = 2.0  # [1/s] c of V' + c V <= slack for tracking = "sliding"
     barrier_model: str = "moving"  # moving: obstacle velocity and acceleration from SUMO; static: frozen
+    barrier_shape: str = "circle"  # circle: one per road user about the ego's CG (eq. 20); discs: disc covers
     relaxation_penalty: float = 1.0e6  # weight of each barrier slack in the relaxed QP
     # hoclf-hocbf-brake only
     accel_weight: float = 0.01  # w_a [rad^2 per (m/s^2)^2]: 1 m/s^2 costs as much as 0.1 rad of steer
@@ -190,6 +192,9 @@ class Gains:
         check_positive_fields(self, zero_ok=("barrier_margin_m", "barrier_radius_m", "road_margin_m", "accel_weight"))
         check_ranges(self, self.RANGES)
         check_choice(self, "barrier_model", BARRIER_MODELS)
+        check_choice(self, "barrier_shape", BARRIER_SHAPES)
+        if self.barrier_shape == "discs" and self.barrier_radius_m > 0:
+            raise ConfigError("barrier_radius_m", 'sets the circle\'s radius; with barrier_shape = "discs" leave it 0')
         # below it the dynamic model's 1/v terms are too stiff for RK4 at a 0.01 s tick
         check_number(self, "kinematic_below_mps", low=0.5, allow_low=True)
 

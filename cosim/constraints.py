@@ -6,6 +6,12 @@ Road users (paper eq. 20-24): a circle about each road user's footprint centre, 
 ``barrier_model = "moving"`` the barrier uses the road user's velocity and acceleration as sensed;
 ``"static"`` freezes it within each tick, as the paper's eq. 21-23 do.
 
+Disc covers (beyond the paper, ``[gains] barrier_shape = "discs"``): the ego's footprint and each road
+user's covered by discs along their axes (:mod:`cosim.discs`; a static obstacle is its own disc), one
+HOCBF per pair of discs, radius ``ego disc + road-user disc + barrier_margin_m``. A pair gets a row only
+if it could close its gap within ``PAIR_HORIZON_S`` at the current relative speed plus
+``PAIR_ACCEL_MPS2`` of relative acceleration, so a road user in the next lane adds no row that cannot bind.
+
 Road edges (beyond the paper): ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0``, the lateral
 offsets from the reference path where the CG may go (the drivable road less half the ego's width and
 ``road_margin_m``), from :attr:`cosim.scene.Scene.road_bounds`.
@@ -19,12 +25,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from cosim import barriers
+from cosim import barriers, discs
 from cosim.barriers import Circle, Lateral, Terms
 from cosim.config import Gains, VehicleParams
 from cosim.reference import Projection
 from cosim.sumo_bridge import Actor
-from cosim.vehicle import Rates, State
+from cosim.vehicle import Rates, State, YawRates
+
+PAIR_HORIZON_S = 1.0  # a disc pair that cannot touch within this time gets no row [s]
+PAIR_ACCEL_MPS2 = 20.0  # bound on the relative acceleration within the horizon: ~2 g [m/s^2]
 
 
 def barrier_radii(gains: Gains, ego_radius_m: float, actors: list[Actor]) -> list[float]:
@@ -75,6 +84,79 @@ class RoadUserBarriers:
                 radii = [r for r, keep in zip(radii, ahead, strict=True) if keep]
         circles = seen if self.moving else [frozen(a) for a in seen]
         return barriers.circles_rates(s, v, rt, self.accel_input, circles, radii)
+
+
+class RoadUserDiscs:
+    """One HOCBF per (ego disc, road-user disc) pair that could bind within ``PAIR_HORIZON_S``.
+
+    ``yaw(s, v)`` gives the design model's yaw acceleration terms (the plant's ``yaw_rates``). The
+    covers of road users are cached by footprint size.
+    """
+
+    def __init__(self, params: VehicleParams, gains: Gains, accel_input: bool, behind_exempt: bool,
+                 yaw: Callable[[State, float], YawRates]):  # fmt: skip
+        self.accel_input, self.behind_exempt, self.yaw = accel_input, behind_exempt, yaw
+        self.moving = gains.barrier_model == "moving"
+        self.rear_m = params.cg_to_rear_m
+        self.ego = discs.cover(params.length_m, params.width_m, params.cg_to_center_m)
+        self.margin_m = gains.barrier_margin_m
+        self._covers: dict[tuple[str, float, float, float], discs.DiscCover] = {}
+
+    def cover(self, a: Actor) -> discs.DiscCover:
+        """The road user's disc cover: a static obstacle is one disc of its radius."""
+        key = (a.kind, a.length, a.width, a.radius)
+        if key not in self._covers:
+            static = a.kind == "static"
+            self._covers[key] = discs.DiscCover((0.0,), a.radius) if static else discs.cover(a.length, a.width)
+        return self._covers[key]
+
+    def radii(self, actors: list[Actor]) -> list[float]:
+        """Each road user's pair radius: ego disc + its disc + margin [m]."""
+        base = self.ego.radius_m + self.margin_m
+        return [base + self.cover(a).radius_m for a in actors]
+
+    def points(self, a: Actor) -> list[discs.MovingPoint]:
+        """The road user's disc centres as the barrier sees them (frozen with ``barrier_model = "static"``)."""
+        if self.moving:
+            centre = discs.MovingPoint(a.x, a.y, a.vx, a.vy, a.ax, a.ay)
+        else:
+            centre = discs.MovingPoint(a.x, a.y, 0.0, 0.0, 0.0, 0.0)
+        return discs.actor_discs(centre, a.heading, self.cover(a))
+
+    def value(self, s: State, a: Actor, radius_m: float) -> float:
+        """The smallest ``h`` over the road user's disc pairs [m^2] (``h >= 0``: the footprints do not touch)."""
+        cp, sp = math.cos(s.psi), math.sin(s.psi)
+        return min(
+            (s.x + ahead * cp - q.x) ** 2 + (s.y + ahead * sp - q.y) ** 2 - radius_m * radius_m
+            for q in self.points(a)
+            for ahead in self.ego.offsets_m
+        )
+
+    def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
+        if self.behind_exempt:
+            keep = ahead_of_rear(s, self.rear_m, seen)
+            pairs = [(a, r) for a, r, k in zip(seen, radii, keep, strict=True) if k]
+        else:
+            pairs = list(zip(seen, radii, strict=True))
+        ego = discs.EgoMotion(s, v, rt, self.yaw(s, v), self.accel_input)
+        cp, sp = math.cos(s.psi), math.sin(s.psi)
+        th = s.beta + s.psi
+        vx, vy = v * math.cos(th), v * math.sin(th)
+        reach = 0.5 * PAIR_ACCEL_MPS2 * PAIR_HORIZON_S**2
+        rows = []
+        for a, radius in pairs:
+            for q in self.points(a):
+                for ahead in self.ego.offsets_m:
+                    dx, dy = s.x + ahead * cp - q.x, s.y + ahead * sp - q.y
+                    closing = math.hypot(vx - ahead * s.r * sp - q.vx, vy + ahead * s.r * cp - q.vy)
+                    if math.hypot(dx, dy) - radius <= closing * PAIR_HORIZON_S + reach:
+                        rows.append(discs.disc_pair(ego, ahead, q, radius))
+        return rows
+
+
+def circle_value(s: State, a: Actor, radius_m: float) -> float:
+    """``h`` of the circle of ``radius_m`` [m] about the road user, at the ego's CG [m^2]."""
+    return (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - radius_m**2
 
 
 class RoadEdgeBarriers:

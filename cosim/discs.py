@@ -14,7 +14,7 @@ Ego disc ``i`` sits ``l_i`` ahead of the CG on the body axis (yaw ``psi``, yaw r
     p'' = a t + v theta' n + l r' m - l r^2 (cos psi, sin psi),   n = (-sin theta, cos theta)
 
 with ``theta = beta + psi``, ``theta' = thf + thd delta + tha a`` (:class:`cosim.vehicle.Rates`) and
-``r' = rf + rd delta`` (:class:`YawRates`, eq. 4: ``A21 beta + A22 r + B2 delta``). A road-user disc
+``r' = rf + rd delta`` (:class:`cosim.vehicle.YawRates`, eq. 4: ``A21 beta + A22 r + B2 delta``). A road-user disc
 ``q`` moves with the road user's velocity ``w`` and acceleration ``alpha`` (its yaw rate is not
 sensed: the disc offset turns with it only through ``w``). With ``d = p - q`` and ``e = p' - w``:
 
@@ -22,7 +22,7 @@ sensed: the disc offset turns with it only through ``w``). With ``d = p - q`` an
     L_g L_f h (steer) = 2 d.(v thd n + l rd m),   (accel) = 2 d.(t + v tha n)
 
 In the kinematic model near standstill ``r`` follows the steer algebraically; there ``r'`` is taken
-as 0 (the offset's share of ``p''``, ``l r'``, is small at walking pace) and :func:`yaw_rates` says so.
+as 0 (the offset's share of ``p''``, ``l r'``, is small at walking pace; :func:`cosim.vehicle.yaw_rates`).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from cosim.barriers import Terms
-from cosim.vehicle import Coefficients, Rates, State
+from cosim.vehicle import Rates, State, YawRates
 
 MAX_DISCS = 8  # per footprint; more only shrinks the radius towards W/2
 
@@ -67,20 +67,6 @@ def cover(length_m: float, width_m: float, centre_ahead_m: float = 0.0, n: int |
     return DiscCover(offsets, math.hypot(half, 0.5 * width_m))
 
 
-class YawRates(NamedTuple):
-    """Yaw acceleration ``r' = rf + rd delta`` [rad/s^2] (eq. 4's second row)."""
-
-    rf: float  # drift [rad/s^2]
-    rd: float  # per rad of steer [1/s^2]
-
-
-def yaw_rates(s: State, c: Coefficients, kinematic: bool) -> YawRates:
-    """``r'`` of the linear single-track model; 0 in the kinematic model (see the module docstring)."""
-    if kinematic:
-        return YawRates(0.0, 0.0)
-    return YawRates(c.a21 * s.beta + c.a22 * s.r, c.b2)
-
-
 class MovingPoint(NamedTuple):
     """A road-user disc centre: position [m], velocity [m/s], acceleration [m/s^2]."""
 
@@ -92,16 +78,28 @@ class MovingPoint(NamedTuple):
     ay: float
 
 
-def actor_discs(x: float, y: float, heading_rad: float, cov: DiscCover, vx: float, vy: float, ax: float, ay: float) -> list[MovingPoint]:  # fmt: skip
-    """The disc centres of a road user at footprint centre ``(x, y)``, yaw ``heading_rad``, each moving
-    with the road user's velocity and acceleration."""
+def actor_discs(centre: MovingPoint, heading_rad: float, cov: DiscCover) -> list[MovingPoint]:
+    """The disc centres of a road user whose footprint centre is ``centre`` and yaw ``heading_rad``, each
+    moving with the road user's velocity and acceleration."""
     ch, sh = math.cos(heading_rad), math.sin(heading_rad)
-    return [MovingPoint(x + o * ch, y + o * sh, vx, vy, ax, ay) for o in cov.offsets_m]
+    return [centre._replace(x=centre.x + o * ch, y=centre.y + o * sh) for o in cov.offsets_m]
 
 
-def disc_pair(s: State, v: float, rt: Rates, yr: YawRates, accel_input: bool, ahead_m: float, q: MovingPoint, radius_m: float) -> Terms:  # fmt: skip
+class EgoMotion(NamedTuple):
+    """The ego at one tick as the disc barriers need it: state, speed [m/s], heading-rate and yaw
+    acceleration terms of the design model, and whether acceleration is an input."""
+
+    s: State
+    v: float
+    rt: Rates
+    yr: YawRates
+    accel_input: bool
+
+
+def disc_pair(ego: EgoMotion, ahead_m: float, q: MovingPoint, radius_m: float) -> Terms:
     """``h = |p - q|^2 - radius^2`` for the ego disc ``ahead_m`` [m] ahead of the CG and the road-user
     disc ``q``; ``radius_m`` is the sum of both discs' radii and the margin. Terms as in :mod:`cosim.barriers`."""
+    s, v, rt, yr, accel_input = ego
     th = s.beta + s.psi
     ct, st = math.cos(th), math.sin(th)
     cp, sp = math.cos(s.psi), math.sin(s.psi)

@@ -254,4 +254,3 @@ def _parallel(ep: ReferencePath, ap: ReferencePath, s_cg: float) -> bool:
     """The actor's route runs (within 30 degrees) along the ego's path at ego arc ``s_cg``."""
     p, psi = _at(ep, s_cg)
     return abs(math.cos(ap.project(float(p[0]), float(p[1])).psi_rad - psi)) > math.cos(ALONG_MAX_ANGLE_RAD)
-

@@ -35,13 +35,12 @@ import sys
 import tempfile
 import time
 import warnings
-from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
-from cosim import batch, constraints, frames, scene, simulate
+from cosim import batch, frames, scene, simulate
 from cosim.barriers import Terms
 from cosim.config import Gains, Limits
 from cosim.controller import DESIGNS, LEFT_TIE_BREAK, RELAXED_TRACKING_WEIGHT, Command, max_margin_steer
@@ -219,8 +218,8 @@ def run_peer(sn: scene.Scene, kind: str, ctl: PeerController, files: RunFiles, t
     design = DESIGNS[kind]
     plant = ConstantSpeed(p, sc.ego.speed_mps, Tyres(p, sc.limits.friction_mu))
     tracker = Tracker(sn.path, sc.reference.tracking, sc.reference.lookahead_m, sn.goal_xy, sc.gains)
-    obstacle_rows, _ = simulate.row_sources(design, sn)
-    radii: Callable = lambda seen: constraints.barrier_radii(sc.gains, p.circumradius_m, seen)  # noqa: E731
+    sources = simulate.row_sources(design, sn, plant)
+    obstacle_rows, radii = sources.obstacles, sources.radii
     scripts = ScriptRunner(sc.actors, sn.conflict_s)
     bridge = SumoBridge(client="traci")
     write_routes(files.routes, list(sn.actor_routes))

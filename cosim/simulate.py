@@ -40,7 +40,7 @@ from cosim.sumo_bridge import Actor, RunFiles, SumoBridge, write_routes
 from cosim.tables import ActorRow, TickRow
 from cosim.tracking import Tracker, Tracking
 from cosim.tyres import Tyres
-from cosim.vehicle import ConstantSpeed, PlantState, Rates, VariableSpeed, lateral_accel
+from cosim.vehicle import ConstantSpeed, PlantState, Rates, State, VariableSpeed, lateral_accel
 
 
 @dataclass
@@ -50,6 +50,7 @@ class Record:
     scene: Scene
     controller: str
     goal: tuple[float, float]  # the point goal_distance_m is measured to [m]
+    barrier_value: Callable[[State, Actor, float], float]  # h of a road user (circle or disc pairs) [m^2]
     ticks: list[TickRow] = field(default_factory=list)
     actors: list[ActorRow] = field(default_factory=list)
     static_shapes: dict[str, tuple] = field(default_factory=dict)  # obstacle id -> polygon, as SUMO has it
@@ -72,7 +73,7 @@ class Record:
         for (t_s, ego, truth, rows, out), tick_us in zip(self.raw, self.tick_us, strict=True):
             s, v = ego.state, ego.speed_mps
             for a, rad in zip(truth, rows.radii, strict=True):
-                h = (s.x - a.x) ** 2 + (s.y - a.y) ** 2 - rad**2
+                h = self.barrier_value(s, a, rad)
                 actors.append(
                     ActorRow(t_s, a.id, a.kind, a.x, a.y, a.heading, a.length, a.width, a.speed, a.vx, a.vy, rad, h)
                 )
@@ -187,16 +188,29 @@ class Loop:
     radii: Callable[[list[Actor]], list[float]]  # each sensed road user's barrier radius [m]
 
 
-def row_sources(design: Design, scene: Scene) -> tuple[constraints.ObstacleRows, constraints.RoadRows]:
-    """The barrier-row sources a design plugs in, chosen once before the loop."""
+class Sources(NamedTuple):
+    """The barrier rows a design plugs in and how a road user's barrier is measured, chosen once before
+    the loop (``[gains] barrier_shape``)."""
+
+    obstacles: constraints.ObstacleRows
+    road: constraints.RoadRows
+    radii: Callable[[list[Actor]], list[float]]  # each sensed road user's barrier radius [m]
+    value: Callable[[State, Actor, float], float]  # h of a road user at the ego's state [m^2]
+
+
+def row_sources(design: Design, scene: Scene, plant: ConstantSpeed | VariableSpeed) -> Sources:
+    """The barrier-row sources a design plugs in: circles or disc pairs for road users, road edges."""
     g, p = scene.scenario.gains, scene.params
-    obstacle_rows = constraints.no_obstacle_rows
-    road_rows = constraints.no_road_rows
+    road_rows = constraints.RoadEdgeBarriers(scene.road_bounds, p, g) if design.road_edges else constraints.no_road_rows
+    if g.barrier_shape == "discs":
+        cover = constraints.RoadUserDiscs(p, g, design.accel_input, design.behind_exempt, plant.yaw_rates)
+        obstacles = cover if design.actor_barriers else constraints.no_obstacle_rows
+        return Sources(obstacles, road_rows, cover.radii, cover.value)
+    obstacles = constraints.no_obstacle_rows
     if design.actor_barriers:
-        obstacle_rows = constraints.RoadUserBarriers(p, g, design.accel_input, design.behind_exempt)
-    if design.road_edges:
-        road_rows = constraints.RoadEdgeBarriers(scene.road_bounds, p, g)
-    return obstacle_rows, road_rows
+        obstacles = constraints.RoadUserBarriers(p, g, design.accel_input, design.behind_exempt)
+    radii = functools.partial(constraints.barrier_radii, g, p.circumradius_m)
+    return Sources(obstacles, road_rows, radii, constraints.circle_value)
 
 
 def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, qp_trace: list | None = None) -> Record:
@@ -266,7 +280,7 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
         plant = ConstantSpeed(p, v0, tyres)
     ref = sc.reference
     tracker = Tracker(scene.path, ref.tracking, ref.lookahead_m, scene.goal_xy, sc.gains)
-    obstacle_rows, road_rows = row_sources(design, scene)
+    sources = row_sources(design, scene, plant)
     return Loop(
         scene=scene,
         design=design,
@@ -274,17 +288,17 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
         plant=plant,
         tracker=tracker,
         controller=Controller(design, sc.gains, sc.limits, sc.dt_s),
-        obstacle_rows=obstacle_rows,
-        road_rows=road_rows,
+        obstacle_rows=sources.obstacles,
+        road_rows=sources.road,
         sensor=SensorModel(sc.robustness),
         delay=ActuationDelay(round(sc.robustness.actuation_delay_s / sc.dt_s)),
         scripts=ScriptRunner(sc.actors, scene.conflict_s),
-        record=Record(scene, design.name, tracker.goal),
+        record=Record(scene, design.name, tracker.goal, sources.value),
         dt_s=sc.dt_s,
         v_des_mps=v0,
         goal_tolerance_m=ref.goal_tolerance_m if ref.tracking == "goal" else None,
         end_s_m=scene.path.length_m - p.cg_to_front_m - 0.5,
-        radii=functools.partial(constraints.barrier_radii, sc.gains, p.circumradius_m),
+        radii=sources.radii,
     )
 
 

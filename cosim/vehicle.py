@@ -179,6 +179,21 @@ def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool
     return Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, -s.beta / v)
 
 
+class YawRates(NamedTuple):
+    """Yaw acceleration of the design model, ``r' = rf + rd delta`` [rad/s^2] (eq. 4's second row)."""
+
+    rf: float  # drift [rad/s^2]
+    rd: float  # per rad of steer [1/s^2]
+
+
+def yaw_rates(s: State, c: Coefficients, kinematic: bool) -> YawRates:
+    """``r' = A21 beta + A22 r + B2 delta``; 0 in the kinematic model, where ``r`` follows the steer
+    algebraically (the disc barriers of :mod:`cosim.discs` then see no yaw acceleration)."""
+    if kinematic:
+        return YawRates(0.0, 0.0)
+    return YawRates(c.a21 * s.beta + c.a22 * s.r, c.b2)
+
+
 def kinematic_rates(p: VehicleParams, v: float) -> Rates:
     """``theta' = v delta / L`` of the kinematic single-track model (wheelbase ``L``)."""
     return Rates(0.0, v / p.wheelbase_m, 0.0)
@@ -292,6 +307,10 @@ class ConstantSpeed:
         """``theta'`` of the model the controller designs with: the paper's linear one."""
         return rates(s, self.coefficients, v, self.params, False)
 
+    def yaw_rates(self, s: State, v: float) -> YawRates:
+        """``r'`` of the model the controller designs with."""
+        return yaw_rates(s, self.coefficients, False)
+
     def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
         if self.tyres.fiala:
             return PlantState(tyre_rk4_step(self.tyres, s, steer, v, dt), v, False)
@@ -324,6 +343,12 @@ class VariableSpeed:
         if v < self.v_kinematic_mps:
             return kinematic_rates(self.params, v)
         return rates(s, self._coefficients(v), v, self.params, False)
+
+    def yaw_rates(self, s: State, v: float) -> YawRates:
+        """``r'`` of the model the controller designs with: none below ``v_kinematic``."""
+        if v < self.v_kinematic_mps:
+            return YawRates(0.0, 0.0)
+        return yaw_rates(s, self._coefficients(v), False)
 
     def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
         """One step of ``dt`` [s]: the dynamic model (:func:`dynamic_step`) at or above ``v_kinematic``, the

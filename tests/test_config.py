@@ -13,6 +13,8 @@ from cosim.controller import DESIGNS
 BAD = [
     (Gains, {"cbf_a3": -1.0}, "cbf_a3: expected a positive value, got -1.0"),
     (Gains, {"slack_weight": 0.0}, "slack_weight: expected a positive value"),
+    (Gains, {"barrier_shape": "ellipse"}, "barrier_shape: unknown value 'ellipse', expected one of circle, discs"),
+    (Gains, {"barrier_radius_m": 3.0, "barrier_shape": "discs"}, "barrier_radius_m: sets the circle's radius"),
     (Gains, {"barrier_margin_m": -0.1}, "barrier_margin_m: expected a non-negative value"),
     (Gains, {"barrier_model": "frozen"}, "barrier_model: unknown value 'frozen', expected one of moving, static"),
     (Gains, {"kinematic_below_mps": 0.1}, "kinematic_below_mps: expected at least 0.5, got 0.1"),

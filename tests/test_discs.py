@@ -5,12 +5,13 @@ from __future__ import annotations
 import math
 import random
 
+import pandas as pd
 import pytest
 from shapely.geometry import Polygon
 from test_barriers import P, check, check6, random_state
 
 from cosim import discs
-from cosim.vehicle import coefficients, rates
+from cosim.vehicle import State, coefficients, rates, yaw_rates
 
 
 def rectangle(cx: float, cy: float, yaw: float, length: float, width: float) -> Polygon:
@@ -47,11 +48,13 @@ def test_separated_discs_mean_separated_footprints():
         psi, yaw = rng.uniform(-math.pi, math.pi), rng.uniform(-math.pi, math.pi)
         bx, by = rng.uniform(-5, 5), rng.uniform(-5, 5)
         ego_pts = [(o * math.cos(psi), o * math.sin(psi)) for o in ego_cov.offsets_m]
-        bike_pts = discs.actor_discs(bx, by, yaw, bike_cov, 0, 0, 0, 0)
+        bike_pts = discs.actor_discs(discs.MovingPoint(bx, by, 0, 0, 0, 0), yaw, bike_cov)
         limit = ego_cov.radius_m + bike_cov.radius_m
         if all(math.hypot(ex - q.x, ey - q.y) >= limit for ex, ey in ego_pts for q in bike_pts):
             apart += 1
-            ego = rectangle(P.cg_to_center_m * math.cos(psi), P.cg_to_center_m * math.sin(psi), psi, P.length_m, P.width_m)
+            ego = rectangle(
+                P.cg_to_center_m * math.cos(psi), P.cg_to_center_m * math.sin(psi), psi, P.length_m, P.width_m
+            )
             assert not ego.intersects(rectangle(bx, by, yaw, 1.8, 0.65))
     assert apart > 1000  # the check above ran often
 
@@ -77,7 +80,7 @@ def test_disc_pair_matches_finite_differences_at_constant_speed(seed):
     ahead, q, radius = _random_disc(rng)
     c = coefficients(P, v)
     rt = discs.Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0)
-    terms = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, ahead, q, radius)
+    terms = discs.disc_pair(discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), False), ahead, q, radius)
     check(terms, _disc_h(ahead, q, radius), s, v)
 
 
@@ -87,7 +90,9 @@ def test_disc_pair_matches_finite_differences_with_acceleration_input(seed):
     s, v = random_state(rng), rng.uniform(4, 20)
     ahead, q, radius = _random_disc(rng)
     c = coefficients(P, v)
-    terms = discs.disc_pair(s, v, rates(s, c, v, P, False), discs.yaw_rates(s, c, False), True, ahead, q, radius)
+    terms = discs.disc_pair(
+        discs.EgoMotion(s, v, rates(s, c, v, P, False), yaw_rates(s, c, False), True), ahead, q, radius
+    )
     h = _disc_h(ahead, q, radius)
     check6(terms, lambda qs, vq, t: h(qs, t), s, v)
 
@@ -100,22 +105,40 @@ def test_a_disc_at_the_cg_is_the_papers_circle():
     c = coefficients(P, v)
     rt = rates(s, c, v, P, False)
     q = discs.MovingPoint(3.0, 1.0, 1.0, -2.0, 0.3, 0.1)
-    a = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), True, 0.0, q, 2.0)
+    a = discs.disc_pair(discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), True), 0.0, q, 2.0)
     b = barriers.circle_rates(s, v, rt, True, barriers.Circle(*q), 2.0)
     assert a == pytest.approx(b, rel=1e-12, abs=1e-12)
 
 
 def test_a_disc_ahead_of_the_cg_gives_steering_authority_head_on():
     # dead ahead the paper's circle has L_g L_f h = 0; a disc ahead of the CG turns with the yaw
-    s, v = discs.State(0.0, 0.0, 0.0, 0.0, 0.0), 10.0
+    s, v = State(0.0, 0.0, 0.0, 0.0, 0.0), 10.0
     c = coefficients(P, v)
     rt = rates(s, c, v, P, False)
     q = discs.MovingPoint(20.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    centre = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, 0.0, q, 2.0)
-    front = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, 1.5, q, 2.0)
+    centre = discs.disc_pair(discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), False), 0.0, q, 2.0)
+    front = discs.disc_pair(discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), False), 1.5, q, 2.0)
     assert centre.lglf == pytest.approx(0.0, abs=1e-12)
     assert front.lglf == pytest.approx(0.0, abs=1e-12)  # on the axis: still symmetric, d . m = 0
-    off = discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, 1.5, q._replace(y=0.5), 2.0)
+    off = discs.disc_pair(discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), False), 1.5, q._replace(y=0.5), 2.0)
     assert abs(off.lglf) > abs(
-        discs.disc_pair(s, v, rt, discs.yaw_rates(s, c, False), False, 0.0, q._replace(y=0.5), 2.0).lglf
+        discs.disc_pair(discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), False), 0.0, q._replace(y=0.5), 2.0).lglf
     )
+
+
+def test_a_disc_run_keeps_footprints_apart_wherever_its_barriers_hold(workspace):
+    # dynamic_obstacle with barrier_shape = "discs": h (the smallest over the disc pairs, at the true
+    # positions) >= 0 must mean a positive footprint gap at every tick, whichever controller
+    from cosim import cli
+
+    path = workspace / "scenarios" / "dynamic_obstacle.toml"
+    path.write_text(path.read_text() + '\n[gains]\nbarrier_shape = "discs"\n')
+    out = workspace / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--no-figures", "--no-fcd"]) == 0
+    summary = pd.read_csv(out / "summary.csv").set_index("controller")
+    assert not summary.loc["hoclf-hocbf", "collided"] and not summary.loc["hoclf-hocbf-brake", "collided"]
+    for controller in summary.index:
+        ac = pd.read_csv(out / "dynamic_obstacle" / controller / "actors.csv")
+        assert (ac.barrier_radius_m < 2.3).all()  # ego disc + bicyclist disc + 0.5 m margin, not 4.1 m
+        held = ac[ac.h >= 0]
+        assert len(held) > 100 and (held.gap_m > 0).all()
