@@ -1,50 +1,45 @@
-"""Runs: one scenario x controller into its folder, and batches of them in worker processes.
+"""Runs: one scenario x controller into its folder, and batches of them on the engine (:mod:`cosim.engine`).
 
-libsumo holds one simulation per process, so a batch uses a pool of worker processes, each with its own
+libsumo holds one simulation per process, so every worker process has its own
 :class:`~cosim.sumo_bridge.SumoBridge` that starts libsumo once and reloads it for every later run. A run
-that fails becomes a summary row whose ``status`` holds the error; the other runs go on.
+that fails becomes a summary row whose ``status`` says why (``error: ...``, ``timeout: ...``,
+``worker died: ...``, ``interrupted``); the other runs go on.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
+import contextlib
 import json
-import multiprocessing
 import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from tqdm import tqdm
-
-from cosim import metrics, provenance, report, scenario, simulate, tables
+from cosim import engine, metrics, provenance, report, scenario, simulate, tables, tomlfile
 from cosim import scene as scenes
-from cosim.errors import InputError
+from cosim.errors import InputError, RunTimeout
+from cosim.overrides import Override
+from cosim.overrides import apply as apply_overrides
 from cosim.sumo_bridge import RunFiles, SumoBridge, SumoError
 
 
 @dataclass(frozen=True)
-class Task:
-    path: str  # scenario file
-    name: str  # scenario name (for the summary row of a failed run)
-    controller: str
-
-
-@dataclass(frozen=True)
 class RunOptions:
-    """What a run writes beyond its tables."""
+    """What a run writes beyond its summary row."""
 
     fcd: bool = True  # SUMO's fcd.xml (about half of SUMO's step)
     figures: bool = True  # trajectory.png, distance.png, controls.png (about 0.4 s a run)
+    lean: bool = False  # nothing per run: no folder, no tables, no SUMO files (a failed run keeps its sumo.log)
 
 
-def prepare(path: str | Path) -> scenario.Scenario:
-    """Load a scenario, rebuilding its network first when the network's sources changed (said on stderr)."""
-    sc = scenario.load(path)
+def prepare(path: str | Path, overrides: tuple[Override, ...] = ()) -> scenario.Scenario:
+    """Load a scenario (with ``overrides``), rebuilding its network first when the network's sources
+    changed (said on stderr)."""
+    sc = scenario.load(path, overrides)
     if sc.network.is_stale():
         print(f"cosim: network {sc.network.name}: sources changed, rebuilding {sc.network.net_file}", file=sys.stderr)
         sc.network.build()
-        sc = scenario.load(path)
+        sc = scenario.load(path, overrides)
     return sc
 
 
@@ -56,24 +51,37 @@ def run_folder(out: Path, scenario_name: str, controller: str) -> Path:
 
 
 def execute(
-    scene: scenes.Scene, controller: str, out: Path, bridge: SumoBridge, options: RunOptions = RunOptions()
+    scene: scenes.Scene,
+    controller: str,
+    out: Path,
+    bridge: SumoBridge,
+    options: RunOptions = RunOptions(),
+    deadline: float | None = None,
 ) -> dict:
-    """Run one scene with one controller and write its files; returns its summary row, never raises."""
+    """Run one scene with one controller and write its files; returns its summary row, never raises.
+
+    ``deadline`` (``time.monotonic()``): past it the run stops with ``status = "timeout: ..."``. A run that
+    fails leaves its folder with only its ``sumo.log`` (SUMO's messages: why it failed)."""
     sc = scene.scenario
     folder = run_folder(out, sc.name, controller)
     names = {"log": "sumo.log", "routes": "actors.rou.xml"}  # report.SUMO_FILES
-    if options.fcd:
+    if options.fcd and not options.lean:
         names["fcd"] = "fcd.xml"
-    if sc.sumo.ssm_device:
+    if sc.sumo.ssm_device and not options.lean:
         names["ssm"] = SSM_FILE
     sumo_files = [folder / n for n in names.values()]
     tmps = [report.part_name(f) for f in sumo_files]
     try:
         folder.mkdir(parents=True, exist_ok=True)
         files = RunFiles(**{"fcd": None, **{key: str(tmp) for key, tmp in zip(names, tmps, strict=True)}})
-        rec = simulate.run(scene, controller, bridge, files)
+        rec = simulate.run(scene, controller, bridge, files, deadline)
         tab = metrics.tables(rec)
         row = metrics.summarize(rec, tab)
+        if options.lean:
+            for tmp in tmps:
+                tmp.unlink(missing_ok=True)
+            _remove_empty(folder, out)
+            return row
         for tmp, final in zip(tmps, sumo_files, strict=True):
             os.replace(tmp, final)
         for stale in {"fcd.xml", SSM_FILE} - set(names.values()):  # not written this time: not left from before
@@ -83,60 +91,127 @@ def execute(
         report.atomic_write(folder / "obstacles.json", lambda tmp: tmp.write_text(obstacles, encoding="utf-8"))
         report.write_run(folder, rec, tab.timeseries, tab.actors, row, figures=options.figures)
         return row
+    except RunTimeout as e:
+        status = f"timeout: {e}"
     except (InputError, SumoError, ValueError, OSError) as e:
-        error = str(e)
+        status = f"error: {str(e).splitlines()[0] if str(e) else type(e).__name__}"
     except Exception as e:  # a bug must not take the rest of a batch with it
-        error = f"{type(e).__name__}: {e}"
+        status = f"error: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
     try:
         bridge.close()
-        for name in (
-            *report.RUN_FILES,
-            *provenance.FILES,
-            SSM_FILE,
-            "obstacles.json",
-        ):  # no stale results next to an error row
-            (folder / name).unlink(missing_ok=True)
-        for tmp in tmps:
-            tmp.unlink(missing_ok=True)
+        clean_failed_run(folder)
     except Exception:  # the error row matters more than the clean-up (e.g. --out names a file)
         pass
-    return metrics.failed_row(sc.name, controller, error.splitlines()[0] if error else "unknown error")
+    return status_row(sc.name, controller, status)
+
+
+def status_row(scenario_name: str, controller: str, status: str) -> dict:
+    """The summary row of a run that did not finish: every metric empty, ``status`` as given."""
+    return {**metrics.failed_row(scenario_name, controller, ""), "status": status}
+
+
+def clean_failed_run(folder: Path) -> None:
+    """A failed run's folder: no results of an earlier run beside its error row, no temporary files (of
+    this process or of a worker that died); SUMO's log of the run is kept as ``sumo.log``."""
+    if not folder.is_dir():
+        return
+    for name in (*report.RUN_FILES, *provenance.FILES, SSM_FILE, "obstacles.json"):
+        if name != "sumo.log":
+            (folder / name).unlink(missing_ok=True)
+    logs = sorted(folder.glob(".sumo.log.*.part"), key=lambda p: p.stat().st_mtime)
+    if logs:
+        os.replace(logs[-1], folder / "sumo.log")
+    for tmp in folder.glob(".*.part"):
+        tmp.unlink(missing_ok=True)
+
+
+def _remove_empty(folder: Path, out: Path) -> None:
+    """Remove ``folder`` and its parents up to ``out`` while they are empty (a lean run leaves nothing)."""
+    out = out.resolve()
+    p = folder.resolve()
+    while p != out and out in p.parents:
+        try:
+            p.rmdir()
+        except OSError:  # not empty (another run's folder, a kept log)
+            return
+        p = p.parent
+
+
+def remove_stale_parts(out: Path) -> int:
+    """Remove the temporary files (``.*.part``) a killed run or batch left under ``out``; returns how many."""
+    if not out.is_dir():
+        return 0
+    n = 0
+    for tmp in out.rglob(".*.part"):
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+            n += 1
+    return n
 
 
 def write_provenance(folder: Path, scene: scenes.Scene, controller: str, sumo_version: str) -> None:
-    """``provenance.json`` (what produced the run) and ``scenario.toml`` (the scenario file as read)."""
+    """``provenance.json`` (what produced the run) and ``scenario.toml`` (the scenario file as read, with
+    its ``--set`` overrides applied)."""
     info = provenance.record(scene, controller, sumo_version)
+    if scene.scenario.overrides:
+        info["overrides"] = {p: v for p, v in scene.scenario.overrides}
     text = json.dumps(info, indent=2) + "\n"
     report.atomic_write(folder / "provenance.json", lambda tmp: tmp.write_text(text, encoding="utf-8"))
-    source = scene.scenario.path.read_bytes()
+    sc = scene.scenario
+    if sc.overrides:
+        source = tomlfile.dumps(apply_overrides(scenario.read_raw(sc.path), sc.overrides)).encode()
+    else:
+        source = sc.path.read_bytes()
     report.atomic_write(folder / "scenario.toml", lambda tmp: tmp.write_bytes(source))
 
 
-# --- worker processes -----------------------------------------------------------------------------
+# --- tasks on the engine's workers ----------------------------------------------------------------
 
 _bridge: SumoBridge | None = None  # this process's SUMO (libsumo: one simulation per process)
-_last_scene: tuple[tuple[str, int], scenes.Scene] | None = None  # (file, mtime) of the last scene built here
+_last_scene: tuple[tuple, scenes.Scene] | None = None  # (file, mtime, overrides) of the last scene built here
 
 
-def _worker_run(task: Task, out: str, options: RunOptions) -> dict:
-    global _bridge
-    if _bridge is None:
-        _bridge = SumoBridge()
-    try:
-        scene = _scene(task.path)
-    except InputError as e:
-        return metrics.failed_row(task.name, task.controller, str(e))
-    except Exception as e:  # a bug must not take the rest of a batch with it
-        return metrics.failed_row(task.name, task.controller, f"{type(e).__name__}: {e}")
-    return execute(scene, task.controller, Path(out), _bridge, options)
+@dataclass(frozen=True)
+class Task:
+    """One scenario file x controller, run on a worker (:mod:`cosim.engine`) into ``out``."""
+
+    path: str  # scenario file
+    name: str  # scenario name (for the summary row of a failed run)
+    controller: str
+    out: str = "results"
+    options: RunOptions = RunOptions()
+    overrides: tuple[Override, ...] = ()
+
+    def run(self, deadline: float | None = None) -> dict:
+        """The run's summary row; never raises."""
+        global _bridge
+        if _bridge is None:
+            _bridge = SumoBridge()
+        try:
+            scene = _scene(self.path, self.overrides)
+        except InputError as e:
+            return metrics.failed_row(self.name, self.controller, str(e))
+        except Exception as e:  # a bug must not take the rest of a batch with it
+            return metrics.failed_row(self.name, self.controller, f"{type(e).__name__}: {e}")
+        return execute(scene, self.controller, Path(self.out), _bridge, self.options, deadline)
+
+    def failed(self, status: str) -> dict:
+        return status_row(self.name, self.controller, status)
+
+    def cleanup(self) -> None:
+        """After a worker died in this run (or it was stopped): its temporary files go, its log stays."""
+        with contextlib.suppress(OSError):
+            folder = run_folder(Path(self.out), self.name, self.controller)
+            clean_failed_run(folder)
+            _remove_empty(folder, Path(self.out))
 
 
-def _scene(path: str) -> scenes.Scene:
+def _scene(path: str, overrides: tuple[Override, ...] = ()) -> scenes.Scene:
     """The scene of a scenario file; a worker's tasks of one scenario (its controllers) share one."""
     global _last_scene
-    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns)
+    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns, repr(overrides))
     if _last_scene is None or _last_scene[0] != key:
-        _last_scene = (key, scenes.build(scenario.load(path)))
+        _last_scene = (key, scenes.build(scenario.load(path, overrides)))
     return _last_scene[1]
 
 
@@ -153,61 +228,34 @@ def scenario_files(paths: list[str]) -> list[Path]:
     return files
 
 
-def plan(files: list[Path], only: str | None = None) -> tuple[list[Task], list[dict | None]]:
+def plan(
+    files: list[Path], out: Path, only: str | None = None, options: RunOptions = RunOptions(),
+    overrides: tuple[Override, ...] = (),
+) -> tuple[list[Task], list[dict | None]]:  # fmt: skip
     """Tasks in a stable order and, in the same order, the failed rows of scenarios that did not load."""
     tasks: list[Task] = []
     rows: list[dict | None] = []
     names: dict[str, Path] = {}
     for f in files:
+        path = str(f.resolve())  # workers may run elsewhere (another folder, another machine)
         try:
-            sc = prepare(f)
+            sc = prepare(f, overrides)
             if sc.name in names:  # two runs writing into one folder would overwrite each other
                 raise InputError(f"{f}: name: {sc.name!r} is also the name of {names[sc.name]}")
             names[sc.name] = f
         except InputError as e:
-            tasks.append(Task(str(f), f.stem, only or "-"))
+            tasks.append(Task(path, f.stem, only or "-", str(out.resolve()), options, overrides))
             rows.append(metrics.failed_row(f.stem, only or "-", str(e)))
             continue
         for c in (only,) if only else sc.controllers:
-            tasks.append(Task(str(f), sc.name, c))
+            tasks.append(Task(path, sc.name, c, str(out.resolve()), options, overrides))
             rows.append(None)
     return tasks, rows
 
 
-def _run_pool(tasks: list[Task], todo: list[int], out: Path, jobs: int, tick, options: RunOptions) -> dict[int, dict]:
-    """Run tasks ``todo`` in worker processes; a worker that dies (SUMO or a solver crashing the process)
-    breaks the pool, so the unfinished tasks run again, each alone, and only the one that dies alone
-    becomes an error row."""
-    ctx = multiprocessing.get_context("spawn")
-    done: dict[int, dict] = {}
-    broken: list[int] = []
-    with cf.ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=ctx) as pool:
-        futures = {pool.submit(_worker_run, tasks[i], str(out), options): i for i in todo}
-        for fut in cf.as_completed(futures):
-            i = futures[fut]
-            try:
-                done[i] = fut.result()
-                tick()
-            except cf.process.BrokenProcessPool:
-                broken.append(i)
-            except Exception as e:  # anything else a worker raised: that run's row, the batch goes on
-                done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"{type(e).__name__}: {e}")
-                tick()
-    for i in sorted(broken):
-        with cf.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
-            try:
-                done[i] = pool.submit(_worker_run, tasks[i], str(out), options).result()
-            except cf.process.BrokenProcessPool as e:
-                done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"worker process died: {e}")
-            except Exception as e:
-                done[i] = metrics.failed_row(tasks[i].name, tasks[i].controller, f"{type(e).__name__}: {e}")
-        tick()
-    return done
-
-
 def merge_summary(out: Path, rows: list[dict]) -> None:
     """Merge ``rows`` into ``out/summary.csv``: they replace the rows of the same scenario and controller;
-    rows whose run folder no longer holds a summary (and is not an error row) are dropped."""
+    rows whose run folder no longer holds a summary (and is not a failed run's row) are dropped."""
     import pandas as pd
 
     new = report.summary_frame(rows)
@@ -220,7 +268,7 @@ def merge_summary(out: Path, rows: list[dict]) -> None:
         if set(tables.SUMMARY_COLUMNS) <= set(old.columns):
             keys = set(zip(new["scenario"], new["controller"], strict=True))
             keep = [
-                (s, c) not in keys and (str(st).startswith("error") or (run_folder(out, s, c) / "summary.csv").exists())
+                (s, c) not in keys and (str(st) != "ok" or (run_folder(out, s, c) / "summary.csv").exists())
                 for s, c, st in zip(old["scenario"], old["controller"], old["status"], strict=True)
             ]
             new = pd.concat([old[keep][list(tables.SUMMARY_COLUMNS)], new], ignore_index=True)
@@ -228,21 +276,18 @@ def merge_summary(out: Path, rows: list[dict]) -> None:
 
 
 def run_batch(
-    files: list[Path], out: Path, jobs: int, only: str | None = None, progress: bool = True,
-    options: RunOptions = RunOptions(),
-) -> list[dict]:  # fmt: skip
-    """Every scenario x controller of ``files`` into ``out``; returns the summary rows in task order."""
-    tasks, rows = plan(files, only)
+    files: list[Path], out: Path, settings: engine.Settings, only: str | None = None,
+    options: RunOptions = RunOptions(), overrides: tuple[Override, ...] = (),
+) -> tuple[list[dict], bool]:  # fmt: skip
+    """Every scenario x controller of ``files`` into ``out`` on the engine; writes ``out/summary.csv``
+    (also when interrupted: the runs that did not finish say so). Returns the summary rows in task
+    order and whether the batch was interrupted."""
+    remove_stale_parts(out)
+    tasks, rows = plan(files, out, only, options, overrides)
     todo = [i for i, r in enumerate(rows) if r is None]
-    bar = tqdm(total=len(todo), desc="runs", unit="run", disable=not progress, file=sys.stderr)
-    if jobs <= 1 or len(todo) <= 1:
-        for i in todo:
-            rows[i] = _worker_run(tasks[i], str(out), options)
-            bar.update()
-    else:
-        for i, row in _run_pool(tasks, todo, out, jobs, bar.update, options).items():
-            rows[i] = row
-    bar.close()
+    outcome = engine.run([tasks[i] for i in todo], settings)
+    for j, i in enumerate(todo):
+        rows[i] = outcome.rows[j]
     done = [r for r in rows if r is not None]
     report.write_csv(out / "summary.csv", report.summary_frame(done))
-    return done
+    return done, outcome.interrupted

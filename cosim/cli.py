@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -44,7 +43,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise InputError(
             f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}"
         )
-    sc = batch.prepare(args.scenario)
+    overrides = _overrides(args)
+    sc = batch.prepare(args.scenario, overrides)
     controllers = [args.controller] if args.controller else list(sc.controllers)
     sn = scene.build(sc)
     # --gui: the same run through TraCI, live in sumo-gui at the scenario's step (real time)
@@ -62,16 +62,39 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 
+def _overrides(args: argparse.Namespace) -> tuple:
+    from cosim.overrides import parse_assignment
+
+    return tuple(parse_assignment(a) for a in args.set or ())
+
+
+def _settings(args: argparse.Namespace):
+    """The engine's settings from --workers, --scheduler, --time-budget-s, --quiet (batch and sweep)."""
+    from cosim import engine
+
+    budget = args.time_budget_s
+    return engine.Settings(
+        workers=args.workers or 0,
+        scheduler=args.scheduler,
+        time_budget_s=engine.DEFAULT_TIME_BUDGET_S if budget is None else budget,
+        memory_limit=args.memory_limit,
+        progress=not args.quiet,
+    )
+
+
 def cmd_batch(args: argparse.Namespace) -> int:
     from cosim import batch
 
     files = batch.scenario_files(args.paths or ["scenarios"])
     if not files:
         raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
-    jobs = args.jobs or os.cpu_count() or 1
+    settings = _settings(args)
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
-    rows = batch.run_batch(files, Path(args.out), jobs, progress=not args.quiet, options=options)
+    rows, interrupted = batch.run_batch(files, Path(args.out), settings, options=options, overrides=_overrides(args))
     _print_rows(rows)
+    if interrupted:  # the summary of what finished is written; no report (it draws figures)
+        print(f"cosim: interrupted; wrote {Path(args.out) / 'summary.csv'}", file=sys.stderr)
+        return 130
     from cosim.report import write_report
 
     _, md = write_report(Path(args.out))
@@ -175,6 +198,30 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--set", action="append", metavar="PATH=VALUE",
+        help="override a scenario value by its dotted path, e.g. ego.speed_mps=12 or actors.bike.speed_mps=5 "
+        "(repeatable; VALUE is a TOML value, else a string)",
+    )  # fmt: skip
+
+
+def _add_engine(p: argparse.ArgumentParser) -> None:
+    from cosim.engine import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_BUDGET_S
+
+    p.add_argument("--workers", "--jobs", type=int, default=0, help="local worker processes (default: cores)")
+    p.add_argument("--scheduler", default=None, help="an existing Dask cluster: its address or scheduler file")
+    p.add_argument(
+        "--time-budget-s", type=float, default=None,
+        help=f"wall time of one run before it is stopped as a timeout (default {DEFAULT_TIME_BUDGET_S:g})",
+    )  # fmt: skip
+    p.add_argument(
+        "--memory-limit", default=DEFAULT_MEMORY_LIMIT,
+        help=f"memory of each local worker process; Dask restarts one at 95 %% (default {DEFAULT_MEMORY_LIMIT})",
+    )  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle")
     sub = p.add_subparsers(dest="command", required=True)
@@ -185,14 +232,15 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     r.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
     r.add_argument("--gui", action="store_true", help="watch the run live in sumo-gui (through TraCI, real time)")
+    _add_set(r)
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("batch", help="run scenarios x controllers in worker processes")
     b.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
     b.add_argument("--out", default="results")
-    b.add_argument("--jobs", type=int, default=0, help="worker processes (default: number of cores)")
-    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine(b)
     b.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     b.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
+    _add_set(b)
     b.set_defaults(func=cmd_batch)
     rpl = sub.add_parser("replay", help="replay a finished run in SUMO from its fcd.xml (sumo-gui with --gui)")
     rpl.add_argument("run_dir", help="a run folder: DIR/<scenario>/<controller>/")

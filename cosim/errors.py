@@ -5,3 +5,7 @@ from __future__ import annotations
 
 class InputError(Exception):
     """Bad user input: the message names the file and the field, what was got and what was expected."""
+
+
+class RunTimeout(Exception):
+    """A run past its wall-time budget (``cosim.engine``): its summary row says ``timeout``."""

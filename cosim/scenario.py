@@ -36,6 +36,7 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from cosim import tomlfile
 from cosim.config import (
     CONTROLLERS,
     TRACKING,
@@ -50,6 +51,8 @@ from cosim.config import (
 )
 from cosim.errors import InputError
 from cosim.network import Network, find_network, load_network, route_polyline
+from cosim.overrides import Override, PathError
+from cosim.overrides import apply as apply_overrides
 from cosim.reference import ReferencePath
 
 # documented ranges of what a scenario may set (README: Writing a scenario)
@@ -234,6 +237,7 @@ class Scenario:
     vehicle: VehicleParams = field(default_factory=VehicleParams)
     description: str = ""
     seed: int = 42
+    overrides: tuple[Override, ...] = field(default=(), compare=False)  # --set (path, value), not from TOML
 
     def __post_init__(self) -> None:
         check_name(self, "name", "a folder name")
@@ -366,14 +370,19 @@ def _build(cls: type, table: dict, where: str, src: Path, extra: dict | None = N
 
 
 def _network_search(src: Path) -> list[Path]:
-    return [src.resolve().parent.parent / "networks", Path.cwd() / "networks"]
+    """Where the network folder of scenario file ``src`` is looked for, in order: a ``networks/`` folder
+    beside each folder above the file (``scenarios/x.toml`` -> ``networks/``; a sweep's
+    ``results/sweeps/s/variants/v0000.toml`` -> the project's ``networks/``), then ``./networks``."""
+    folders = [p / "networks" for p in src.resolve().parents][1:]  # the file's own folder holds no networks/
+    cwd = Path.cwd() / "networks"
+    return [*folders, *([cwd] if cwd not in folders else [])]
 
 
-def load(path: str | Path) -> Scenario:
-    """Read and validate a scenario file; raises :class:`InputError` naming the file and the field."""
+def read_raw(path: str | Path) -> dict:
+    """The TOML table of a scenario file, not yet validated; raises :class:`InputError` naming the file."""
     src = Path(path)
     try:
-        raw = tomllib.loads(src.read_text(encoding="utf-8"))
+        return tomllib.loads(src.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"{src}: no such scenario file") from None
     except OSError as e:
@@ -382,6 +391,26 @@ def load(path: str | Path) -> Scenario:
         raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{src}: not valid TOML: {e}") from None
+
+
+def load(path: str | Path, overrides: tuple[Override, ...] | list[Override] = ()) -> Scenario:
+    """Read and validate a scenario file, with ``overrides`` (dotted path, value) set first
+    (:mod:`cosim.overrides`); raises :class:`InputError` naming the file and the field."""
+    src = Path(path)
+    raw = read_raw(src)
+    if overrides:
+        for p, v in overrides:
+            try:
+                raw = apply_overrides(raw, [(p, v)])
+            except PathError as e:
+                raise InputError(f"--set {p}={tomlfile.value(v)}: {e}") from None
+    return from_raw(raw, src, tuple(overrides))
+
+
+def from_raw(raw: dict, src: Path, overrides: tuple[Override, ...] = ()) -> Scenario:
+    """Validate the TOML table ``raw`` of a scenario read from (or written to) ``src``: the network is
+    looked for from ``src`` (:func:`_network_search`); errors name ``src`` and the field."""
+    raw = dict(raw)
     raw.setdefault("name", src.stem)
     if "network" in raw and not isinstance(raw["network"], str):
         raise InputError(f"{src}: network: expected a string, got {raw['network']!r}")
@@ -393,9 +422,9 @@ def load(path: str | Path) -> Scenario:
     network = find_network(net_name, _network_search(src))
     if network is None:
         raise InputError(
-            f"{src}: network: no network folder {net_name!r} in {', '.join(map(str, _network_search(src)))}"
+            f"{src}: network: no network folder {net_name!r} in a networks/ folder above it or in ./networks"
         )
-    sc = _build(Scenario, raw, "", src, extra={"path": src, "network": network})
+    sc = _build(Scenario, raw, "", src, extra={"path": src, "network": network, "overrides": overrides})
     _check_network(sc)
     return sc
 

@@ -34,6 +34,7 @@ from cosim import constraints, frames
 from cosim.barriers import Terms
 from cosim.config import Robustness, VehicleParams
 from cosim.controller import DESIGNS, Command, Controller, Design
+from cosim.errors import RunTimeout
 from cosim.scene import Scene
 from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import Actor, RunFiles, SumoBridge, write_routes
@@ -41,6 +42,8 @@ from cosim.tables import ActorRow, TickRow
 from cosim.tracking import Tracker, Tracking
 from cosim.tyres import Tyres
 from cosim.vehicle import ConstantSpeed, PlantState, Rates, VariableSpeed, lateral_accel
+
+DEADLINE_EVERY = 50  # ticks between checks of a run's wall-time deadline
 
 
 @dataclass
@@ -159,8 +162,11 @@ def row_sources(design: Design, scene: Scene) -> tuple[constraints.ObstacleRows,
     return obstacle_rows, road_rows
 
 
-def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
-    """Run ``scene`` with controller ``kind`` through ``bridge``; SUMO writes ``files.fcd`` and ``files.log``."""
+def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, deadline: float | None = None) -> Record:
+    """Run ``scene`` with controller ``kind`` through ``bridge``; SUMO writes ``files.fcd`` and ``files.log``.
+
+    ``deadline``: a ``time.monotonic()`` value; past it the run raises :class:`RunTimeout` (checked every
+    :data:`DEADLINE_EVERY` ticks)."""
     lp = _setup(scene, DESIGNS[kind], bridge)
     write_routes(files.routes, list(scene.actor_routes))
     sc = scene.scenario
@@ -173,6 +179,8 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles) -> Record:
         try:
             k0 = round(bridge.time_s() / sc.dt_s) - 1  # label of the state SUMO reached in its last step
             for k in range(sc.ticks):
+                if deadline is not None and k % DEADLINE_EVERY == 0 and time.monotonic() > deadline:
+                    raise RunTimeout(f"past its wall-time budget at t = {k * sc.dt_s:g} s of {sc.duration_s:g} s")
                 ego, end = tick(lp, (k + k0) * sc.dt_s, ego)
                 if end:
                     lp.record.end_reason = end

@@ -6,7 +6,7 @@ import json
 
 import pandas as pd
 
-from cosim import cli, network
+from cosim import batch, cli, network
 
 TIMING = ["median_solve_us", "median_controller_us"]
 
@@ -85,15 +85,18 @@ def test_out_naming_a_file_is_a_failed_row_not_a_traceback(workspace):
 
 
 def test_a_worker_parses_a_shared_network_once(workspace):
-    """Three scenarios on urban_straight, in one worker: the network is parsed once, not once per run."""
+    """Three scenarios on urban_straight, run as one worker runs its tasks: the network is parsed once."""
     names = ("dynamic_obstacle.toml", "path_tracking.toml", "fars220.toml")
-    files = [str(workspace / "scenarios" / f) for f in names]
     network.clear_cache()
-    assert cli.main(["batch", *files, "--out", str(workspace / "out"), "--jobs", "1", "--quiet"]) == 0
+    out = workspace / "out"
+    rows = [
+        batch.Task(str(workspace / "scenarios" / f), f[:-5], "hoclf", str(out), batch.RunOptions(figures=False)).run()
+        for f in names
+    ]
     net = workspace / "networks" / "urban_straight" / "urban_straight.net.xml"
     digest = network.load_network(net).sha256
     assert network.PARSES[digest] == 1
-    assert len(pd.read_csv(workspace / "out" / "summary.csv")) == 8
+    assert [r["status"] for r in rows] == ["ok"] * 3
 
 
 def test_no_fcd_and_no_figures_change_nothing_but_those_files(workspace):
