@@ -1,4 +1,4 @@
-"""Command line: ``cosim run | batch | report | networks | bench``.
+"""Command line: ``cosim run | batch | sweep | replay | check | report | networks | bench``.
 
 Exit status: 0 when every run finished, 1 when a run failed (its summary row says why), 2 for bad
 input (one line on stderr naming the file and the field; nothing is written for that run).
@@ -102,6 +102,38 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """A sweep file: its variants x controllers on the engine, runs.csv, rates.csv, heatmaps, report.md."""
+    import pandas as pd
+
+    from cosim import engine, sweep, sweep_report
+
+    spec = sweep.load_spec(args.spec)
+    out = Path(args.out) if args.out else sweep.default_out(spec.path)
+    settings = _settings(args)
+    if args.time_budget_s is None and spec.time_budget_s is not None:
+        settings = engine.Settings(settings.workers, settings.scheduler, spec.time_budget_s, settings.memory_limit,
+                                   settings.progress)  # fmt: skip
+    pl = sweep.plan(spec, out)
+    res = sweep.run(pl, settings, keep_runs=args.keep_runs)
+    df = pd.DataFrame(res.rows, columns=sweep.columns(spec))
+    ok = int((df["status"] == "ok").sum())
+    print(f"{len(df)} runs ({res.ran} now, {len(df) - res.ran} from before), {ok} ok, {res.wall_s:.1f} s")
+    if res.interrupted:
+        print(f"cosim: interrupted; wrote {out / 'runs.csv'} (unfinished runs marked interrupted)", file=sys.stderr)
+        return 130
+    grid_axes = [p for p, _ in spec.grid]
+    sweep_report.write(out, df, grid_axes, spec.axes, spec.heatmap, spec.path.stem, spec.description, res.wall_s,
+                       res.workers)  # fmt: skip
+    rt = pd.read_csv(out / "rates.csv")
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        cols = ["controller", "runs", "failed", "collisions", "collision_rate", "collision_ci_low", "collision_ci_high",
+                "min_gap_p05", "min_gap_p50"]  # fmt: skip
+        print(rt[rt["axis"] == "all"][cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(f"wrote {out / 'runs.csv'}, {out / 'rates.csv'} and {out / 'report.md'}")
+    return 0 if ok == len(df) else 1
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     """A finished run again in SUMO (sumo-gui with --gui), from its fcd.xml."""
     from cosim.replay import replay
@@ -117,8 +149,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    """Validate scenario files without running them: one line per file, exit 2 if any is bad."""
-    from cosim import batch, scene
+    """Validate scenario and sweep files without running them: one line per file, exit 2 if any is bad."""
+    from cosim import batch, scene, sweep
 
     files = batch.scenario_files(args.paths or ["scenarios"])
     if not files:
@@ -126,6 +158,11 @@ def cmd_check(args: argparse.Namespace) -> int:
     bad = 0
     for f in files:
         try:
+            if sweep.is_sweep_file(f):  # the spec and every variant, as `cosim sweep` would write them
+                spec = sweep.load_spec(f)
+                pl = sweep.plan(spec, sweep.default_out(spec.path))
+                print(f"ok     {f} (a sweep: {len(pl.variants)} variants)")
+                continue
             scene.build(batch.prepare(f))
             print(f"ok     {f}")
         except InputError as e:
@@ -242,6 +279,12 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
     _add_set(b)
     b.set_defaults(func=cmd_batch)
+    sw = sub.add_parser("sweep", help="a sweep file: variants x controllers on Dask, rates, heatmaps, report")
+    sw.add_argument("spec", help="a sweep file (TOML: base, [grid], [random], ...)")
+    sw.add_argument("--out", default=None, help="default: results/sweeps/<sweep file name>/")
+    sw.add_argument("--keep-runs", action="store_true", help="keep every run's folder (tables, FCD, figures)")
+    _add_engine(sw)
+    sw.set_defaults(func=cmd_sweep)
     rpl = sub.add_parser("replay", help="replay a finished run in SUMO from its fcd.xml (sumo-gui with --gui)")
     rpl.add_argument("run_dir", help="a run folder: DIR/<scenario>/<controller>/")
     rpl.add_argument("--gui", action="store_true", help="in sumo-gui, the view following the ego")

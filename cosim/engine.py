@@ -247,6 +247,7 @@ def run(
                 workers = worker_threads(client)
                 if tasks:
                     interrupted = _loop(client, tasks, settings, finish)
+                bar.close()  # before the cluster's shut-down
         except KeyboardInterrupt:  # during start-up or shut-down
             interrupted = True
             start_s, workers = time.perf_counter() - t0, 0

@@ -1,0 +1,418 @@
+"""Sweeps: families of variants of one scenario, run on the engine, with rate tables.
+
+A sweep file (TOML, README "Sweeps")::
+
+    description = "..."                            # optional
+    base = "../ncap_cbna.toml"                     # the scenario, relative to this file
+    controllers = ["hoclf", "hoclf-hocbf"]         # optional (default: the base's)
+    heatmap = ["ego.speed_mps", "actors.bike.speed_mps"]   # optional: the two axes of the heatmaps
+    time_budget_s = 60.0                           # optional: wall time of one run [s]
+    [grid]                                         # dotted paths (cosim.overrides): a list or a range
+    "ego.speed_mps" = { start = 2.0, stop = 16.0, step = 2.0 }   # stop included when on the grid
+    "actors.bike.speed_mps" = [4.0, 5.0]
+    [random]                                       # optional: n draws on top of every grid point
+    n = 10
+    seed = 1
+    "actors.bike.script.0.ego_time_to_conflict_s" = { uniform = [3.0, 4.0] }
+    "gains.cbf_a3" = { normal = [3.0, 0.3] }
+    "vehicle.tyre" = { choice = ["fiala", "linear"] }
+
+Variants: every grid point (the product of the axes in file order, the last axis fastest) times ``n``
+draws, numbered ``v0000``, ``v0001``, ... in that order; draw ``j`` of grid point ``g`` comes from a
+generator seeded with ``(seed, g, j)``, so a variant's values do not depend on how many there are.
+Each variant is a complete scenario file ``variants/<id>.toml`` (the base with its values set), named
+``<base name>.<id>``; its runs (x controllers) are keyed by id, controller and the SHA-256 of that file,
+so a rerun into the same folder runs only what is missing or changed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import math
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cosim import batch, engine, report, scenario, tables, tomlfile
+from cosim.config import CONTROLLERS
+from cosim.errors import InputError
+from cosim.overrides import Override, PathError, apply
+
+KEYS = ("description", "base", "controllers", "grid", "random", "heatmap", "time_budget_s")
+DRAWS = ("uniform", "normal", "choice")
+MAX_VARIANTS = 100_000
+RANDOM_DECIMALS = 6  # drawn numbers are rounded to this many decimals (readable files and columns)
+WRITE_EVERY_S = 1.0  # runs.csv is rewritten (atomically) at most this often while the sweep runs
+RERUN_STATUSES = ("interrupted", "worker died", "timeout")  # a rerun runs these again (may be transient)
+
+
+@dataclass(frozen=True)
+class Draw:
+    kind: str  # uniform | normal | choice
+    args: tuple  # (low, high) | (mean, sd) | the choices
+
+
+@dataclass(frozen=True)
+class Spec:
+    path: Path  # the sweep file
+    base: Path  # the base scenario file
+    description: str
+    controllers: tuple[str, ...]  # empty: the base's
+    grid: tuple[tuple[str, tuple], ...]  # (dotted path, values)
+    n_random: int
+    seed: int
+    random: tuple[tuple[str, Draw], ...]
+    heatmap: tuple[str, str] | None
+    time_budget_s: float | None
+
+    @property
+    def axes(self) -> list[str]:
+        return [p for p, _ in self.grid] + [p for p, _ in self.random]
+
+
+@dataclass(frozen=True)
+class Variant:
+    id: str
+    values: tuple[Override, ...]  # (dotted path, value) in axis order
+    grid_index: int
+
+
+@dataclass
+class Plan:
+    spec: Spec
+    out: Path
+    variants: list[Variant]
+    files: dict[str, Path]  # variant id -> its scenario file
+    sha: dict[str, str]  # variant id -> SHA-256 of its file (12 hex digits)
+    controllers: dict[str, tuple[str, ...]]  # variant id -> its controllers
+    base_name: str = ""
+    texts: dict[str, str] = field(default_factory=dict)  # variant id -> its file's text
+    keep_runs: bool = False  # full run folders in runs/ (else only the summary rows)
+
+
+# --- the sweep file --------------------------------------------------------------------------------
+
+
+def is_sweep_file(path: Path) -> bool:
+    """A TOML file with ``base`` and no ``network``: a sweep, not a scenario."""
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return False
+    return "base" in raw and "network" not in raw
+
+
+def _number(src: Path, where: str, v: object) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise InputError(f"{src}: {where}: expected a number, got {v!r}")
+    try:
+        x = float(v)
+    except OverflowError:
+        raise InputError(f"{src}: {where}: expected a finite number, got an integer too large for a float") from None
+    if not math.isfinite(x):
+        raise InputError(f"{src}: {where}: expected a finite number, got {v!r}")
+    return x
+
+
+def _range(src: Path, where: str, table: dict) -> tuple:
+    """``{ start, stop, step }``: start, start + step, ... up to stop (included when on the grid)."""
+    for k in table:
+        if k not in ("start", "stop", "step"):
+            raise InputError(f"{src}: {where}.{k}: unknown key (expected start, stop, step)")
+    for k in ("start", "stop", "step"):
+        if k not in table:
+            raise InputError(f"{src}: {where}.{k}: missing required key")
+    start, stop, step = (_number(src, f"{where}.{k}", table[k]) for k in ("start", "stop", "step"))
+    if step <= 0 or stop < start:
+        raise InputError(f"{src}: {where}: expected step > 0 and stop >= start, got {start}, {stop}, {step}")
+    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    if n > MAX_VARIANTS:
+        raise InputError(f"{src}: {where}: {n} values, more than {MAX_VARIANTS}")
+    ints = all(isinstance(table[k], int) for k in ("start", "stop", "step"))
+    return tuple(int(start + i * step) if ints else round(start + i * step, 10) for i in range(n))
+
+
+def _draw(src: Path, where: str, table: object) -> Draw:
+    if not isinstance(table, dict) or len(table) != 1 or next(iter(table)) not in DRAWS:
+        raise InputError(f"{src}: {where}: expected one of {{ uniform = [a, b] }}, {{ normal = [mean, sd] }}, "
+                         f"{{ choice = [...] }}, got {table!r}")  # fmt: skip
+    kind, args = next(iter(table.items()))
+    if not isinstance(args, list) or not args:
+        raise InputError(f"{src}: {where}.{kind}: expected a non-empty list, got {args!r}")
+    if kind == "choice":
+        return Draw(kind, tuple(args))
+    if len(args) != 2:
+        raise InputError(f"{src}: {where}.{kind}: expected two numbers, got {args!r}")
+    a, b = (_number(src, f"{where}.{kind}[{i}]", x) for i, x in enumerate(args))
+    if kind == "uniform" and b < a:
+        raise InputError(f"{src}: {where}.uniform: expected a <= b, got {args!r}")
+    if kind == "normal" and b < 0:
+        raise InputError(f"{src}: {where}.normal: expected sd >= 0, got {b}")
+    return Draw(kind, (a, b))
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and check a sweep file; raises :class:`InputError` naming the file and the field."""
+    src = Path(path)
+    try:
+        raw = tomllib.loads(src.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{src}: no such sweep file") from None
+    except OSError as e:
+        raise InputError(f"{src}: cannot read the sweep file ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{src}: not valid TOML: {e}") from None
+    for k in raw:
+        if k not in KEYS:
+            raise InputError(f"{src}: {k}: unknown key (expected one of: {', '.join(KEYS)})")
+    if not isinstance(raw.get("base"), str):
+        raise InputError(f"{src}: base: {'missing required key' if 'base' not in raw else 'expected a file name'}")
+    base = (src.parent / raw["base"]).resolve()
+    if not base.is_file():
+        raise InputError(f"{src}: base: no scenario file {raw['base']!r} (looked for {base})")
+    description = raw.get("description", "")
+    if not isinstance(description, str):
+        raise InputError(f"{src}: description: expected a string, got {description!r}")
+    controllers = raw.get("controllers", [])
+    if not isinstance(controllers, list) or not all(isinstance(c, str) for c in controllers):
+        raise InputError(f"{src}: controllers: expected a list of controller names, got {controllers!r}")
+    for i, c in enumerate(controllers):
+        if c not in CONTROLLERS:
+            raise InputError(
+                f"{src}: controllers[{i}]: unknown controller {c!r}, expected one of {', '.join(CONTROLLERS)}"
+            )
+    if "controllers" in raw and not controllers:
+        raise InputError(f"{src}: controllers: expected at least one of {', '.join(CONTROLLERS)}")
+    grid_raw = raw.get("grid", {})
+    if not isinstance(grid_raw, dict):
+        raise InputError(f"{src}: grid: expected a table of dotted paths")
+    grid = []
+    for p, v in grid_raw.items():
+        where = f"grid.{p}"
+        if isinstance(v, dict):
+            values = _range(src, where, v)
+        elif isinstance(v, list) and v:
+            values = tuple(v)
+        else:
+            raise InputError(f"{src}: {where}: expected a non-empty list or {{ start, stop, step }}, got {v!r}")
+        grid.append((p, values))
+    rnd_raw = raw.get("random", {})
+    if not isinstance(rnd_raw, dict):
+        raise InputError(f"{src}: random: expected a table")
+    n, seed, draws = 1, 0, []
+    if rnd_raw:
+        n = rnd_raw.get("n")
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_VARIANTS:
+            raise InputError(f"{src}: random.n: expected a whole number 1..{MAX_VARIANTS}, got {n!r}")
+        seed = rnd_raw.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+            raise InputError(f"{src}: random.seed: expected a whole number >= 0, got {seed!r}")
+        for p, v in rnd_raw.items():
+            if p in ("n", "seed"):
+                continue
+            if p in grid_raw:
+                raise InputError(f"{src}: random.{p}: also an axis of [grid]")
+            draws.append((p, _draw(src, f"random.{p}", v)))
+    heat = raw.get("heatmap")
+    axes = [p for p, _ in grid] + [p for p, _ in draws]
+    if heat is not None:
+        if not isinstance(heat, list) or len(heat) != 2 or not all(isinstance(h, str) for h in heat):
+            raise InputError(f"{src}: heatmap: expected two dotted paths, got {heat!r}")
+        for i, h in enumerate(heat):
+            if h not in axes:
+                raise InputError(f"{src}: heatmap[{i}]: {h!r} is not an axis of [grid] or [random]")
+    budget = raw.get("time_budget_s")
+    if budget is not None and not _number(src, "time_budget_s", budget) > 0:
+        raise InputError(f"{src}: time_budget_s: expected a positive number of seconds, got {budget}")
+    total = math.prod(len(v) for _, v in grid) * n
+    if total > MAX_VARIANTS:
+        raise InputError(f"{src}: grid: {total} variants, more than {MAX_VARIANTS}")
+    return Spec(
+        src, base, description, tuple(controllers), tuple(grid), n, seed, tuple(draws),
+        tuple(heat) if heat else None, float(budget) if budget is not None else None,
+    )  # fmt: skip
+
+
+# --- variants --------------------------------------------------------------------------------------
+
+
+def _drawn(d: Draw, rng: np.random.Generator) -> object:
+    if d.kind == "uniform":
+        return round(float(rng.uniform(*d.args)), RANDOM_DECIMALS)
+    if d.kind == "normal":
+        return round(float(rng.normal(*d.args)), RANDOM_DECIMALS)
+    return d.args[int(rng.integers(len(d.args)))]
+
+
+def variants(spec: Spec) -> list[Variant]:
+    """Every variant of the sweep in its stable order (see the module docstring)."""
+    points = list(itertools.product(*(v for _, v in spec.grid)))
+    width = max(4, len(str(len(points) * spec.n_random - 1)))
+    out = []
+    for g, point in enumerate(points):
+        for j in range(spec.n_random):
+            values = list(zip((p for p, _ in spec.grid), point, strict=True))
+            if spec.random:
+                rng = np.random.default_rng([spec.seed, g, j])
+                values += [(p, _drawn(d, rng)) for p, d in spec.random]
+            out.append(Variant(f"v{len(out):0{width}d}", tuple(values), g))
+    return out
+
+
+def default_out(spec_path: Path) -> Path:
+    return Path("results") / "sweeps" / spec_path.stem
+
+
+def plan(spec: Spec, out: Path) -> Plan:
+    """The variants' scenario tables, checked by the scenario loader as files in ``out/variants/``;
+    raises :class:`InputError` naming the sweep file, the variant and the field."""
+    base_sc = batch.prepare(spec.base)  # rebuilds a stale network once, here
+    base_raw = scenario.read_raw(spec.base)
+    base_name = base_sc.name
+    folder = out / "variants"
+    pl = Plan(spec, out, variants(spec), {}, {}, {}, base_name)
+    for v in pl.variants:
+        try:
+            raw = apply(base_raw, v.values)
+        except PathError as e:
+            path = next((p for p, _ in v.values if p in str(e)), "")
+            section = "grid" if any(p == path for p, _ in spec.grid) else "random"
+            raise InputError(f"{spec.path}: {section}.{path or '?'}: {e}") from None
+        raw["name"] = f"{base_name}.{v.id}"
+        if spec.controllers:
+            raw["controllers"] = list(spec.controllers)
+        values = ", ".join(f"{p} = {tomlfile.value(x)}" for p, x in v.values)
+        raw["description"] = f"{spec.path.stem} {v.id}: {values}" if values else f"{spec.path.stem} {v.id}"
+        raw = {k: raw[k] for k in ("name", "description", "network") if k in raw} | raw  # the header first
+        text = tomlfile.dumps(raw)
+        path = (folder / f"{v.id}.toml").resolve()
+        try:
+            sc = scenario.from_raw(tomllib.loads(text), path)
+        except InputError as e:
+            raise InputError(f"{spec.path}: variant {v.id} ({values}): {str(e).split(': ', 1)[-1]}") from None
+        if sc.network.folder.resolve() != base_sc.network.folder.resolve():
+            raise InputError(
+                f"{spec.path}: the variants in {folder} would find network {sc.network.name!r} in "
+                f"{sc.network.folder}, not {base_sc.network.folder} (put --out inside the project)"
+            )
+        pl.files[v.id] = path
+        pl.texts[v.id] = text
+        pl.sha[v.id] = hashlib.sha256(text.encode()).hexdigest()[:12]
+        pl.controllers[v.id] = sc.controllers
+    return pl
+
+
+def write_variants(pl: Plan) -> None:
+    """``variants/<id>.toml`` of every variant (unchanged files are not rewritten); no others are left."""
+    folder = pl.out / "variants"
+    folder.mkdir(parents=True, exist_ok=True)
+    for vid, text in pl.texts.items():
+        f = pl.files[vid]
+        if not f.exists() or f.read_text(encoding="utf-8") != text:
+            report.atomic_write(f, lambda tmp, text=text: tmp.write_text(text, encoding="utf-8"))
+    keep = {f.name for f in pl.files.values()}
+    for f in folder.glob("*.toml"):
+        if f.name not in keep:
+            f.unlink()
+
+
+# --- running ---------------------------------------------------------------------------------------
+
+
+RUN_KEYS = ("variant", "controller", "variant_sha256")
+
+
+def columns(spec: Spec) -> list[str]:
+    """runs.csv: the variant, one column per swept path, the controller, every summary column, the key."""
+    summary = [c for c in tables.SUMMARY_COLUMNS if c != "controller"]
+    return ["variant", *spec.axes, "controller", *summary, "variant_sha256"]
+
+
+def _row(pl: Plan, vid: str, controller: str, summary: dict) -> dict:
+    v = next(x for x in pl.variants if x.id == vid)
+    return {"variant": vid, **dict(v.values), **summary, "controller": controller, "variant_sha256": pl.sha[vid]}
+
+
+def previous_rows(pl: Plan) -> dict[tuple[str, str], dict]:
+    """The rows of ``runs.csv`` of an earlier sweep into the same folder that still hold: same variant,
+    controller and file content, and a final status (not interrupted, timed out or a dead worker)."""
+    import pandas as pd
+
+    path = pl.out / "runs.csv"
+    if not path.exists():
+        return {}
+    try:
+        old = pd.read_csv(path, keep_default_na=False, na_values=[""], dtype={"variant_sha256": str})
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+        return {}
+    if not set(columns(pl.spec)) <= set(old.columns):
+        return {}
+    keep = {}
+    for rec in old.to_dict("records"):
+        vid, c, sha = str(rec["variant"]), str(rec["controller"]), str(rec["variant_sha256"])
+        if pl.sha.get(vid) != sha or c not in pl.controllers.get(vid, ()):
+            continue
+        if str(rec["status"]).startswith(RERUN_STATUSES):
+            continue
+        if (
+            pl.keep_runs
+            and not (batch.run_folder(pl.out / "runs", f"{pl.base_name}.{vid}", c) / "summary.csv").exists()
+        ):
+            continue  # --keep-runs now, lean before: run it again for its folder
+        keep[(vid, c)] = rec
+    return keep
+
+
+@dataclass
+class Result:
+    rows: list[dict]  # runs.csv, in variant x controller order
+    interrupted: bool
+    ran: int  # runs executed now (the others came from an earlier sweep)
+    wall_s: float
+    workers: int
+    start_s: float  # cluster start-up [s]
+
+
+def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
+    """Run what is missing of the sweep into ``pl.out``; ``runs.csv`` is kept up to date as runs finish."""
+    t0 = time.perf_counter()
+    pl.out.mkdir(parents=True, exist_ok=True)
+    batch.remove_stale_parts(pl.out)
+    pl.keep_runs = keep_runs
+    write_variants(pl)
+    done = previous_rows(pl)
+    order = [(v.id, c) for v in pl.variants for c in pl.controllers[v.id]]
+    todo = [k for k in order if k not in done]
+    options = batch.RunOptions(fcd=keep_runs, figures=keep_runs, lean=not keep_runs)
+    runs_out = str((pl.out / "runs").resolve())
+    tasks = [batch.Task(str(pl.files[vid]), f"{pl.base_name}.{vid}", c, runs_out, options) for vid, c in todo]
+    rows = dict(done)
+    last = [0.0]
+
+    def on_row(i: int, summary: dict) -> None:
+        vid, c = todo[i]
+        rows[(vid, c)] = _row(pl, vid, c, summary)
+        if time.monotonic() - last[0] > WRITE_EVERY_S:
+            write_runs(pl, [rows[k] for k in order if k in rows])
+            last[0] = time.monotonic()
+
+    outcome = engine.run(tasks, settings, on_row=on_row, desc=pl.spec.path.stem)
+    for i, k in enumerate(todo):
+        if k not in rows:
+            rows[k] = _row(pl, *k, outcome.rows[i])
+    final = [rows[k] for k in order]
+    write_runs(pl, final)
+    return Result(final, outcome.interrupted, len(todo), time.perf_counter() - t0, outcome.workers, outcome.start_s)
+
+
+def write_runs(pl: Plan, rows: list[dict]) -> None:
+    import pandas as pd
+
+    df = pd.DataFrame(rows, columns=columns(pl.spec))
+    report.write_csv(pl.out / "runs.csv", df)
