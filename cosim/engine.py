@@ -160,15 +160,30 @@ def connect(settings: Settings) -> Iterator:
                 silence_logs=logging.CRITICAL,
             )
             client = Client(cluster)
+    stopped = False
     try:
         client.register_plugin(_ignore_sigint_plugin())
         yield client
+    except BaseException:  # Ctrl-C, or an error of the client: workers may be in the middle of runs
+        stopped = True
+        raise
     finally:
+        if cluster is not None and stopped:
+            _kill_workers(cluster)  # a worker in a run would finish it first (seconds); its results are not wanted
         with contextlib.suppress(Exception):
             client.close(timeout=2)
         if cluster is not None:
             with contextlib.suppress(Exception):
-                cluster.close(timeout=2)
+                cluster.close(timeout=5)
+
+
+def _kill_workers(cluster) -> None:
+    """SIGKILL the worker processes of a local cluster (their nannies, in this process, then close)."""
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        pid = getattr(nanny, "pid", None)
+        if pid:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
 
 
 def worker_threads(client) -> int:
@@ -240,17 +255,17 @@ def run(
         if on_row is not None:
             on_row(i, row)
 
+    start_s, workers = 0.0, 0
     with _sigterm_interrupts():
         try:
             with connect(settings) as client:
                 start_s = time.perf_counter() - t0
                 workers = worker_threads(client)
                 if tasks:
-                    interrupted = _loop(client, tasks, settings, finish)
+                    _loop(client, tasks, settings, finish)
                 bar.close()  # before the cluster's shut-down
-        except KeyboardInterrupt:  # during start-up or shut-down
+        except KeyboardInterrupt:  # the local cluster's workers are killed on the way out (connect)
             interrupted = True
-            start_s, workers = time.perf_counter() - t0, 0
     bar.close()
     for i, t in enumerate(tasks):
         if i not in rows:
@@ -259,8 +274,8 @@ def run(
     return Outcome(rows, interrupted, workers, start_s)
 
 
-def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, dict], None]) -> bool:
-    """Submit, collect, enforce the hard limit; returns True when interrupted."""
+def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, dict], None]) -> None:
+    """Submit, collect, enforce the hard limit; on Ctrl-C, cancel what is left and raise again."""
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
@@ -296,8 +311,8 @@ def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, 
                     finish(
                         i,
                         tasks[i].failed(
-                            "worker died: its worker process ended during the run "
-                            f"(a crash, the {settings.memory_limit} memory limit, or a kill)"
+                            "worker died: its process ended during the run "
+                            f"(a crash; the {settings.memory_limit} memory limit; a kill)"
                         ),
                     )
                 else:
@@ -322,8 +337,7 @@ def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, 
     except KeyboardInterrupt:
         with contextlib.suppress(Exception):
             client.cancel(list(live), force=True)
-        return True
-    return False
+        raise
 
 
 def _restart(client, worker: str, task: Task) -> None:

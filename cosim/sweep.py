@@ -27,6 +27,7 @@ so a rerun into the same folder runs only what is missing or changed.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import math
@@ -408,6 +409,8 @@ def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
             rows[k] = _row(pl, *k, outcome.rows[i])
     final = [rows[k] for k in order]
     write_runs(pl, final)
+    with contextlib.suppress(OSError):  # lean runs leave nothing there
+        (pl.out / "runs").rmdir()
     return Result(final, outcome.interrupted, len(todo), time.perf_counter() - t0, outcome.workers, outcome.start_s)
 
 
