@@ -76,6 +76,7 @@ class Settings:
     time_budget_s: float = DEFAULT_TIME_BUDGET_S  # wall time of one run [s]
     memory_limit: str = DEFAULT_MEMORY_LIMIT  # of each local worker process (Dask's format: "2GiB")
     progress: bool = True  # a tqdm bar on stderr
+    hard_grace_s: float = HARD_GRACE_S  # after the budget, a run that has not returned is stopped [s]
 
     def __post_init__(self) -> None:
         if self.workers < 0:
@@ -321,14 +322,14 @@ def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, 
             now = time.monotonic()
             for fut, (i, _) in list(live.items()):
                 started = starts.get(fut.key)
-                if started is not None and now - started[0] > budget + HARD_GRACE_S:
+                if started is not None and now - started[0] > budget + settings.hard_grace_s:
                     del live[fut]
                     fut.cancel()
                     threading.Thread(target=_restart, args=(client, started[1], tasks[i]), daemon=True).start()
                     finish(
                         i,
                         tasks[i].failed(
-                            f"timeout: still running {budget + HARD_GRACE_S:g} s after it "
+                            f"timeout: still running {budget + settings.hard_grace_s:g} s after it "
                             f"started (budget {budget:g} s); its worker was restarted"
                         ),
                     )

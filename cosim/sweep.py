@@ -289,7 +289,7 @@ def plan(spec: Spec, out: Path) -> Plan:
         if spec.controllers:
             raw["controllers"] = list(spec.controllers)
         values = ", ".join(f"{p} = {tomlfile.value(x)}" for p, x in v.values)
-        raw["description"] = f"{spec.path.stem} {v.id}: {values}" if values else f"{spec.path.stem} {v.id}"
+        raw["description"] = f"sweep variant {v.id}: {values}" if values else f"sweep variant {v.id}"
         raw = {k: raw[k] for k in ("name", "description", "network") if k in raw} | raw  # the header first
         text = tomlfile.dumps(raw)
         path = (folder / f"{v.id}.toml").resolve()

@@ -1,0 +1,258 @@
+"""Sweeps on real Dask clusters and real SUMO: the same runs.csv locally and on a cluster of separate
+processes, variants that `cosim run` reproduces, resumption, kills of the parent and of a worker."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import psutil
+import pytest
+from conftest import NETWORKS, ROOT, SCENARIOS
+
+from cosim import cli, tables
+
+TIMING = list(tables.TIMING_COLUMNS)
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"}
+
+SPEC = """
+description = "NCAP CBNA, shortened: two car speeds x two random bicyclist speeds"
+base = "../scenarios/ncap_cbna.toml"
+controllers = ["hoclf", "hoclf-hocbf"]
+heatmap = ["ego.speed_mps", "actors.bike.speed_mps"]
+[grid]
+"ego.speed_mps" = [9.0, 11.11]
+duration_s = [4.5]
+[random]
+n = 2
+seed = 7
+"actors.bike.speed_mps" = { uniform = [3.5, 4.5] }
+"""
+
+
+def _project(root: Path) -> Path:
+    shutil.copytree(NETWORKS, root / "networks")
+    shutil.copytree(SCENARIOS, root / "scenarios", ignore=shutil.ignore_patterns("sweeps"))
+    (root / "sweeps").mkdir()
+    (root / "sweeps" / "short.toml").write_text(SPEC)
+    return root
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory) -> Path:
+    return _project(tmp_path_factory.mktemp("sweep"))
+
+
+@pytest.fixture(scope="module")
+def local_sweep(project) -> Path:
+    out = project / "results" / "local"
+    assert cli.main(["sweep", str(project / "sweeps" / "short.toml"), "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A Dask cluster of separate processes: `dask scheduler` and `dask worker ... --nthreads 1`."""
+    folder = tmp_path_factory.mktemp("cluster")
+    sched_file = folder / "scheduler.json"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    sched = subprocess.Popen(
+        [*dask, "--scheduler-file", str(sched_file), "--port", "0", "--host", "127.0.0.1", "--no-dashboard"],
+        env=ENV, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    for _ in range(300):
+        if sched_file.exists():
+            break
+        time.sleep(0.1)
+    address = json.loads(sched_file.read_text())["address"]
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1", "--nworkers", "2",
+         "--no-dashboard", "--memory-limit", "2GiB"],
+        env=ENV, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    from distributed import Client
+
+    with Client(address, timeout="30s") as c:
+        c.wait_for_workers(2, timeout=120)
+    yield sched_file
+    for p in (worker, sched):
+        p.send_signal(signal.SIGINT)
+    for p in (worker, sched):
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
+def _runs(out: Path) -> pd.DataFrame:
+    return pd.read_csv(out / "runs.csv").drop(columns=TIMING)
+
+
+def test_a_sweep_writes_every_output(local_sweep):
+    df = pd.read_csv(local_sweep / "runs.csv")
+    assert len(df) == 8 and (df.status == "ok").all()
+    assert list(df.variant.unique()) == ["v0000", "v0001", "v0002", "v0003"]
+    assert list(df.columns[:5]) == ["variant", "ego.speed_mps", "duration_s", "actors.bike.speed_mps", "controller"]
+    assert sorted(p.name for p in (local_sweep / "variants").iterdir()) == [f"v000{i}.toml" for i in range(4)]
+    assert not (local_sweep / "runs").exists()  # lean: nothing per run
+    assert df.groupby("controller").size().to_dict() == {"hoclf": 4, "hoclf-hocbf": 4}
+    # the baseline hits the bicyclist in every variant at the protocol's car speed, the paper's avoids it
+    base = df[df.controller == "hoclf"]
+    assert base[base["ego.speed_mps"] == 11.11].collided.all()
+    assert not df[df.controller == "hoclf-hocbf"].collided.any()
+    rates = pd.read_csv(local_sweep / "rates.csv")
+    overall = rates[rates.axis == "all"].set_index("controller")
+    k = int(base.collided.sum())
+    assert overall.loc["hoclf", "collisions"] == k and overall.loc["hoclf", "runs"] == 4
+    assert overall.loc["hoclf", "collision_ci_low"] <= k / 4 <= overall.loc["hoclf", "collision_ci_high"]
+    assert set(rates[rates.axis == "ego.speed_mps"].value) == {9.0, 11.11}
+    md = (local_sweep / "report.md").read_text()
+    assert "cosim run" in md and "variants/v000" in md
+    assert (local_sweep / "heatmap_hoclf.png").stat().st_size > 0
+
+
+def test_the_same_runs_on_a_cluster_of_separate_processes(project, local_sweep, cluster):
+    out = project / "results" / "cluster"
+    spec = str(project / "sweeps" / "short.toml")
+    assert cli.main(["sweep", spec, "--out", str(out), "--scheduler", str(cluster), "--quiet"]) == 0
+    pd.testing.assert_frame_equal(_runs(local_sweep), _runs(out))
+
+
+def _same(a, b) -> bool:
+    """Equal as written (a one-row CSV reads 9 where a column of many reads 9.0)."""
+    try:
+        return float(a) == float(b) or (pd.isna(a) and pd.isna(b))
+    except (TypeError, ValueError):
+        return str(a) == str(b)
+
+
+def test_cosim_run_of_a_variant_gives_its_row(project, local_sweep, tmp_path):
+    df = pd.read_csv(local_sweep / "runs.csv")
+    rng = random.Random(3)
+    for i in rng.sample(range(len(df)), 5):
+        row = df.iloc[i]
+        f = local_sweep / "variants" / f"{row.variant}.toml"
+        assert cli.main(["run", str(f), "--controller", row.controller, "--out", str(tmp_path), "--no-fcd",
+                         "--no-figures"]) == 0  # fmt: skip
+        got = pd.read_csv(tmp_path / f"ncap_cbna.{row.variant}" / row.controller / "summary.csv").iloc[0]
+        for c in tables.SUMMARY_COLUMNS:
+            if c not in TIMING:
+                assert _same(got[c], row[c]), (row.variant, c, got[c], row[c])
+
+
+def test_a_rerun_runs_only_what_is_missing_or_changed(project, local_sweep, capsys):
+    spec = project / "sweeps" / "short.toml"
+    assert cli.main(["sweep", str(spec), "--out", str(local_sweep), "--quiet"]) == 0
+    assert "(0 now, 8 from before)" in capsys.readouterr().out
+    changed = project / "sweeps" / "changed.toml"
+    changed.write_text(SPEC.replace("[9.0, 11.11]", "[9.0, 11.5]"))
+    out = project / "results" / "changed"
+    shutil.copytree(local_sweep, out)
+    assert cli.main(["sweep", str(changed), "--out", str(out), "--quiet"]) == 0
+    assert "(4 now, 4 from before)" in capsys.readouterr().out  # the variants at 11.5 m/s, both controllers
+    df = pd.read_csv(out / "runs.csv")
+    assert len(df) == 8 and set(df["ego.speed_mps"]) == {9.0, 11.5}
+
+
+def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
+    spec = project / "sweeps" / "short.toml"
+    assert cli.main(["check", str(spec)]) == 0
+    assert "4 variants" in capsys.readouterr().out
+    cases = {
+        "bogus = 1\n": "bogus: unknown key",
+        '[grid]\n"actors.bik.speed_mps" = [3.0]\n': "grid.actors.bik.speed_mps: no actor 'bik'",
+        '[grid]\n"ego.speed_mps" = [60.0]\n': "v0000 (ego.speed_mps = 60.0): ego.speed_mps: expected at most 50",
+        '[grid]\n"ego.speed_mps" = { start = 5.0, stop = 1.0, step = 1.0 }\n': "grid.ego.speed_mps: expected step > 0",
+        '[random]\nn = 2\n"gains.cbf_a3" = { gamma = [1, 2] }\n': "random.gains.cbf_a3: expected one of",
+        'heatmap = ["ego.speed_mps", "x"]\n[grid]\n"ego.speed_mps" = [5.0]\n': "heatmap[1]: 'x' is not an axis",
+    }
+    for i, (text, message) in enumerate(cases.items()):
+        bad = project / "sweeps" / f"bad{i}.toml"
+        bad.write_text('base = "../scenarios/ncap_cbna.toml"\n' + text)
+        assert cli.main(["check", str(bad)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(bad) in err[0] and message in err[0], err
+
+
+def _sweep_process(spec: Path, out: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "cosim.cli", "sweep", str(spec), "--out", str(out), "--quiet", "--workers", "2", *extra],
+        cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+
+
+def _wait_for(predicate, timeout_s: float = 120.0) -> None:
+    end = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < end, "timed out waiting"
+        time.sleep(0.05)
+
+
+def _rows(out: Path) -> int:
+    try:
+        return len(pd.read_csv(out / "runs.csv"))
+    except (FileNotFoundError, pd.errors.EmptyDataError):
+        return 0
+
+
+LONG_SPEC = SPEC.replace("n = 2", "n = 4")  # 16 runs: long enough to be killed midway
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_a_sweep_killed_midway_and_rerun_has_every_run_once(project, sig):
+    spec = project / "sweeps" / "long.toml"
+    spec.write_text(LONG_SPEC)
+    out = project / "results" / f"killed-{sig.name}"  # inside the project: the variants find its networks/
+    p = _sweep_process(spec, out)
+    _wait_for(lambda: _rows(out) > 0 or p.poll() is not None)
+    assert p.poll() is None, p.communicate()
+    kids = psutil.Process(p.pid).children(recursive=True)
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    if sig == signal.SIGINT:
+        assert p.returncode == 130 and "interrupted" in err
+        df = pd.read_csv(out / "runs.csv")
+        assert len(df) == 16 and (df.status == "interrupted").any() and (df.status == "ok").any()
+    else:
+        assert p.returncode == -signal.SIGKILL
+    _wait_for(lambda: not any(k.is_running() and k.status() != psutil.STATUS_ZOMBIE for k in kids), 30)
+    p = _sweep_process(spec, out)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 0, err
+    df = pd.read_csv(out / "runs.csv")
+    assert len(df) == 16 and (df.status == "ok").all()
+    assert not df.duplicated(["variant", "controller"]).any()
+    assert not list(out.rglob("*.part"))
+
+
+def test_a_worker_killed_during_a_run_is_that_runs_row(project):
+    spec = project / "sweeps" / "long.toml"
+    spec.write_text(LONG_SPEC)
+    out = project / "results" / "worker-killed"
+    p = _sweep_process(spec, out)
+    parts: list[Path] = []
+
+    def running() -> bool:  # a run in progress: SUMO's log is open under its worker's pid
+        parts[:] = list(out.glob("runs/*/*/.sumo.log.*.part"))
+        return bool(parts) or p.poll() is not None
+
+    _wait_for(running)
+    assert p.poll() is None, p.communicate()
+    pid = int(parts[0].name.split(".")[-2])
+    victim = parts[0].parent
+    os.kill(pid, signal.SIGKILL)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 1, err
+    df = pd.read_csv(out / "runs.csv")
+    dead = df[df.status.str.startswith("worker died")]
+    assert len(dead) == 1 and (df.status == "ok").sum() == 15
+    assert f"ncap_cbna.{dead.variant.iloc[0]}" == victim.parent.name and dead.controller.iloc[0] == victim.name
+    assert (victim / "sumo.log").exists() and not list(out.rglob("*.part"))
