@@ -118,7 +118,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     res = sweep.run(pl, settings, keep_runs=args.keep_runs)
     df = pd.DataFrame(res.rows, columns=sweep.columns(spec))
     ok = int((df["status"] == "ok").sum())
-    print(f"{len(df)} runs ({res.ran} now, {len(df) - res.ran} from before), {ok} ok, {res.wall_s:.1f} s")
+    print(
+        f"{len(df)} runs ({res.ran} now, {len(df) - res.ran} from before), {ok} ok, {res.wall_s:.1f} s "
+        f"(cluster start {res.start_s:.1f} s, runs {res.run_s:.1f} s on {res.workers} workers)"
+    )
     if res.interrupted:
         print(f"cosim: interrupted; wrote {out / 'runs.csv'} (unfinished runs marked interrupted)", file=sys.stderr)
         return 130

@@ -95,6 +95,7 @@ class Outcome:
     interrupted: bool  # Ctrl-C or SIGTERM: the unfinished tasks' rows say "interrupted"
     workers: int  # worker threads of the cluster
     start_s: float  # cluster start-up (or connection) wall time [s]
+    run_s: float = 0.0  # from the first submission to the last row [s]
 
 
 # --- the cluster ----------------------------------------------------------------------------------
@@ -256,14 +257,16 @@ def run(
         if on_row is not None:
             on_row(i, row)
 
-    start_s, workers = 0.0, 0
+    start_s, workers, run_s = 0.0, 0, 0.0
     with _sigterm_interrupts():
         try:
             with connect(settings) as client:
                 start_s = time.perf_counter() - t0
                 workers = worker_threads(client)
+                t1 = time.perf_counter()
                 if tasks:
                     _loop(client, tasks, settings, finish)
+                run_s = time.perf_counter() - t1
                 bar.close()  # before the cluster's shut-down
         except KeyboardInterrupt:  # the local cluster's workers are killed on the way out (connect)
             interrupted = True
@@ -272,7 +275,7 @@ def run(
         if i not in rows:
             t.cleanup()
             rows[i] = t.failed("interrupted")
-    return Outcome(rows, interrupted, workers, start_s)
+    return Outcome(rows, interrupted, workers, start_s, run_s)
 
 
 def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, dict], None]) -> None:

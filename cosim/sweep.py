@@ -378,6 +378,7 @@ class Result:
     wall_s: float
     workers: int
     start_s: float  # cluster start-up [s]
+    run_s: float  # the runs on the cluster, from the first submission to the last row [s]
 
 
 def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
@@ -411,7 +412,8 @@ def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
     write_runs(pl, final)
     with contextlib.suppress(OSError):  # lean runs leave nothing there
         (pl.out / "runs").rmdir()
-    return Result(final, outcome.interrupted, len(todo), time.perf_counter() - t0, outcome.workers, outcome.start_s)
+    wall_s = time.perf_counter() - t0
+    return Result(final, outcome.interrupted, len(todo), wall_s, outcome.workers, outcome.start_s, outcome.run_s)
 
 
 def write_runs(pl: Plan, rows: list[dict]) -> None:

@@ -1,0 +1,99 @@
+"""The engine on a real local Dask cluster: a run that hangs in code that never checks its deadline is
+stopped from outside and its worker replaced; a task that raises is its own row; --set validated."""
+
+from __future__ import annotations
+
+import time
+import tomllib
+
+import pandas as pd
+import pytest
+
+from cosim import cli, engine, overrides, scenario, tomlfile
+from cosim.errors import InputError
+
+
+class Hang:
+    """A run stuck where no deadline is checked (as C code can be)."""
+
+    def run(self, deadline: float) -> dict:
+        time.sleep(3600)
+        return {"status": "ok"}
+
+    def failed(self, status: str) -> dict:
+        return {"status": status}
+
+    def cleanup(self) -> None:
+        pass
+
+
+class Quick(Hang):
+    def run(self, deadline: float) -> dict:
+        return {"status": "ok", "deadline_left_s": deadline - time.monotonic()}
+
+
+class Raises(Hang):
+    def run(self, deadline: float) -> dict:
+        raise RuntimeError("a bug outside the run's own error handling")
+
+
+def test_a_hanging_run_is_a_timeout_and_its_worker_is_replaced():
+    settings = engine.Settings(workers=1, time_budget_s=0.5, hard_grace_s=1.0, progress=False)
+    out = engine.run([Hang(), Quick(), Raises()], settings)
+    assert not out.interrupted and out.workers == 1
+    assert out.rows[0]["status"].startswith("timeout: still running 1.5 s after it started")
+    assert out.rows[1]["status"] == "ok" and 0 < out.rows[1]["deadline_left_s"] <= 0.5  # ran on the new worker
+    assert out.rows[2]["status"] == "error: RuntimeError: a bug outside the run's own error handling"
+
+
+def test_set_overrides_a_run_and_the_run_folder_says_so(workspace):
+    f = workspace / "scenarios" / "path_tracking.toml"
+    out = workspace / "out"
+    sets = ["--set", "ego.speed_mps=8", "--set", "duration_s=2", "--set", "vehicle.tyre=linear"]
+    assert cli.main(["run", str(f), "--out", str(out), "--controller", "hoclf", "--no-fcd", "--no-figures", *sets]) == 0
+    folder = out / "path_tracking" / "hoclf"
+    written = tomllib.loads((folder / "scenario.toml").read_text())
+    assert written["ego"]["speed_mps"] == 8 and written["duration_s"] == 2 and written["vehicle"]["tyre"] == "linear"
+    row = pd.read_csv(folder / "summary.csv").iloc[0]
+    assert row.ticks == 200 and row.min_speed_mps == pytest.approx(8.0)
+    assert scenario.load(folder / "scenario.toml").ego.speed_mps == 8.0  # the written file runs as it ran
+
+
+@pytest.mark.parametrize(
+    "assignment, message",
+    [
+        ("actors.bik.speed_mps=3", "--set actors.bik.speed_mps=3: no actor 'bik'; the file has 'bike'"),
+        ("actors.bike.script.4.at_s=1", "--set actors.bike.script.4.at_s=1: actors.bike.script has steps 0..1"),
+        ("ego.speed_mps=100", "ego.speed_mps: expected at least 0.5 and at most 50, got 100.0"),
+        ("ego.sped_mps=1", "ego.sped_mps: unknown key"),
+        ("ego.speed_mps.x=1", "ego.speed_mps is not a table"),
+        ("speed", "--set speed: expected PATH=VALUE"),
+    ],
+)
+def test_a_bad_set_is_one_line_and_exit_2(workspace, capsys, assignment, message):
+    f = workspace / "scenarios" / "fars310.toml"
+    code = cli.main(["run", str(f), "--out", str(workspace / "out"), "--set", assignment])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err
+    assert not (workspace / "out").exists()
+
+
+def test_paths_address_tables_actors_and_script_steps(workspace):
+    raw = scenario.read_raw(workspace / "scenarios" / "fars310.toml")
+    new = overrides.apply(raw, [("gains.cbf_a3", 2.5), ("actors.bike.script.1.speed_mps", 6.0),
+                                ("actors.bike.meet.impact_point", 0.5)])  # fmt: skip
+    assert new["gains"] == {"cbf_a3": 2.5} and "gains" not in raw  # a copy; the table is created
+    assert new["actors"][0]["script"][1]["speed_mps"] == 6.0
+    assert new["actors"][0]["meet"] == {"impact_point": 0.5}
+    assert overrides.parse_value("3") == 3 and overrides.parse_value("linear") == "linear"
+    assert overrides.parse_value("[1, 2]") == [1, 2] and overrides.parse_value('"x y"') == "x y"
+    with pytest.raises(InputError, match="expected PATH=VALUE"):
+        overrides.parse_assignment("=3")
+
+
+def test_the_toml_writer_round_trips_every_shipped_scenario(workspace):
+    for f in sorted((workspace / "scenarios").glob("*.toml")):
+        raw = scenario.read_raw(f)
+        assert tomllib.loads(tomlfile.dumps(raw)) == raw, f.name
+    odd = {"a b": 'quote " backslash \\ newline \n tab \t del \x7f é', "x": [1.5e-300, -0.0, 10**18], "t": {"u": True}}
+    assert tomllib.loads(tomlfile.dumps(odd)) == odd
