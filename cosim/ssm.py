@@ -149,7 +149,13 @@ def post_encroachment_time_s(t_a: np.ndarray, polys_a: np.ndarray, t_b: np.ndarr
     such tick), 0 when they occupy it at a common tick, NaN when their swept areas do not meet.
     """
     polys_a, polys_b = np.asarray(polys_a, dtype=object), np.asarray(polys_b, dtype=object)
-    return _pet(t_a, polys_a, swept_area(polys_a), t_b, polys_b, swept_area(polys_b))
+    # only footprints that touch one of the other's can lie in the conflict area: the union of those is
+    # the same intersection as the union of all (exactly), at a fraction of union_all's cost
+    ia, ib = shapely.STRtree(polys_b).query(polys_a, predicate="intersects")
+    if ia.size == 0:
+        return np.nan
+    near_a, near_b = polys_a[np.unique(ia)], polys_b[np.unique(ib)]
+    return _pet(t_a, polys_a, swept_area(near_a), t_b, polys_b, swept_area(near_b))
 
 
 def first_contact(
@@ -219,10 +225,10 @@ def run_measures(
         act_polys[~moving & (ac["actor"].to_numpy() == sid)] = shapely.Polygon(shape)
     ego_polys = footprints(ts["ego_cx_m"], ts["ego_cy_m"], ts["ego_psi_rad"], ego_length_m, ego_width_m)
     t_ac, gap = ac["t_s"].to_numpy(), ac["gap_m"].to_numpy()
-    ego_run = (ts["t_s"].to_numpy(), ego_polys, swept_area(ego_polys))
+    t_ego = ts["t_s"].to_numpy()
     pets, contacts = [], []
     for rows in ac.groupby("actor", sort=False).indices.values():
-        pets.append(_pet(*ego_run, t_ac[rows], act_polys[rows], swept_area(act_polys[rows])))
+        pets.append(post_encroachment_time_s(t_ego, ego_polys, t_ac[rows], act_polys[rows]))
         contacts.append(first_contact(t_ac[rows], gap[rows], evx[rows] - avx[rows], evy[rows] - avy[rows]))
     if np.isfinite(pets).any():
         out["pet_s"] = float(np.nanmin(pets))
