@@ -80,6 +80,7 @@ def execute(
         if options.lean:
             for tmp in tmps:
                 tmp.unlink(missing_ok=True)
+            (folder / "sumo.log").unlink(missing_ok=True)  # of an earlier failed run of the same variant
             _remove_empty(folder, out)
             return row
         for tmp, final in zip(tmps, sumo_files, strict=True):

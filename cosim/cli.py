@@ -163,7 +163,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         try:
             if sweep.is_sweep_file(f):  # the spec and every variant, as `cosim sweep` would write them
                 spec = sweep.load_spec(f)
-                pl = sweep.plan(spec, sweep.default_out(spec.path))
+                pl = sweep.plan(spec, None)
                 print(f"ok     {f} (a sweep: {len(pl.variants)} variants)")
                 continue
             scene.build(batch.prepare(f))

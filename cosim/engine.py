@@ -247,6 +247,8 @@ def run(
 ) -> Outcome:
     """Every task on the cluster; ``on_row(index, row)`` as each finishes (in the client's thread)."""
     rows: dict[int, dict] = {}
+    if not tasks:  # nothing to run (a resumed sweep that is complete): no cluster
+        return Outcome(rows, False, 0, 0.0, 0.0)
     bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not settings.progress, file=sys.stderr)
     t0 = time.perf_counter()
     interrupted = False

@@ -270,21 +270,25 @@ def default_out(spec_path: Path) -> Path:
     return Path("results") / "sweeps" / spec_path.stem
 
 
-def plan(spec: Spec, out: Path) -> Plan:
-    """The variants' scenario tables, checked by the scenario loader as files in ``out/variants/``;
-    raises :class:`InputError` naming the sweep file, the variant and the field."""
+def plan(spec: Spec, out: Path | None) -> Plan:
+    """The variants' scenario tables, checked by the scenario loader as files in ``out/variants/``
+    (``None``: the default output folder of the project the base scenario belongs to, as ``cosim check``
+    uses); raises :class:`InputError` naming the sweep file, the variant and the field."""
     base_sc = batch.prepare(spec.base)  # rebuilds a stale network once, here
+    if out is None:
+        out = base_sc.network.folder.resolve().parent.parent / default_out(spec.path)
     base_raw = scenario.read_raw(spec.base)
     base_name = base_sc.name
     folder = out / "variants"
     pl = Plan(spec, out, variants(spec), {}, {}, {}, base_name)
     for v in pl.variants:
-        try:
-            raw = apply(base_raw, v.values)
-        except PathError as e:
-            path = next((p for p, _ in v.values if p in str(e)), "")
-            section = "grid" if any(p == path for p, _ in spec.grid) else "random"
-            raise InputError(f"{spec.path}: {section}.{path or '?'}: {e}") from None
+        raw = base_raw
+        for p, x in v.values:  # one at a time: the error names the axis
+            try:
+                raw = apply(raw, [(p, x)])
+            except PathError as e:
+                section = "grid" if any(p == q for q, _ in spec.grid) else "random"
+                raise InputError(f"{spec.path}: {section}.{p}: {e}") from None
         raw["name"] = f"{base_name}.{v.id}"
         if spec.controllers:
             raw["controllers"] = list(spec.controllers)
