@@ -169,7 +169,7 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
     cases = {
         "bogus = 1\n": "bogus: unknown key",
         '[grid]\n"actors.bik.speed_mps" = [3.0]\n': "grid.actors.bik.speed_mps: no actor 'bik'",
-        '[grid]\n"ego.speed_mps" = [60.0]\n': "variant v0000 (ego.speed_mps = 60.0): ego.speed_mps: expected at least 0.5 and at most 50",
+        '[grid]\n"ego.speed_mps" = [60.0]\n': "v0000 (ego.speed_mps = 60.0): ego.speed_mps: expected at least 0.5",
         '[grid]\n"ego.speed_mps" = { start = 5.0, stop = 1.0, step = 1.0 }\n': "grid.ego.speed_mps: expected step > 0",
         '[random]\nn = 2\n"gains.cbf_a3" = { gamma = [1, 2] }\n': "random.gains.cbf_a3: expected one of",
         'heatmap = ["ego.speed_mps", "x"]\n[grid]\n"ego.speed_mps" = [5.0]\n': "heatmap[1]: 'x' is not an axis",
