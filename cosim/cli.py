@@ -155,9 +155,10 @@ def cmd_check(args: argparse.Namespace) -> int:
     """Validate scenario and sweep files without running them: one line per file, exit 2 if any is bad."""
     from cosim import batch, scene, sweep
 
-    files = batch.scenario_files(args.paths or ["scenarios"])
+    default = ["scenarios", *(["scenarios/sweeps"] if Path("scenarios/sweeps").is_dir() else [])]
+    files = batch.scenario_files(args.paths or default)
     if not files:
-        raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
+        raise InputError(f"{', '.join(args.paths or default)}: no scenario files (*.toml)")
     bad = 0
     for f in files:
         try:
@@ -293,8 +294,10 @@ def parser() -> argparse.ArgumentParser:
     rpl.add_argument("--gui", action="store_true", help="in sumo-gui, the view following the ego")
     rpl.add_argument("--delay-ms", type=float, default=10.0, help="sumo-gui's pause between steps [ms] (default 10)")
     rpl.set_defaults(func=cmd_replay)
-    c = sub.add_parser("check", help="validate scenario files without running them (exit 0, or 2 with one line each)")
-    c.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
+    c = sub.add_parser("check", help="validate scenario and sweep files without running (exit 0, or 2, one line each)")
+    c.add_argument(
+        "paths", nargs="*", help="scenario or sweep files or folders (default: scenarios/, scenarios/sweeps/)"
+    )
     c.set_defaults(func=cmd_check)
     rp = sub.add_parser("report", help="tables, a comparison figure and report.md for a results folder")
     rp.add_argument("dir", nargs="?", default="results")

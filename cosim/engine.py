@@ -43,6 +43,8 @@ from cosim.errors import InputError
 
 DEFAULT_TIME_BUDGET_S = 300.0  # wall time of one run; an NCAP-length run takes well under 1 s
 DEFAULT_MEMORY_LIMIT = "2GiB"  # per worker process; Dask's nanny restarts a worker at 95 % of it
+MIN_MEMORY_LIMIT = 512 * 2**20  # [bytes]: below it an idle worker would be restarted over and over
+NO_WORKERS_S = 60.0  # a cluster without a worker this long fails the runs left (else they wait forever)
 HARD_GRACE_S = 10.0  # a run not back this long after its budget is stopped from outside
 MAX_ATTEMPTS = 3  # submissions of a task whose worker died before the task started
 START_TOPIC = "cosim-run-start"  # the event a run sends when it starts: {"key", "worker"}
@@ -83,6 +85,19 @@ class Settings:
             raise InputError(f"--workers: expected at least 1, got {self.workers}")
         if not self.time_budget_s > 0:
             raise InputError(f"--time-budget-s: expected a positive number of seconds, got {self.time_budget_s}")
+        from dask.utils import parse_bytes
+
+        try:
+            limit = parse_bytes(self.memory_limit)
+        except (ValueError, TypeError):
+            raise InputError(
+                f"--memory-limit: expected a size such as 2GiB or 800MB, got {self.memory_limit!r}"
+            ) from None
+        if limit < MIN_MEMORY_LIMIT:
+            raise InputError(
+                f"--memory-limit: expected at least 512MiB (a worker with SUMO loaded uses about 250 MB), "
+                f"got {self.memory_limit!r}"
+            )
 
     @property
     def n_workers(self) -> int:
@@ -299,6 +314,7 @@ def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, 
 
     for i in range(len(tasks)):
         submit(i, 0)
+    seen_workers, next_look = time.monotonic(), 0.0
     try:
         while live:
             for fut in ac.next_batch(block=False):
@@ -338,6 +354,15 @@ def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, 
                             f"started (budget {budget:g} s); its worker was restarted"
                         ),
                     )
+            if now > next_look:  # every 2 s: is there still a worker to run what is left?
+                next_look = now + 2.0
+                if client.scheduler_info(n_workers=-1).get("workers"):
+                    seen_workers = now
+                elif now - seen_workers > NO_WORKERS_S:
+                    for fut, (i, _) in list(live.items()):
+                        del live[fut]
+                        fut.cancel()
+                        finish(i, tasks[i].failed(f"error: the cluster had no worker for {NO_WORKERS_S:g} s"))
             if live:
                 time.sleep(POLL_S)
     except KeyboardInterrupt:
