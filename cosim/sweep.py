@@ -28,6 +28,7 @@ so a rerun into the same folder runs only what is missing or changed.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import itertools
 import math
@@ -93,6 +94,11 @@ class Plan:
     base_name: str = ""
     texts: dict[str, str] = field(default_factory=dict)  # variant id -> its file's text
     keep_runs: bool = False  # full run folders in runs/ (else only the summary rows)
+
+    @functools.cached_property
+    def values(self) -> dict[str, dict[str, object]]:
+        """Variant id -> {swept path: value}."""
+        return {v.id: dict(v.values) for v in self.variants}
 
 
 # --- the sweep file --------------------------------------------------------------------------------
@@ -340,8 +346,8 @@ def columns(spec: Spec) -> list[str]:
 
 
 def _row(pl: Plan, vid: str, controller: str, summary: dict) -> dict:
-    v = next(x for x in pl.variants if x.id == vid)
-    return {"variant": vid, **dict(v.values), **summary, "controller": controller, "variant_sha256": pl.sha[vid]}
+    values = pl.values[vid]
+    return {"variant": vid, **values, **summary, "controller": controller, "variant_sha256": pl.sha[vid]}
 
 
 def previous_rows(pl: Plan) -> dict[tuple[str, str], dict]:
