@@ -37,14 +37,15 @@ WORST = 5  # worst variants listed per controller
 
 
 def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """The Wilson score interval of ``k`` successes in ``n`` trials (0, 0 for n = 0: undefined)."""
+    """The Wilson score interval of ``k`` successes in ``n`` trials (NaN, NaN for n = 0: undefined)."""
     if n == 0:
         return math.nan, math.nan
     p = k / n
     denom = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    low = 0.0 if k == 0 else max(0.0, centre - half)  # exactly 0 (1) at k = 0 (n), not a rounding residue
+    return low, 1.0 if k == n else min(1.0, centre + half)
 
 
 def _collided(df: pd.DataFrame) -> pd.Series:

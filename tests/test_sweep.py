@@ -4,6 +4,7 @@ processes, variants that `cosim run` reproduces, resumption, kills of the parent
 from __future__ import annotations
 
 import json
+import math
 import os
 import random
 import shutil
@@ -180,6 +181,12 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
         assert cli.main(["check", str(bad)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and str(bad) in err[0] and message in err[0], err
+
+
+def test_wilson_interval():
+    assert sweep_report.wilson(0, 6) == (0.0, pytest.approx(0.390, abs=1e-3))
+    assert sweep_report.wilson(2, 6) == (pytest.approx(0.0968, abs=1e-4), pytest.approx(0.7000, abs=1e-4))
+    assert sweep_report.wilson(5, 5)[1] == 1.0 and all(map(math.isnan, sweep_report.wilson(0, 0)))
 
 
 def _sweep_process(spec: Path, out: Path, *extra: str) -> subprocess.Popen:
