@@ -19,7 +19,7 @@ import psutil
 import pytest
 from conftest import NETWORKS, ROOT, SCENARIOS
 
-from cosim import cli, tables
+from cosim import cli, sweep_report, tables
 
 TIMING = list(tables.TIMING_COLUMNS)
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"}
