@@ -1,4 +1,4 @@
-"""Command line: ``cosim run | batch | report | networks | bench``.
+"""Command line: ``cosim run | batch | sweep | replay | check | report | networks | bench``.
 
 Exit status: 0 when every run finished, 1 when a run failed (its summary row says why), 2 for bad
 input (one line on stderr naming the file and the field; nothing is written for that run).
@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -44,7 +43,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise InputError(
             f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}"
         )
-    sc = batch.prepare(args.scenario)
+    overrides = _overrides(args)
+    sc = batch.prepare(args.scenario, overrides)
     controllers = [args.controller] if args.controller else list(sc.controllers)
     sn = scene.build(sc)
     # --gui: the same run through TraCI, live in sumo-gui at the scenario's step (real time)
@@ -62,21 +62,79 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 
+def _overrides(args: argparse.Namespace) -> tuple:
+    from cosim.overrides import parse_assignment
+
+    return tuple(parse_assignment(a) for a in args.set or ())
+
+
+def _settings(args: argparse.Namespace):
+    """The engine's settings from --workers, --scheduler, --time-budget-s, --quiet (batch and sweep)."""
+    from cosim import engine
+
+    budget = args.time_budget_s
+    return engine.Settings(
+        workers=args.workers or 0,
+        scheduler=args.scheduler,
+        time_budget_s=engine.DEFAULT_TIME_BUDGET_S if budget is None else budget,
+        memory_limit=args.memory_limit,
+        progress=not args.quiet,
+    )
+
+
 def cmd_batch(args: argparse.Namespace) -> int:
     from cosim import batch
 
     files = batch.scenario_files(args.paths or ["scenarios"])
     if not files:
         raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
-    jobs = args.jobs or os.cpu_count() or 1
+    settings = _settings(args)
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
-    rows = batch.run_batch(files, Path(args.out), jobs, progress=not args.quiet, options=options)
+    rows, interrupted = batch.run_batch(files, Path(args.out), settings, options=options, overrides=_overrides(args))
     _print_rows(rows)
+    if interrupted:  # the summary of what finished is written; no report (it draws figures)
+        print(f"cosim: interrupted; wrote {Path(args.out) / 'summary.csv'}", file=sys.stderr)
+        return 130
     from cosim.report import write_report
 
     _, md = write_report(Path(args.out))
     print(f"wrote {Path(args.out) / 'summary.csv'} and {md}")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """A sweep file: its variants x controllers on the engine, runs.csv, rates.csv, heatmaps, report.md."""
+    import pandas as pd
+
+    from cosim import engine, sweep, sweep_report
+
+    spec = sweep.load_spec(args.spec)
+    out = Path(args.out) if args.out else sweep.default_out(spec.path)
+    settings = _settings(args)
+    if args.time_budget_s is None and spec.time_budget_s is not None:
+        settings = engine.Settings(settings.workers, settings.scheduler, spec.time_budget_s, settings.memory_limit,
+                                   settings.progress)  # fmt: skip
+    pl = sweep.plan(spec, out)
+    res = sweep.run(pl, settings, keep_runs=args.keep_runs)
+    df = pd.DataFrame(res.rows, columns=sweep.columns(spec))
+    ok = int((df["status"] == "ok").sum())
+    print(
+        f"{len(df)} runs ({res.ran} now, {len(df) - res.ran} from before), {ok} ok, {res.wall_s:.1f} s "
+        f"(cluster start {res.start_s:.1f} s, runs {res.run_s:.1f} s on {res.workers} workers)"
+    )
+    if res.interrupted:
+        print(f"cosim: interrupted; wrote {out / 'runs.csv'} (unfinished runs marked interrupted)", file=sys.stderr)
+        return 130
+    grid_axes = [p for p, _ in spec.grid]
+    sweep_report.write(out, df, grid_axes, spec.axes, spec.heatmap, spec.path.stem, spec.description, res.wall_s,
+                       res.workers)  # fmt: skip
+    rt = pd.read_csv(out / "rates.csv")
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        cols = ["controller", "runs", "failed", "collisions", "collision_rate", "collision_ci_low", "collision_ci_high",
+                "min_gap_p05", "min_gap_p50"]  # fmt: skip
+        print(rt[rt["axis"] == "all"][cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(f"wrote {out / 'runs.csv'}, {out / 'rates.csv'} and {out / 'report.md'}")
+    return 0 if ok == len(df) else 1
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -94,15 +152,21 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    """Validate scenario files without running them: one line per file, exit 2 if any is bad."""
-    from cosim import batch, scene
+    """Validate scenario and sweep files without running them: one line per file, exit 2 if any is bad."""
+    from cosim import batch, scene, sweep
 
-    files = batch.scenario_files(args.paths or ["scenarios"])
+    default = ["scenarios", *(["scenarios/sweeps"] if Path("scenarios/sweeps").is_dir() else [])]
+    files = batch.scenario_files(args.paths or default)
     if not files:
-        raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
+        raise InputError(f"{', '.join(args.paths or default)}: no scenario files (*.toml)")
     bad = 0
     for f in files:
         try:
+            if sweep.is_sweep_file(f):  # the spec and every variant, as `cosim sweep` would write them
+                spec = sweep.load_spec(f)
+                pl = sweep.plan(spec, None)
+                print(f"ok     {f} (a sweep: {len(pl.variants)} variants)")
+                continue
             scene.build(batch.prepare(f))
             print(f"ok     {f}")
         except InputError as e:
@@ -190,6 +254,30 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--set", action="append", metavar="PATH=VALUE",
+        help="override a scenario value by its dotted path, e.g. ego.speed_mps=12 or actors.bike.speed_mps=5 "
+        "(repeatable; VALUE is a TOML value, else a string)",
+    )  # fmt: skip
+
+
+def _add_engine(p: argparse.ArgumentParser) -> None:
+    from cosim.engine import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_BUDGET_S
+
+    p.add_argument("--workers", "--jobs", type=int, default=0, help="local worker processes (default: cores)")
+    p.add_argument("--scheduler", default=None, help="an existing Dask cluster: its address or scheduler file")
+    p.add_argument(
+        "--time-budget-s", type=float, default=None,
+        help=f"wall time of one run before it is stopped as a timeout (default {DEFAULT_TIME_BUDGET_S:g})",
+    )  # fmt: skip
+    p.add_argument(
+        "--memory-limit", default=DEFAULT_MEMORY_LIMIT,
+        help=f"memory of each local worker process; Dask restarts one at 95 %% (default {DEFAULT_MEMORY_LIMIT})",
+    )  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle")
     sub = p.add_subparsers(dest="command", required=True)
@@ -200,22 +288,31 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     r.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
     r.add_argument("--gui", action="store_true", help="watch the run live in sumo-gui (through TraCI, real time)")
+    _add_set(r)
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("batch", help="run scenarios x controllers in worker processes")
     b.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
     b.add_argument("--out", default="results")
-    b.add_argument("--jobs", type=int, default=0, help="worker processes (default: number of cores)")
-    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_engine(b)
     b.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     b.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
+    _add_set(b)
     b.set_defaults(func=cmd_batch)
+    sw = sub.add_parser("sweep", help="a sweep file: variants x controllers on Dask, rates, heatmaps, report")
+    sw.add_argument("spec", help="a sweep file (TOML: base, [grid], [random], ...)")
+    sw.add_argument("--out", default=None, help="default: results/sweeps/<sweep file name>/")
+    sw.add_argument("--keep-runs", action="store_true", help="keep every run's folder (tables, FCD, figures)")
+    _add_engine(sw)
+    sw.set_defaults(func=cmd_sweep)
     rpl = sub.add_parser("replay", help="replay a finished run in SUMO from its fcd.xml (sumo-gui with --gui)")
     rpl.add_argument("run_dir", help="a run folder: DIR/<scenario>/<controller>/")
     rpl.add_argument("--gui", action="store_true", help="in sumo-gui, the view following the ego")
     rpl.add_argument("--delay-ms", type=float, default=10.0, help="sumo-gui's pause between steps [ms] (default 10)")
     rpl.set_defaults(func=cmd_replay)
-    c = sub.add_parser("check", help="validate scenario files without running them (exit 0, or 2 with one line each)")
-    c.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
+    c = sub.add_parser("check", help="validate scenario and sweep files without running (exit 0, or 2, one line each)")
+    c.add_argument(
+        "paths", nargs="*", help="scenario or sweep files or folders (default: scenarios/, scenarios/sweeps/)"
+    )
     c.set_defaults(func=cmd_check)
     rp = sub.add_parser("report", help="tables, a comparison figure and report.md for a results folder")
     rp.add_argument("dir", nargs="?", default="results")

@@ -34,6 +34,7 @@ from cosim import constraints, frames
 from cosim.barriers import Terms
 from cosim.config import Robustness, VehicleParams
 from cosim.controller import DESIGNS, Command, Controller, Design
+from cosim.errors import RunTimeout
 from cosim.scene import Scene
 from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import Actor, RunFiles, SumoBridge, write_routes
@@ -41,6 +42,8 @@ from cosim.tables import ActorRow, TickRow
 from cosim.tracking import Tracker, Tracking
 from cosim.tyres import Tyres
 from cosim.vehicle import ConstantSpeed, PlantState, Rates, State, VariableSpeed, lateral_accel
+
+DEADLINE_EVERY = 50  # ticks between checks of a run's wall-time deadline
 
 
 @dataclass
@@ -213,10 +216,15 @@ def row_sources(design: Design, scene: Scene, plant: ConstantSpeed | VariableSpe
     return Sources(obstacles, road_rows, radii, constraints.circle_value)
 
 
-def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, qp_trace: list | None = None) -> Record:
+def run(
+    scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, deadline: float | None = None,
+    qp_trace: list | None = None,
+) -> Record:  # fmt: skip
     """Run ``scene`` with controller ``kind`` through ``bridge``; SUMO writes ``files.fcd`` and ``files.log``.
 
-    ``qp_trace``: a list that gets a copy of every QP the run solves (:meth:`Controller.trace_qps`).
+    ``deadline``: a ``time.monotonic()`` value; past it the run raises :class:`RunTimeout` (checked every
+    :data:`DEADLINE_EVERY` ticks). ``qp_trace``: a list that gets a copy of every QP the run solves
+    (:meth:`Controller.trace_qps`).
     """
     lp = _setup(scene, DESIGNS[kind], bridge)
     if qp_trace is not None:
@@ -233,6 +241,8 @@ def run(scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, qp_trace: 
         try:
             k0 = round(bridge.time_s() / sc.dt_s) - 1  # label of the state SUMO reached in its last step
             for k in range(sc.ticks):
+                if deadline is not None and k % DEADLINE_EVERY == 0 and time.monotonic() > deadline:
+                    raise RunTimeout(f"past its wall-time budget at t = {k * sc.dt_s:g} s of {sc.duration_s:g} s")
                 ego, end = tick(lp, (k + k0) * sc.dt_s, ego)
                 if end:
                     lp.record.end_reason = end
