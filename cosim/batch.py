@@ -12,6 +12,7 @@ import contextlib
 import json
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -57,11 +58,13 @@ def execute(
     bridge: SumoBridge,
     options: RunOptions = RunOptions(),
     deadline: float | None = None,
+    on_ticks: Callable[[int], None] | None = None,
 ) -> dict:
     """Run one scene with one controller and write its files; returns its summary row, never raises.
 
     ``deadline`` (``time.monotonic()``): past it the run stops with ``status = "timeout: ..."``. A run that
-    fails leaves its folder with only its ``sumo.log`` (SUMO's messages: why it failed)."""
+    fails leaves its folder with only its ``sumo.log`` (SUMO's messages: why it failed). ``on_ticks(k)``:
+    told every few ticks how many have run, and the scenario's ticks when the loop is done (a progress bar)."""
     sc = scene.scenario
     folder = run_folder(out, sc.name, controller)
     names = {"log": "sumo.log", "routes": "actors.rou.xml"}  # report.SUMO_FILES
@@ -74,7 +77,9 @@ def execute(
     try:
         folder.mkdir(parents=True, exist_ok=True)
         files = RunFiles(**{"fcd": None, **{key: str(tmp) for key, tmp in zip(names, tmps, strict=True)}})
-        rec = simulate.run(scene, controller, bridge, files, deadline)
+        rec = simulate.run(scene, controller, bridge, files, deadline, on_ticks=on_ticks)
+        if on_ticks is not None:
+            on_ticks(sc.ticks)  # the tick loop is done: tables and figures next
         tab = metrics.tables(rec)
         row = metrics.summarize(rec, tab)
         if options.lean:

@@ -34,6 +34,23 @@ def _print_rows(rows: list[dict]) -> None:
         print(pd.DataFrame(rows)[SUMMARY_VIEW].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
 
 
+def _run_with_progress(sn, controller: str, out: Path, bridge, options) -> dict:
+    """One run of ``cosim run``; on a terminal, a progress line once it takes longer than a second."""
+    from tqdm import tqdm
+
+    from cosim import batch
+
+    sc = sn.scenario
+
+    def ticks(k: int) -> None:
+        bar.update(k - bar.n)
+        if k >= sc.ticks:
+            bar.set_postfix_str("tables and figures")
+
+    with tqdm(total=sc.ticks, desc=f"{sc.name} {controller}", unit="tick", delay=1.0, leave=False, disable=None) as bar:
+        return batch.execute(sn, controller, out, bridge, options, on_ticks=ticks)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from cosim import batch, scene
     from cosim.config import CONTROLLERS
@@ -50,7 +67,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     # --gui: the same run through TraCI, live in sumo-gui at the scenario's step (real time)
     bridge = SumoBridge("traci", "sumo-gui", 1000.0 * sc.dt_s) if args.gui else SumoBridge()
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
-    rows = [batch.execute(sn, c, Path(args.out), bridge, options) for c in controllers]
+    rows = [_run_with_progress(sn, c, Path(args.out), bridge, options) for c in controllers]
     _print_rows(rows)
     out = Path(args.out)
     if out.is_dir():  # (not when --out names a file: the run's error row says so)
@@ -282,17 +299,31 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run one scenario (every controller it lists, or --controller)")
-    r.add_argument("scenario")
-    r.add_argument("--controller", default=None)
-    r.add_argument("--out", default="results")
+    r.add_argument("scenario", help="a scenario file (TOML, see README: Writing a scenario)")
+    r.add_argument(
+        "--controller", default=None,
+        help="only this controller: hoclf, hoclf-hocbf or hoclf-hocbf-brake (default: every one the file lists)",
+    )  # fmt: skip
+    r.add_argument(
+        "--out", default="results",
+        help="output folder; the run goes to OUT/<scenario>/<controller>/, summary.csv and report.md are merged "
+        "(default: results)",
+    )  # fmt: skip
     r.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     r.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
-    r.add_argument("--gui", action="store_true", help="watch the run live in sumo-gui (through TraCI, real time)")
+    r.add_argument(
+        "--gui", action="store_true",
+        help="watch the run live in sumo-gui at the scenario's step in real time (SUMO through TraCI; same summary)",
+    )  # fmt: skip
     _add_set(r)
     r.set_defaults(func=cmd_run)
     b = sub.add_parser("batch", help="run scenarios x controllers in worker processes")
     b.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
-    b.add_argument("--out", default="results")
+    b.add_argument(
+        "--out",
+        default="results",
+        help="output folder: OUT/summary.csv, OUT/report.md, a folder per run (default: results)",
+    )
     _add_engine(b)
     b.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
     b.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
@@ -315,21 +346,33 @@ def parser() -> argparse.ArgumentParser:
     )
     c.set_defaults(func=cmd_check)
     rp = sub.add_parser("report", help="tables, a comparison figure and report.md for a results folder")
-    rp.add_argument("dir", nargs="?", default="results")
+    rp.add_argument("dir", nargs="?", default="results", help="a results folder with summary.csv (default: results)")
     rp.add_argument("--markdown", action="store_true", help="print one markdown table of every run instead")
     rp.set_defaults(func=cmd_report)
     n = sub.add_parser("networks", help="list networks, or rebuild them with netconvert")
-    n.add_argument("action", choices=["build", "list"])
-    n.add_argument("name", nargs="?")
-    n.add_argument("--dir", default="networks")
+    n.add_argument(
+        "action", choices=["build", "list"], help="list: which networks are stale and why; build: netconvert"
+    )
+    n.add_argument("name", nargs="?", help="only this network (default: every network of --dir)")
+    n.add_argument("--dir", default="networks", help="the folder of network folders (default: networks)")
     n.set_defaults(func=cmd_networks)
     m = sub.add_parser("bench", help="time the tick loop, with and without FCD; prints one JSON object")
-    m.add_argument("--scenario", default="scenarios/dynamic_obstacle.toml")
-    m.add_argument("--controller", default="hoclf-hocbf")
-    m.add_argument("--repeat", type=int, default=3, help="runs; the medians are over all their ticks")
+    m.add_argument(
+        "--scenario",
+        default="scenarios/dynamic_obstacle.toml",
+        help="a scenario file (default: scenarios/dynamic_obstacle.toml)",
+    )
+    m.add_argument("--controller", default="hoclf-hocbf", help="default: hoclf-hocbf")
+    m.add_argument(
+        "--repeat", type=int, default=3, help="runs per mode; the medians are over all their ticks (default 3)"
+    )
     m.add_argument("--fcd", action="store_true", help="only with SUMO's FCD output (default: with and without)")
     m.add_argument("--no-fcd", action="store_true", help="only without SUMO's FCD output")
-    m.add_argument("--actors", default="", help="N,N,...: road users added to dynamic_obstacle; the cost of each")
+    m.add_argument(
+        "--actors", default="",
+        help="N,N,...: bicyclists added to dynamic_obstacle; the cost per road user [us/tick] by least squares "
+        "(default: none)",
+    )  # fmt: skip
     m.add_argument(
         "--peer",
         action="store_true",

@@ -35,7 +35,7 @@ def parse_value(text: str) -> object:
     else the text as a string (``vehicle.tyre=linear``)."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, RecursionError):
         return text
 
 

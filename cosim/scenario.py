@@ -31,7 +31,6 @@ import dataclasses
 import math
 import re
 import sys
-import tomllib
 import types
 import typing
 from dataclasses import dataclass, field
@@ -411,19 +410,7 @@ def _network_search(src: Path) -> list[Path]:
 
 def read_raw(path: str | Path) -> dict:
     """The TOML table of a scenario file, not yet validated; raises :class:`InputError` naming the file."""
-    src = Path(path)
-    try:
-        return tomllib.loads(src.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{src}: no such scenario file") from None
-    except OSError as e:
-        raise InputError(f"{src}: cannot read the scenario file ({e.strerror or e})") from None
-    except UnicodeDecodeError as e:
-        raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{src}: not valid TOML: {e}") from None
-    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
-        raise InputError(f"{src}: not valid TOML: arrays or inline tables nested too deep") from None
+    return tomlfile.read(path, "scenario file")
 
 
 def load(path: str | Path, overrides: tuple[Override, ...] | list[Override] = ()) -> Scenario:

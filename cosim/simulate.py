@@ -218,13 +218,14 @@ def row_sources(design: Design, scene: Scene, plant: ConstantSpeed | VariableSpe
 
 def run(
     scene: Scene, kind: str, bridge: SumoBridge, files: RunFiles, deadline: float | None = None,
-    qp_trace: list | None = None,
+    qp_trace: list | None = None, on_ticks: Callable[[int], None] | None = None,
 ) -> Record:  # fmt: skip
     """Run ``scene`` with controller ``kind`` through ``bridge``; SUMO writes ``files.fcd`` and ``files.log``.
 
     ``deadline``: a ``time.monotonic()`` value; past it the run raises :class:`RunTimeout` (checked every
     :data:`DEADLINE_EVERY` ticks). ``qp_trace``: a list that gets a copy of every QP the run solves
-    (:meth:`Controller.trace_qps`).
+    (:meth:`Controller.trace_qps`). ``on_ticks(k)``: called every :data:`DEADLINE_EVERY` ticks with the
+    number of ticks run (a progress bar).
     """
     lp = _setup(scene, DESIGNS[kind], bridge)
     if qp_trace is not None:
@@ -241,8 +242,11 @@ def run(
         try:
             k0 = round(bridge.time_s() / sc.dt_s) - 1  # label of the state SUMO reached in its last step
             for k in range(sc.ticks):
-                if deadline is not None and k % DEADLINE_EVERY == 0 and time.monotonic() > deadline:
-                    raise RunTimeout(f"past its wall-time budget at t = {k * sc.dt_s:g} s of {sc.duration_s:g} s")
+                if k % DEADLINE_EVERY == 0:
+                    if deadline is not None and time.monotonic() > deadline:
+                        raise RunTimeout(f"past its wall-time budget at t = {k * sc.dt_s:g} s of {sc.duration_s:g} s")
+                    if on_ticks is not None:
+                        on_ticks(k)
                 ego, end = tick(lp, (k + k0) * sc.dt_s, ego)
                 if end:
                     lp.record.end_reason = end

@@ -107,8 +107,8 @@ class Plan:
 def is_sweep_file(path: Path) -> bool:
     """A TOML file with ``base`` and no ``network``: a sweep, not a scenario."""
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        raw = tomlfile.read(path, "file")
+    except InputError:
         return False
     return "base" in raw and "network" not in raw
 
@@ -165,16 +165,7 @@ def _draw(src: Path, where: str, table: object) -> Draw:
 def load_spec(path: str | Path) -> Spec:
     """Read and check a sweep file; raises :class:`InputError` naming the file and the field."""
     src = Path(path)
-    try:
-        raw = tomllib.loads(src.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{src}: no such sweep file") from None
-    except OSError as e:
-        raise InputError(f"{src}: cannot read the sweep file ({e.strerror or e})") from None
-    except UnicodeDecodeError as e:
-        raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{src}: not valid TOML: {e}") from None
+    raw = tomlfile.read(src, "sweep file")
     for k in raw:
         if k not in KEYS:
             raise InputError(f"{src}: {k}: unknown key (expected one of: {', '.join(KEYS)})")

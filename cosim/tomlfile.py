@@ -1,4 +1,5 @@
-"""A minimal TOML writer for what ``tomllib`` reads from a scenario: ``tomllib.loads(dumps(d)) == d``.
+"""cosim's TOML files: :func:`read` (every way a file can be unreadable, as one :class:`InputError`
+line) and a minimal writer for what ``tomllib`` reads from a scenario: ``tomllib.loads(dumps(d)) == d``.
 
 Values: strings, booleans, integers, finite floats (``repr``, which round-trips exactly), lists of
 those; tables (written as ``[a.b]`` sections); lists of tables (``[[actors]]``, ``[[actors.script]]``).
@@ -10,8 +11,30 @@ from __future__ import annotations
 import json
 import math
 import re
+import tomllib
+from pathlib import Path
+
+from cosim.errors import InputError
 
 BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def read(path: str | Path, what: str) -> dict:
+    """The TOML table of the file at ``path`` (a ``what``: "scenario file", "sweep file"); raises
+    :class:`InputError` naming the file when it is missing, unreadable, not UTF-8 or not TOML."""
+    src = Path(path)
+    try:
+        return tomllib.loads(src.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{src}: no such {what}") from None
+    except OSError as e:
+        raise InputError(f"{src}: cannot read the {what} ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{src}: not UTF-8 text ({e.reason})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{src}: not valid TOML: {e}") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise InputError(f"{src}: not valid TOML: arrays or inline tables nested too deep") from None
 
 
 def dumps(table: dict) -> str:
