@@ -137,7 +137,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     ok = int((df["status"] == "ok").sum())
     print(
         f"{len(df)} runs ({res.ran} now, {len(df) - res.ran} from before), {ok} ok, {res.wall_s:.1f} s "
-        f"(cluster start {res.start_s:.1f} s, runs {res.run_s:.1f} s on {res.workers} workers)"
+        f"(cluster start {res.start_s:.1f} s, runs {res.run_s:.1f} s on {res.workers} "
+        f"worker{'s' if res.workers != 1 else ''})"
     )
     if res.interrupted:
         print(f"cosim: interrupted; wrote {out / 'runs.csv'} (unfinished runs marked interrupted)", file=sys.stderr)
