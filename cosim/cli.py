@@ -272,6 +272,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_outputs(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
+    p.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
+
+
 def _add_set(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--set", action="append", metavar="PATH=VALUE",
@@ -296,9 +301,8 @@ def _add_engine(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="cosim", description="SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle")
-    sub = p.add_subparsers(dest="command", required=True)
+def _run_command(sub: argparse._SubParsersAction) -> None:
+    """``cosim run``."""
     r = sub.add_parser("run", help="run one scenario (every controller it lists, or --controller)")
     r.add_argument("scenario", help="a scenario file (TOML, see README: Writing a scenario)")
     r.add_argument(
@@ -310,14 +314,17 @@ def parser() -> argparse.ArgumentParser:
         help="output folder; the run goes to OUT/<scenario>/<controller>/, summary.csv and report.md are merged "
         "(default: results)",
     )  # fmt: skip
-    r.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
-    r.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
+    _add_outputs(r)
     r.add_argument(
         "--gui", action="store_true",
         help="watch the run live in sumo-gui at the scenario's step in real time (SUMO through TraCI; same summary)",
     )  # fmt: skip
     _add_set(r)
     r.set_defaults(func=cmd_run)
+
+
+def _batch_command(sub: argparse._SubParsersAction) -> None:
+    """``cosim batch``."""
     b = sub.add_parser("batch", help="run scenarios x controllers in worker processes")
     b.add_argument("paths", nargs="*", help="scenario files or folders (default: scenarios/)")
     b.add_argument(
@@ -326,30 +333,49 @@ def parser() -> argparse.ArgumentParser:
         help="output folder: OUT/summary.csv, OUT/report.md, a folder per run (default: results)",
     )
     _add_engine(b)
-    b.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
-    b.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
+    _add_outputs(b)
     _add_set(b)
     b.set_defaults(func=cmd_batch)
+
+
+def _sweep_command(sub: argparse._SubParsersAction) -> None:
+    """``cosim sweep``."""
     sw = sub.add_parser("sweep", help="a sweep file: variants x controllers on Dask, rates, heatmaps, report")
     sw.add_argument("spec", help="a sweep file (TOML: base, [grid], [random], ...)")
     sw.add_argument("--out", default=None, help="default: results/sweeps/<sweep file name>/")
     sw.add_argument("--keep-runs", action="store_true", help="keep every run's folder (tables, FCD, figures)")
     _add_engine(sw)
     sw.set_defaults(func=cmd_sweep)
+
+
+def _replay_command(sub: argparse._SubParsersAction) -> None:
+    """``cosim replay``."""
     rpl = sub.add_parser("replay", help="replay a finished run in SUMO from its fcd.xml (sumo-gui with --gui)")
     rpl.add_argument("run_dir", help="a run folder: DIR/<scenario>/<controller>/")
     rpl.add_argument("--gui", action="store_true", help="in sumo-gui, the view following the ego")
     rpl.add_argument("--delay-ms", type=float, default=10.0, help="sumo-gui's pause between steps [ms] (default 10)")
     rpl.set_defaults(func=cmd_replay)
+
+
+def _check_command(sub: argparse._SubParsersAction) -> None:
+    """``cosim check``."""
     c = sub.add_parser("check", help="validate scenario and sweep files without running (exit 0, or 2, one line each)")
     c.add_argument(
         "paths", nargs="*", help="scenario or sweep files or folders (default: scenarios/, scenarios/sweeps/)"
     )
     c.set_defaults(func=cmd_check)
+
+
+def _report_command(sub: argparse._SubParsersAction) -> None:
+    """``cosim report``."""
     rp = sub.add_parser("report", help="tables, a comparison figure and report.md for a results folder")
     rp.add_argument("dir", nargs="?", default="results", help="a results folder with summary.csv (default: results)")
     rp.add_argument("--markdown", action="store_true", help="print one markdown table of every run instead")
     rp.set_defaults(func=cmd_report)
+
+
+def _networks_command(sub: argparse._SubParsersAction) -> None:
+    """``cosim networks``."""
     n = sub.add_parser("networks", help="list networks, or rebuild them with netconvert")
     n.add_argument(
         "action", choices=["build", "list"], help="list: which networks are stale and why; build: netconvert"
@@ -357,6 +383,10 @@ def parser() -> argparse.ArgumentParser:
     n.add_argument("name", nargs="?", help="only this network (default: every network of --dir)")
     n.add_argument("--dir", default="networks", help="the folder of network folders (default: networks)")
     n.set_defaults(func=cmd_networks)
+
+
+def _bench_command(sub: argparse._SubParsersAction) -> None:
+    """``cosim bench``."""
     m = sub.add_parser("bench", help="time the tick loop, with and without FCD; prints one JSON object")
     m.add_argument(
         "--scenario",
@@ -382,6 +412,19 @@ def parser() -> argparse.ArgumentParser:
     m.add_argument("--peer-ticks", type=int, default=0, help="with --peer: measure the first N ticks (0: all)")
     m.add_argument("--peer-solver", default=None, help="with --peer: cvxpy's solver (default: PIQP if installed)")
     m.set_defaults(func=cmd_bench)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="cosim", description="SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle")
+    sub = p.add_subparsers(dest="command", required=True)
+    _run_command(sub)
+    _batch_command(sub)
+    _sweep_command(sub)
+    _replay_command(sub)
+    _check_command(sub)
+    _report_command(sub)
+    _networks_command(sub)
+    _bench_command(sub)
     return p
 
 
