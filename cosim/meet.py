@@ -170,6 +170,17 @@ def _crossing(ego: EgoMotion, ep: ReferencePath, actor: ActorMotion, ap: Referen
     return s, sig.s_m
 
 
+class _Plan(NamedTuple):
+    """A meeting before the actor's departure is worked out: its kind, time and arc lengths [m]."""
+
+    kind: str  # "crossing" | "along"
+    time_s: float  # T, the time of the meeting
+    ego_cg0_m: float  # the ego CG's arc length along its path at t = 0
+    ego_cg_m: float  # ... at the meeting
+    actor_sig_m: float  # the actor's footprint centre's arc length along its route at the meeting
+    actor_lat_m: float  # its offset left of its route's centre line
+
+
 def solve(ego: EgoMotion, actor: ActorMotion, impact_point: float, lead_s: float | None,
           dt_s: float) -> Meeting:  # fmt: skip
     """Where (and when) the actor must start to meet the ego at ``impact_point`` (see the module docstring).
@@ -179,55 +190,80 @@ def solve(ego: EgoMotion, actor: ActorMotion, impact_point: float, lead_s: float
     """
     ep, ap = ReferencePath(ego.path), ReferencePath(actor.path)
     y = (impact_point - 0.5) * ego.width_m
-    c = ego.cg_to_front_m
-    s_from = 0.0 if ego.depart_pos_m is None else ego.depart_pos_m - c
+    s_from = 0.0 if ego.depart_pos_m is None else ego.depart_pos_m - ego.cg_to_front_m
     hit = _crossing(ego, ep, actor, ap, y, s_from)
     # a fixed line that crosses is a crossing; a free one rides along the ego when it runs parallel to it
     if hit is not None and (not actor.lat_free or not _parallel(ep, ap, hit[0])):
-        kind, lat = "crossing", actor.lat_m
-        s_cg, sig_c = hit
-        if ego.depart_pos_m is None:
-            if lead_s is None:
-                raise MeetError("meet.lead_s", "missing: without ego.depart_pos_m the meeting's time is lead_s")
-            T = lead_s
-            s_cg0 = s_cg - ego.speed_mps * T
-            if s_cg0 + c < 0.0:
-                why = f"{lead_s:g} s at {ego.speed_mps:g} m/s before the meeting"
-                before = f"{-(s_cg0 + c):.1f} m before its route's start"
-                raise MeetError("meet.lead_s", f"the ego would start {before} ({why}); shorten lead_s")
-        else:
-            if lead_s is not None:
-                t_ego = (s_cg - s_from) / ego.speed_mps
-                raise MeetError("meet.lead_s", f"the ego's depart_pos_m already fixes the meeting (t = {t_ego:.2f} s); "
-                                "omit lead_s, or omit ego.depart_pos_m so that the meeting places the ego")  # fmt: skip
-            s_cg0 = s_from
-            T = (s_cg - s_cg0) / ego.speed_mps
+        plan = _crossing_plan(ego, hit, lead_s, actor.lat_m)
     else:
-        if not actor.lat_free:
-            off = f"{actor.lat_m:+.2f} m off its lane centre"
-            raise MeetError("meet", f"the actor's route ({off}) never meets the ego's front at impact point "
-                            f"{impact_point:g}; omit depart_lat_m to let meet set it")  # fmt: skip
-        if ego.depart_pos_m is None:
-            raise MeetError("ego.depart_pos_m", "missing: an actor riding along the ego's path (meet) needs the "
-                            "ego's start")  # fmt: skip
+        plan = _along_plan(ego, actor, (ep, ap), y, impact_point, lead_s)
+    return _meeting(ego, actor, (ep, ap), y, plan, dt_s)
+
+
+def _crossing_plan(ego: EgoMotion, hit: tuple[float, float], lead_s: float | None, lat_m: float) -> _Plan:
+    """A crossing at ``hit`` = (ego CG arc, actor centre arc) [m]: its time is the ego's given start, or
+    ``lead_s`` [s] with the ego placed that long before it."""
+    c = ego.cg_to_front_m
+    s_cg, sig_c = hit
+    if ego.depart_pos_m is None:
         if lead_s is None:
-            raise MeetError("meet.lead_s", "missing: an actor riding along the ego's path needs the meeting's time")
-        kind, T, s_cg0 = "along", lead_s, s_from
-        s_cg = s_cg0 + ego.speed_mps * T
-        if s_cg > ep.length_m:
-            raise MeetError("meet.lead_s", f"the ego leaves its path before t = {lead_s:g} s")
-        p, psi = _at(ep, s_cg)
-        te, ne = _unit(psi)
-        pr = ap.project(*(p + c * te))
-        d = _half_extent(actor, pr.psi_rad - psi)
-        for _ in range(REFINE):
-            pt = p + (c + d) * te + y * ne
-            pr = ap.project(float(pt[0]), float(pt[1]))
-            d = _half_extent(actor, pr.psi_rad - psi)
-        if abs(math.cos(pr.psi_rad - psi)) < math.cos(ALONG_MAX_ANGLE_RAD):
-            raise MeetError("meet", "the actor's route neither crosses the ego's path nor runs along it")
-        sig_c, lat = pr.s_m, pr.e_y_m
+            raise MeetError("meet.lead_s", "missing: without ego.depart_pos_m the meeting's time is lead_s")
+        T = lead_s
+        s_cg0 = s_cg - ego.speed_mps * T
+        if s_cg0 + c < 0.0:
+            why = f"{lead_s:g} s at {ego.speed_mps:g} m/s before the meeting"
+            before = f"{-(s_cg0 + c):.1f} m before its route's start"
+            raise MeetError("meet.lead_s", f"the ego would start {before} ({why}); shorten lead_s")
+    else:
+        s_from = ego.depart_pos_m - c
+        if lead_s is not None:
+            t_ego = (s_cg - s_from) / ego.speed_mps
+            raise MeetError("meet.lead_s", f"the ego's depart_pos_m already fixes the meeting (t = {t_ego:.2f} s); "
+                            "omit lead_s, or omit ego.depart_pos_m so that the meeting places the ego")  # fmt: skip
+        s_cg0 = s_from
+        T = (s_cg - s_cg0) / ego.speed_mps
+    return _Plan("crossing", T, s_cg0, s_cg, sig_c, lat_m)
+
+
+def _along_plan(ego: EgoMotion, actor: ActorMotion, paths: tuple[ReferencePath, ReferencePath], y: float,
+                impact_point: float, lead_s: float | None) -> _Plan:  # fmt: skip
+    """An actor riding along the ego's path (``paths`` = (ego's, actor's)): the ego's start and ``lead_s``
+    [s] fix where the ego is; the actor's lateral offset is what puts it at ``y`` [m] across the bumper."""
+    ep, ap = paths
+    if not actor.lat_free:
+        off = f"{actor.lat_m:+.2f} m off its lane centre"
+        raise MeetError("meet", f"the actor's route ({off}) never meets the ego's front at impact point "
+                        f"{impact_point:g}; omit depart_lat_m to let meet set it")  # fmt: skip
+    if ego.depart_pos_m is None:
+        raise MeetError("ego.depart_pos_m", "missing: an actor riding along the ego's path (meet) needs the "
+                        "ego's start")  # fmt: skip
+    if lead_s is None:
+        raise MeetError("meet.lead_s", "missing: an actor riding along the ego's path needs the meeting's time")
+    c = ego.cg_to_front_m
+    s_cg0 = ego.depart_pos_m - c
+    s_cg = s_cg0 + ego.speed_mps * lead_s
+    if s_cg > ep.length_m:
+        raise MeetError("meet.lead_s", f"the ego leaves its path before t = {lead_s:g} s")
     p, psi = _at(ep, s_cg)
+    te, ne = _unit(psi)
+    pr = ap.project(*(p + c * te))
+    d = _half_extent(actor, pr.psi_rad - psi)
+    for _ in range(REFINE):
+        pt = p + (c + d) * te + y * ne
+        pr = ap.project(float(pt[0]), float(pt[1]))
+        d = _half_extent(actor, pr.psi_rad - psi)
+    if abs(math.cos(pr.psi_rad - psi)) < math.cos(ALONG_MAX_ANGLE_RAD):
+        raise MeetError("meet", "the actor's route neither crosses the ego's path nor runs along it")
+    return _Plan("along", lead_s, s_cg0, s_cg, pr.s_m, pr.e_y_m)
+
+
+def _meeting(ego: EgoMotion, actor: ActorMotion, paths: tuple[ReferencePath, ReferencePath], y: float,
+             plan: _Plan, dt_s: float) -> Meeting:  # fmt: skip
+    """The :class:`Meeting` of ``plan``: where both are at its time, and the actor's departure (delayed to
+    a tick of ``dt_s`` [s] when it would have to start before its route)."""
+    ep, ap = paths
+    c, T, sig_c = ego.cg_to_front_m, plan.time_s, plan.actor_sig_m
+    p, psi = _at(ep, plan.ego_cg_m)
     te, ne = _unit(psi)
     d = _half_extent(actor, _at(ap, sig_c)[1] - psi)
     c_xy = p + (c + d) * te + y * ne
@@ -239,12 +275,12 @@ def solve(ego: EgoMotion, actor: ActorMotion, impact_point: float, lead_s: float
         depart_s = math.ceil((T - front_at_meet / actor.speed_mps) / dt_s - 1e-9) * dt_s
         front0 = front_at_meet - actor.speed_mps * (T - depart_s)
     return Meeting(
-        kind=kind,
+        kind=plan.kind,
         time_s=T,
-        ego_depart_pos_m=s_cg0 + c,
+        ego_depart_pos_m=plan.ego_cg0_m + c,
         actor_depart_pos_m=max(front0, 0.0),
         actor_depart_s=depart_s,
-        actor_lat_m=float(lat),
+        actor_lat_m=float(plan.actor_lat_m),
         actor_xy=(float(c_xy[0]), float(c_xy[1])),
         ego_front_xy=tuple(float(v) for v in p + c * te),  # type: ignore[arg-type]
     )
