@@ -45,8 +45,8 @@ from cosim.barriers import Terms
 from cosim.config import Gains, Limits
 from cosim.controller import DESIGNS, LEFT_TIE_BREAK, RELAXED_TRACKING_WEIGHT, Command, max_margin_steer
 from cosim.scripts import ScriptRunner
-from cosim.sumo_bridge import RunFiles, SumoBridge, write_routes
-from cosim.tracking import ClfRow, Tracker
+from cosim.sumo_bridge import Actor, RunFiles, SumoBridge, write_routes
+from cosim.tracking import ClfRow, Tracker, Tracking
 from cosim.tyres import Tyres
 from cosim.vehicle import ConstantSpeed, PlantState, Rates
 
@@ -205,81 +205,119 @@ class PeerTick(NamedTuple):
     traci_us: float  # every TraCI command of the tick after sensing: moveToXY, setSpeed, the step [us]
 
 
+class _PeerRig(NamedTuple):
+    """What every tick of a peer run uses, built once before SUMO starts."""
+
+    plant: ConstantSpeed
+    tracker: Tracker
+    sources: simulate.Sources  # the design's barrier rows and road users' radii
+    scripts: ScriptRunner
+
+
 def run_peer(sn: scene.Scene, kind: str, ctl: PeerController, files: RunFiles, ticks: int) -> list[PeerTick]:
     """The tick loop a researcher writes: SUMO over TraCI, terms from cosim, the QP in cvxpy.
 
     ``ticks``: at most this many ticks (0: the scenario's). The same stages as :func:`cosim.simulate.tick`
     for a scenario without sensor noise or actuation delay, crash scripts included.
     """
-    sc, p = sn.scenario, sn.params
+    sc = sn.scenario
     rb = sc.robustness
     if rb.position_noise_m or rb.velocity_noise_mps or rb.actuation_delay_s:
         raise ValueError(f"{sc.name}: the peer comparison takes scenarios without [robustness] noise or delay")
-    design = DESIGNS[kind]
-    plant = ConstantSpeed(p, sc.ego.speed_mps, Tyres(p, sc.limits.friction_mu))
-    tracker = Tracker(sn.path, sc.reference.tracking, sc.reference.lookahead_m, sn.goal_xy, sc.gains)
-    sources = simulate.row_sources(design, sn, plant)
-    obstacle_rows, radii = sources.obstacles, sources.radii
-    scripts = ScriptRunner(sc.actors, sn.conflict_s)
+    rig = _rig(sn, kind)
     bridge = SumoBridge(client="traci")
     write_routes(files.routes, list(sn.actor_routes))
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files, sc.sumo.arguments())
     out: list[PeerTick] = []
-    perf = time.perf_counter_ns
     try:
-        bridge.sensing_range_m = sc.gains.sensing_range_m
-        bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m, sc.ego.speed_mps)
-        for oid, shape in sn.obstacle_shapes.items():
-            bridge.add_obstacle(oid, shape)
-        s0 = sn.start
-        bridge.insert(*frames.front_from_cg(p, s0.x, s0.y, s0.psi), s0.psi, sc.ego.speed_mps)
-        ego = PlantState(s0, sc.ego.speed_mps, False)
+        ego = _insert_ego(bridge, sn)
         k0 = round(bridge.time_s() / sc.dt_s) - 1
-        end_s_m = sn.path.length_m - p.cg_to_front_m - 0.5
         n = sc.ticks if ticks <= 0 else min(ticks, sc.ticks)
         for k in range(n):
-            t_s = (k + k0) * sc.dt_s
-            t0 = perf()
-            seen = bridge.actors()
-            s, v = ego.state, ego.speed_mps
-            rt = plant.rates(s, v)
-            tr = tracker(s, v, rt, False)
-            rows = obstacle_rows(s, v, rt, seen, radii(seen))
-            cmd = ctl.step(v, rt, tr.row, rows)
-            if scripts.pending:
-                present = bridge.present()
-                xy = {a.id: (a.x, a.y) for a in seen}
-                for vid in scripts.need_positions(present) - xy.keys():
-                    xy[vid] = bridge.centre(vid)
-                for vid, st in scripts.due(t_s, tr.s_m, (s.x, s.y), v, xy, present):
-                    bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
-            nxt = plant.step(s, v, cmd.steer_rad, 0.0, sc.dt_s)
-            ns = nxt.state
-            t_place = perf()
-            bridge.place_ego(*frames.front_from_cg(p, ns.x, ns.y, ns.psi), ns.psi, nxt.speed_mps, 0.0)
-            t1 = perf()
-            bridge.step()
-            t2 = perf()
-            out.append(
-                PeerTick(
-                    t_s,
-                    s.x,
-                    s.y,
-                    cmd.steer_rad,
-                    cmd.status,
-                    (t2 - t0) * 1e-3,
-                    cmd.solve_us,
-                    (t2 - t1) * 1e-3,
-                    (t2 - t_place) * 1e-3,
-                )
-            )
-            ego = nxt
-            goal_tol = sc.reference.goal_tolerance_m if sc.reference.tracking == "goal" else None
-            if (goal_tol is not None and tr.goal_distance_m <= goal_tol) or (goal_tol is None and tr.s_m >= end_s_m):
+            row, ego, tr = _peer_tick(bridge, sn, rig, ctl, ego, (k + k0) * sc.dt_s)
+            out.append(row)
+            if _arrived(sn, tr):
                 break
     finally:
         bridge.close()
     return out
+
+
+def _rig(sn: scene.Scene, kind: str) -> _PeerRig:
+    """The plant, tracker, barrier rows of controller ``kind`` and crash scripts of scene ``sn``."""
+    sc, p = sn.scenario, sn.params
+    plant = ConstantSpeed(p, sc.ego.speed_mps, Tyres(p, sc.limits.friction_mu))
+    tracker = Tracker(sn.path, sc.reference.tracking, sc.reference.lookahead_m, sn.goal_xy, sc.gains)
+    sources = simulate.row_sources(DESIGNS[kind], sn, plant)
+    return _PeerRig(plant, tracker, sources, ScriptRunner(sc.actors, sn.conflict_s))
+
+
+def _insert_ego(bridge: SumoBridge, sn: scene.Scene) -> PlantState:
+    """The ego and the static obstacles put into SUMO; the ego's state at the start."""
+    sc, p = sn.scenario, sn.params
+    bridge.sensing_range_m = sc.gains.sensing_range_m
+    bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m, sc.ego.speed_mps)
+    for oid, shape in sn.obstacle_shapes.items():
+        bridge.add_obstacle(oid, shape)
+    s0 = sn.start
+    bridge.insert(*frames.front_from_cg(p, s0.x, s0.y, s0.psi), s0.psi, sc.ego.speed_mps)
+    return PlantState(s0, sc.ego.speed_mps, False)
+
+
+def _peer_tick(bridge: SumoBridge, sn: scene.Scene, rig: _PeerRig, ctl: PeerController, ego: PlantState,
+               t_s: float) -> tuple[PeerTick, PlantState, Tracking]:  # fmt: skip
+    """One tick at ``t_s`` [s]: sense, rows, the cvxpy QP, crash scripts, integrate, place, SUMO's step.
+    Returns its timings, the ego's next state and the tracking terms (for the end test)."""
+    perf = time.perf_counter_ns
+    p, dt_s = sn.params, sn.scenario.dt_s
+    t0 = perf()
+    seen = bridge.actors()
+    s, v = ego.state, ego.speed_mps
+    rt = rig.plant.rates(s, v)
+    tr = rig.tracker(s, v, rt, False)
+    rows = rig.sources.obstacles(s, v, rt, seen, rig.sources.radii(seen))
+    cmd = ctl.step(v, rt, tr.row, rows)
+    if rig.scripts.pending:
+        _run_scripts(bridge, rig.scripts, t_s, tr.s_m, ego, seen)
+    nxt = rig.plant.step(s, v, cmd.steer_rad, 0.0, dt_s)
+    ns = nxt.state
+    t_place = perf()
+    bridge.place_ego(*frames.front_from_cg(p, ns.x, ns.y, ns.psi), ns.psi, nxt.speed_mps, 0.0)
+    t1 = perf()
+    bridge.step()
+    t2 = perf()
+    row = PeerTick(
+        t_s,
+        s.x,
+        s.y,
+        cmd.steer_rad,
+        cmd.status,
+        (t2 - t0) * 1e-3,
+        cmd.solve_us,
+        (t2 - t1) * 1e-3,
+        (t2 - t_place) * 1e-3,
+    )
+    return row, nxt, tr
+
+
+def _run_scripts(bridge: SumoBridge, scripts: ScriptRunner, t_s: float, ego_s_m: float, ego: PlantState,
+                 seen: list[Actor]) -> None:  # fmt: skip
+    """The crash-script steps due at ``t_s`` [s], the ego at arc ``ego_s_m`` [m] of its path, sent to SUMO."""
+    s, v = ego.state, ego.speed_mps
+    present = bridge.present()
+    xy = {a.id: (a.x, a.y) for a in seen}
+    for vid in scripts.need_positions(present) - xy.keys():  # the sensed ones need no extra TraCI call
+        xy[vid] = bridge.centre(vid)
+    for vid, st in scripts.due(t_s, ego_s_m, (s.x, s.y), v, xy, present):
+        bridge.command(vid, st.speed_mode, st.speed_mps, st.lane, st.lane_change_duration_s, st.route)
+
+
+def _arrived(sn: scene.Scene, tr: Tracking) -> bool:
+    """The run is over: within the goal tolerance (goal tracking) or the front near the path's end."""
+    sc = sn.scenario
+    if sc.reference.tracking == "goal":
+        return tr.goal_distance_m <= sc.reference.goal_tolerance_m
+    return tr.s_m >= sn.path.length_m - sn.params.cg_to_front_m - 0.5
 
 
 def _median(xs: list[float]) -> float:
