@@ -297,78 +297,102 @@ def run(
 
 def _loop(client, tasks: list[Task], settings: Settings, finish: Callable[[int, dict], None]) -> None:
     """Submit, collect, enforce the hard limit; on Ctrl-C, cancel what is left and raise again."""
-    from distributed import as_completed
-    from distributed.scheduler import KilledWorker
-
     starts = _Starts()
     client.subscribe_topic(START_TOPIC, starts)
-    token = uuid.uuid4().hex[:8]
-    live: dict = {}  # future -> (task index, attempt)
-    ac = as_completed()
-    budget = settings.time_budget_s
-
-    def submit(i: int, attempt: int) -> None:
-        fut = client.submit(_remote, tasks[i], budget, key=f"cosim-{token}-{i}-{attempt}", pure=False, retries=0)
-        live[fut] = (i, attempt)
-        ac.add(fut)
-
+    runs = _Runs(client, tasks, settings, finish, starts)
     for i in range(len(tasks)):
-        submit(i, 0)
-    seen_workers, next_look = time.monotonic(), 0.0
+        runs.submit(i, 0)
+    runs.seen_workers_s = time.monotonic()
     try:
-        while live:
-            for fut in ac.next_batch(block=False):
-                if fut not in live:  # cancelled by the hard limit below
-                    continue
-                i, attempt = live.pop(fut)
-                if fut.status == "finished":
-                    finish(i, fut.result())
-                    continue
-                err = fut.exception() if fut.status == "error" else None
-                if isinstance(err, KilledWorker):
-                    if starts.get(fut.key) is None and attempt + 1 < MAX_ATTEMPTS:
-                        submit(i, attempt + 1)  # its worker died before it started: not its fault
-                        continue
-                    tasks[i].cleanup()
-                    finish(
-                        i,
-                        tasks[i].failed(
-                            "worker died: its process ended during the run "
-                            f"(a crash; the {settings.memory_limit} memory limit; a kill)"
-                        ),
-                    )
-                else:
-                    msg = f"{type(err).__name__}: {err}" if err is not None else fut.status
-                    finish(i, tasks[i].failed(f"error: {msg.splitlines()[0] if msg else 'unknown'}"))
+        while runs.live:
+            runs.collect()
             now = time.monotonic()
-            for fut, (i, _) in list(live.items()):
-                started = starts.get(fut.key)
-                if started is not None and now - started[0] > budget + settings.hard_grace_s:
-                    del live[fut]
-                    fut.cancel()
-                    threading.Thread(target=_restart, args=(client, started[1], tasks[i]), daemon=True).start()
-                    finish(
-                        i,
-                        tasks[i].failed(
-                            f"timeout: still running {budget + settings.hard_grace_s:g} s after it "
-                            f"started (budget {budget:g} s); its worker was restarted"
-                        ),
-                    )
-            if now > next_look:  # every 2 s: is there still a worker to run what is left?
-                next_look = now + 2.0
-                if client.scheduler_info(n_workers=-1).get("workers"):
-                    seen_workers = now
-                elif now - seen_workers > NO_WORKERS_S:
-                    for fut, (i, _) in list(live.items()):
-                        del live[fut]
-                        fut.cancel()
-                        finish(i, tasks[i].failed(f"error: the cluster had no worker for {NO_WORKERS_S:g} s"))
-            if live:
+            runs.stop_overdue(now)
+            runs.check_workers(now)
+            if runs.live:
                 time.sleep(POLL_S)
     except KeyboardInterrupt:
         with contextlib.suppress(Exception):
-            client.cancel(list(live), force=True)
+            client.cancel(list(runs.live), force=True)
         raise
+
+
+class _Runs:
+    """The client's view of the runs in flight; ``finish(index, row)`` gives a task its row, once.
+
+    ``live``: future -> (task index, attempt) of every run submitted and not yet given a row;
+    ``seen_workers_s``, ``next_look_s``: ``time.monotonic()`` of the last look that found a worker, and
+    of the next look [s].
+    """
+
+    def __init__(self, client, tasks: list[Task], settings: Settings, finish: Callable[[int, dict], None],
+                 starts: _Starts) -> None:  # fmt: skip
+        from distributed import as_completed
+
+        self.client, self.tasks, self.settings, self.finish, self.starts = client, tasks, settings, finish, starts
+        self.token = uuid.uuid4().hex[:8]
+        self.live: dict = {}
+        self.ac = as_completed()
+        self.seen_workers_s, self.next_look_s = time.monotonic(), 0.0
+
+    def submit(self, i: int, attempt: int) -> None:
+        key = f"cosim-{self.token}-{i}-{attempt}"
+        fut = self.client.submit(_remote, self.tasks[i], self.settings.time_budget_s, key=key, pure=False, retries=0)
+        self.live[fut] = (i, attempt)
+        self.ac.add(fut)
+
+    def collect(self) -> None:
+        """The rows of the runs that came back since the last call (without waiting)."""
+        for fut in self.ac.next_batch(block=False):
+            if fut not in self.live:  # cancelled by the hard limit (stop_overdue)
+                continue
+            i, attempt = self.live.pop(fut)
+            if fut.status == "finished":
+                self.finish(i, fut.result())
+            else:
+                self._failed(fut, i, attempt)
+
+    def _failed(self, fut, i: int, attempt: int) -> None:
+        """A run that raised, or whose worker died: submitted again if it had not started, else its row."""
+        from distributed.scheduler import KilledWorker
+
+        err = fut.exception() if fut.status == "error" else None
+        if not isinstance(err, KilledWorker):
+            msg = f"{type(err).__name__}: {err}" if err is not None else fut.status
+            self.finish(i, self.tasks[i].failed(f"error: {msg.splitlines()[0] if msg else 'unknown'}"))
+        elif self.starts.get(fut.key) is None and attempt + 1 < MAX_ATTEMPTS:
+            self.submit(i, attempt + 1)  # its worker died before it started: not its fault
+        else:
+            self.tasks[i].cleanup()
+            why = f"(a crash; the {self.settings.memory_limit} memory limit; a kill)"
+            self.finish(i, self.tasks[i].failed(f"worker died: its process ended during the run {why}"))
+
+    def stop_overdue(self, now: float) -> None:
+        """Runs still going ``hard_grace_s`` after their budget (at monotonic ``now`` [s]): a timeout row
+        each, their workers restarted in the background."""
+        limit_s = self.settings.time_budget_s + self.settings.hard_grace_s
+        for fut, (i, _) in list(self.live.items()):
+            started = self.starts.get(fut.key)
+            if started is not None and now - started[0] > limit_s:
+                del self.live[fut]
+                fut.cancel()
+                threading.Thread(target=_restart, args=(self.client, started[1], self.tasks[i]), daemon=True).start()
+                why = f"started (budget {self.settings.time_budget_s:g} s); its worker was restarted"
+                self.finish(i, self.tasks[i].failed(f"timeout: still running {limit_s:g} s after it {why}"))
+
+    def check_workers(self, now: float) -> None:
+        """Every 2 s: is there still a worker to run what is left? Without one for ``NO_WORKERS_S``, the
+        runs left fail (else they would wait forever)."""
+        if now <= self.next_look_s:
+            return
+        self.next_look_s = now + 2.0
+        if self.client.scheduler_info(n_workers=-1).get("workers"):
+            self.seen_workers_s = now
+        elif now - self.seen_workers_s > NO_WORKERS_S:
+            for fut, (i, _) in list(self.live.items()):
+                del self.live[fut]
+                fut.cancel()
+                self.finish(i, self.tasks[i].failed(f"error: the cluster had no worker for {NO_WORKERS_S:g} s"))
 
 
 def _restart(client, worker: str, task: Task) -> None:
