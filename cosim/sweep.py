@@ -169,14 +169,38 @@ def load_spec(path: str | Path) -> Spec:
     for k in raw:
         if k not in KEYS:
             raise InputError(f"{src}: {k}: unknown key (expected one of: {', '.join(KEYS)})")
+    base = _base(src, raw)
+    description = raw.get("description", "")
+    if not isinstance(description, str):
+        raise InputError(f"{src}: description: expected a string, got {description!r}")
+    controllers = _controllers(src, raw)
+    grid = _grid(src, raw)
+    n, seed, draws = _random(src, raw, grid)
+    heat = _heatmap(src, raw, [p for p, _ in grid] + [p for p, _ in draws])
+    budget = raw.get("time_budget_s")
+    if budget is not None and not _number(src, "time_budget_s", budget) > 0:
+        raise InputError(f"{src}: time_budget_s: expected a positive number of seconds, got {budget}")
+    total = math.prod(len(v) for _, v in grid) * n
+    if total > MAX_VARIANTS:
+        raise InputError(f"{src}: grid: {total} variants, more than {MAX_VARIANTS}")
+    return Spec(
+        src, base, description, controllers, grid, n, seed, draws, heat,
+        float(budget) if budget is not None else None,
+    )  # fmt: skip
+
+
+def _base(src: Path, raw: dict) -> Path:
+    """``base``: the scenario file, relative to the sweep file, resolved."""
     if not isinstance(raw.get("base"), str):
         raise InputError(f"{src}: base: {'missing required key' if 'base' not in raw else 'expected a file name'}")
     base = (src.parent / raw["base"]).resolve()
     if not base.is_file():
         raise InputError(f"{src}: base: no scenario file {raw['base']!r} (looked for {base})")
-    description = raw.get("description", "")
-    if not isinstance(description, str):
-        raise InputError(f"{src}: description: expected a string, got {description!r}")
+    return base
+
+
+def _controllers(src: Path, raw: dict) -> tuple[str, ...]:
+    """``controllers``: known controller names; absent: () (the base scenario's controllers)."""
     controllers = raw.get("controllers", [])
     if not isinstance(controllers, list) or not all(isinstance(c, str) for c in controllers):
         raise InputError(f"{src}: controllers: expected a list of controller names, got {controllers!r}")
@@ -187,6 +211,11 @@ def load_spec(path: str | Path) -> Spec:
             )
     if "controllers" in raw and not controllers:
         raise InputError(f"{src}: controllers: expected at least one of {', '.join(CONTROLLERS)}")
+    return tuple(controllers)
+
+
+def _grid(src: Path, raw: dict) -> tuple[tuple[str, tuple], ...]:
+    """``[grid]``: (dotted path, its values) per axis, in the file's order."""
     grid_raw = raw.get("grid", {})
     if not isinstance(grid_raw, dict):
         raise InputError(f"{src}: grid: expected a table of dotted paths")
@@ -200,41 +229,45 @@ def load_spec(path: str | Path) -> Spec:
         else:
             raise InputError(f"{src}: {where}: expected a non-empty list or {{ start, stop, step }}, got {v!r}")
         grid.append((p, values))
+    return tuple(grid)
+
+
+def _random(src: Path, raw: dict, grid: tuple[tuple[str, tuple], ...]) -> tuple[int, int, tuple[tuple[str, Draw], ...]]:
+    """``[random]``: (n, seed, (dotted path, its draw) per axis), none of them an axis of ``grid``;
+    absent: one variant, no draws."""
     rnd_raw = raw.get("random", {})
     if not isinstance(rnd_raw, dict):
         raise InputError(f"{src}: random: expected a table")
-    n, seed, draws = 1, 0, []
-    if rnd_raw:
-        n = rnd_raw.get("n")
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_VARIANTS:
-            raise InputError(f"{src}: random.n: expected a whole number 1..{MAX_VARIANTS}, got {n!r}")
-        seed = rnd_raw.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
-            raise InputError(f"{src}: random.seed: expected a whole number >= 0, got {seed!r}")
-        for p, v in rnd_raw.items():
-            if p in ("n", "seed"):
-                continue
-            if p in grid_raw:
-                raise InputError(f"{src}: random.{p}: also an axis of [grid]")
-            draws.append((p, _draw(src, f"random.{p}", v)))
+    if not rnd_raw:
+        return 1, 0, ()
+    n = rnd_raw.get("n")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_VARIANTS:
+        raise InputError(f"{src}: random.n: expected a whole number 1..{MAX_VARIANTS}, got {n!r}")
+    seed = rnd_raw.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise InputError(f"{src}: random.seed: expected a whole number >= 0, got {seed!r}")
+    gridded = {p for p, _ in grid}
+    draws = []
+    for p, v in rnd_raw.items():
+        if p in ("n", "seed"):
+            continue
+        if p in gridded:
+            raise InputError(f"{src}: random.{p}: also an axis of [grid]")
+        draws.append((p, _draw(src, f"random.{p}", v)))
+    return n, seed, tuple(draws)
+
+
+def _heatmap(src: Path, raw: dict, axes: list[str]) -> tuple[str, str] | None:
+    """``heatmap``: two of the sweep's ``axes`` (dotted paths), or None."""
     heat = raw.get("heatmap")
-    axes = [p for p, _ in grid] + [p for p, _ in draws]
-    if heat is not None:
-        if not isinstance(heat, list) or len(heat) != 2 or not all(isinstance(h, str) for h in heat):
-            raise InputError(f"{src}: heatmap: expected two dotted paths, got {heat!r}")
-        for i, h in enumerate(heat):
-            if h not in axes:
-                raise InputError(f"{src}: heatmap[{i}]: {h!r} is not an axis of [grid] or [random]")
-    budget = raw.get("time_budget_s")
-    if budget is not None and not _number(src, "time_budget_s", budget) > 0:
-        raise InputError(f"{src}: time_budget_s: expected a positive number of seconds, got {budget}")
-    total = math.prod(len(v) for _, v in grid) * n
-    if total > MAX_VARIANTS:
-        raise InputError(f"{src}: grid: {total} variants, more than {MAX_VARIANTS}")
-    return Spec(
-        src, base, description, tuple(controllers), tuple(grid), n, seed, tuple(draws),
-        tuple(heat) if heat else None, float(budget) if budget is not None else None,
-    )  # fmt: skip
+    if heat is None:
+        return None
+    if not isinstance(heat, list) or len(heat) != 2 or not all(isinstance(h, str) for h in heat):
+        raise InputError(f"{src}: heatmap: expected two dotted paths, got {heat!r}")
+    for i, h in enumerate(heat):
+        if h not in axes:
+            raise InputError(f"{src}: heatmap[{i}]: {h!r} is not an axis of [grid] or [random]")
+    return tuple(heat)  # type: ignore[return-value]
 
 
 # --- variants --------------------------------------------------------------------------------------
