@@ -15,6 +15,7 @@ runs' ``min_gap_m`` (runs without road users have none).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -138,31 +139,36 @@ def _table(df: pd.DataFrame, cols: list[str]) -> str:
     return "\n".join(lines)
 
 
-def markdown(
-    title: str, description: str, df: pd.DataFrame, rt: pd.DataFrame, axes: list[str], out: Path,
-    heatmaps: dict[str, str], wall_s: float, workers: int,
-) -> str:  # fmt: skip
-    """report.md: the rate tables, the heatmaps and the worst variants with their ``cosim run`` commands."""
+@dataclass(frozen=True)
+class SweepInfo:
+    """What the report says about the sweep besides its rows."""
+
+    title: str  # the sweep file's stem
+    description: str
+    grid_axes: tuple[str, ...]  # [grid]'s dotted paths: the rate tables' axes
+    axes: tuple[str, ...]  # [grid]'s and [random]'s dotted paths: the worst variants' columns
+    heatmap: tuple[str, str] | None  # the sweep file's heatmap axes; None: the grid's first two
+    wall_s: float  # the sweep's wall time [s]
+    workers: int  # worker threads it ran on
+
+
+def markdown(df: pd.DataFrame, rt: pd.DataFrame, out: Path, heatmaps: dict[str, str], info: SweepInfo) -> str:
+    """report.md: the rate tables, the heatmaps and the worst variants with their ``cosim run`` commands.
+
+    ``rt``: :func:`rates` of ``df``; ``heatmaps``: controller -> its figure's file name in ``out``."""
     n_var = df["variant"].nunique()
-    lines = [f"# Sweep {title}", ""]
-    if description:
-        lines += [description, ""]
-    lines += [f"{len(df)} runs ({n_var} variants x controllers), {wall_s:.1f} s wall time on {workers} workers.", ""]
-    ci = rt.assign(collision_rate_95ci=[f"{_fmt(a)} [{_fmt(b)}, {_fmt(c)}]" for a, b, c in zip(
-        rt["collision_rate"], rt["collision_ci_low"], rt["collision_ci_high"], strict=True)])  # fmt: skip
-    cols = ["controller", "runs", "failed", "collisions", "collision_rate_95ci", *FLAGS, "min_gap_p05", "min_gap_p50",
-            "min_gap_p95"]  # fmt: skip
-    lines += ["## Rates", "", _table(ci[ci["axis"] == "all"], cols), ""]
-    for axis in rt["axis"].unique():
-        if axis == "all":
-            continue
-        lines += [f"### By {axis}", "", _table(ci[ci["axis"] == axis], ["value", *cols]), ""]
+    lines = [f"# Sweep {info.title}", ""]
+    if info.description:
+        lines += [info.description, ""]
+    wall = f"{info.wall_s:.1f} s wall time on {info.workers} workers"
+    lines += [f"{len(df)} runs ({n_var} variants x controllers), {wall}.", ""]
+    lines += _rate_sections(rt)
     if heatmaps:
         lines += ["## Heatmaps", ""] + [f"![{c}]({f})" for c, f in heatmaps.items()] + [""]
     lines += ["## Worst variants", ""]
     for c in df["controller"].unique():
         w = worst(df, c)
-        lines += [f"### {c}", "", _table(w, ["variant", *axes, "collided", "min_gap_m"]), ""]
+        lines += [f"### {c}", "", _table(w, ["variant", *info.axes, "collided", "min_gap_m"]), ""]
         for vid in w["variant"]:
             lines.append(f"- `cosim run {out / 'variants' / f'{vid}.toml'} --controller {c}`")
         lines.append("")
@@ -172,13 +178,26 @@ def markdown(
     return "\n".join(lines)
 
 
-def write(out: Path, df: pd.DataFrame, grid_axes: list[str], axes: list[str], heat: tuple[str, str] | None,
-          title: str, description: str, wall_s: float, workers: int) -> None:  # fmt: skip
+def _rate_sections(rt: pd.DataFrame) -> list[str]:
+    """report.md's rate tables (lines): every run, then by each grid axis; the collision rate with its CI."""
+    ci = rt.assign(collision_rate_95ci=[f"{_fmt(a)} [{_fmt(b)}, {_fmt(c)}]" for a, b, c in zip(
+        rt["collision_rate"], rt["collision_ci_low"], rt["collision_ci_high"], strict=True)])  # fmt: skip
+    cols = ["controller", "runs", "failed", "collisions", "collision_rate_95ci", *FLAGS, "min_gap_p05", "min_gap_p50",
+            "min_gap_p95"]  # fmt: skip
+    lines = ["## Rates", "", _table(ci[ci["axis"] == "all"], cols), ""]
+    for axis in rt["axis"].unique():
+        if axis == "all":
+            continue
+        lines += [f"### By {axis}", "", _table(ci[ci["axis"] == axis], ["value", *cols]), ""]
+    return lines
+
+
+def write_report(out: Path, df: pd.DataFrame, info: SweepInfo) -> None:
     """rates.csv, heatmap_<controller>.png (when two axes are given or the grid has two) and report.md."""
-    rt = rates(df, grid_axes)
+    rt = rates(df, list(info.grid_axes))
     report.write_csv(out / "rates.csv", rt)
     heatmaps: dict[str, str] = {}
-    pair = heat or (tuple(grid_axes[:2]) if len(grid_axes) >= 2 else None)
+    pair = info.heatmap or (tuple(info.grid_axes[:2]) if len(info.grid_axes) >= 2 else None)
     for old in out.glob("heatmap_*.png"):
         old.unlink()
     if pair:
@@ -187,5 +206,12 @@ def write(out: Path, df: pd.DataFrame, grid_axes: list[str], axes: list[str], he
                 name = f"heatmap_{c}.png"
                 report.write_figure(out / name, heatmap_figure(df, c, *pair))
                 heatmaps[c] = name
-    text = markdown(title, description, df, rt, axes, out, heatmaps, wall_s, workers)
+    text = markdown(df, rt, out, heatmaps, info)
     report.atomic_write(out / "report.md", lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def write(out: Path, df: pd.DataFrame, grid_axes: list[str], axes: list[str], heat: tuple[str, str] | None,
+          title: str, description: str, wall_s: float, workers: int) -> None:  # fmt: skip
+    """:func:`write_report` with its :class:`SweepInfo` spread out: ``cosim sweep``'s call (cli.cmd_sweep).
+    To go once that call passes a ``SweepInfo``."""
+    write_report(out, df, SweepInfo(title, description, tuple(grid_axes), tuple(axes), heat, wall_s, workers))
