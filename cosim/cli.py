@@ -143,9 +143,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if res.interrupted:
         print(f"cosim: interrupted; wrote {out / 'runs.csv'} (unfinished runs marked interrupted)", file=sys.stderr)
         return 130
-    grid_axes = [p for p, _ in spec.grid]
-    sweep_report.write(out, df, grid_axes, spec.axes, spec.heatmap, spec.path.stem, spec.description, res.wall_s,
-                       res.workers)  # fmt: skip
+    grid_axes = tuple(p for p, _ in spec.grid)
+    info = sweep_report.SweepInfo(
+        spec.path.stem, spec.description, grid_axes, tuple(spec.axes), spec.heatmap, res.wall_s, res.workers
+    )
+    sweep_report.write_report(out, df, info)
     rt = pd.read_csv(out / "rates.csv")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         cols = ["controller", "runs", "failed", "collisions", "collision_rate", "collision_ci_low", "collision_ci_high",

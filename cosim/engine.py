@@ -332,7 +332,9 @@ class _Runs:
         self.client, self.tasks, self.settings, self.finish, self.starts = client, tasks, settings, finish, starts
         self.token = uuid.uuid4().hex[:8]
         self.live: dict = {}
-        self.ac = as_completed()
+        # with_results: the client fetches each row as soon as its run finishes, so a worker that dies
+        # right after (in its next run) cannot take the row with it
+        self.ac = as_completed(with_results=True, raise_errors=False)
         self.seen_workers_s, self.next_look_s = time.monotonic(), 0.0
 
     def submit(self, i: int, attempt: int) -> None:
@@ -343,12 +345,12 @@ class _Runs:
 
     def collect(self) -> None:
         """The rows of the runs that came back since the last call (without waiting)."""
-        for fut in self.ac.next_batch(block=False):
+        for fut, result in self.ac.next_batch(block=False):
             if fut not in self.live:  # cancelled by the hard limit (stop_overdue)
                 continue
             i, attempt = self.live.pop(fut)
-            if fut.status == "finished":
-                self.finish(i, fut.result())
+            if isinstance(result, dict):  # a run's row (a failed run's too); else the exception it raised
+                self.finish(i, result)
             else:
                 self._failed(fut, i, attempt)
 

@@ -208,10 +208,3 @@ def write_report(out: Path, df: pd.DataFrame, info: SweepInfo) -> None:
                 heatmaps[c] = name
     text = markdown(df, rt, out, heatmaps, info)
     report.atomic_write(out / "report.md", lambda tmp: tmp.write_text(text, encoding="utf-8"))
-
-
-def write(out: Path, df: pd.DataFrame, grid_axes: list[str], axes: list[str], heat: tuple[str, str] | None,
-          title: str, description: str, wall_s: float, workers: int) -> None:  # fmt: skip
-    """:func:`write_report` with its :class:`SweepInfo` spread out: ``cosim sweep``'s call (cli.cmd_sweep).
-    To go once that call passes a ``SweepInfo``."""
-    write_report(out, df, SweepInfo(title, description, tuple(grid_axes), tuple(axes), heat, wall_s, workers))
