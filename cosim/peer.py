@@ -230,7 +230,7 @@ def run_peer(sn: scene.Scene, kind: str, ctl: PeerController, files: RunFiles, t
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files, sc.sumo.arguments())
     out: list[PeerTick] = []
     try:
-        ego = _insert_ego(bridge, sn)
+        ego = simulate.insert_ego(bridge, sn)
         k0 = round(bridge.time_s() / sc.dt_s) - 1
         n = sc.ticks if ticks <= 0 else min(ticks, sc.ticks)
         for k in range(n):
@@ -250,18 +250,6 @@ def _rig(sn: scene.Scene, kind: str) -> _PeerRig:
     tracker = Tracker(sn.path, sc.reference.tracking, sc.reference.lookahead_m, sn.goal_xy, sc.gains)
     sources = simulate.row_sources(DESIGNS[kind], sn, plant)
     return _PeerRig(plant, tracker, sources, ScriptRunner(sc.actors, sn.conflict_s))
-
-
-def _insert_ego(bridge: SumoBridge, sn: scene.Scene) -> PlantState:
-    """The ego and the static obstacles put into SUMO; the ego's state at the start."""
-    sc, p = sn.scenario, sn.params
-    bridge.sensing_range_m = sc.gains.sensing_range_m
-    bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m, sc.ego.speed_mps)
-    for oid, shape in sn.obstacle_shapes.items():
-        bridge.add_obstacle(oid, shape)
-    s0 = sn.start
-    bridge.insert(*frames.front_from_cg(p, s0.x, s0.y, s0.psi), s0.psi, sc.ego.speed_mps)
-    return PlantState(s0, sc.ego.speed_mps, False)
 
 
 def _peer_tick(bridge: SumoBridge, sn: scene.Scene, rig: _PeerRig, ctl: PeerController, ego: PlantState,

@@ -316,9 +316,8 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
     )
 
 
-def _insert(lp: Loop) -> PlantState:
+def insert_ego(bridge: SumoBridge, scene: Scene) -> PlantState:
     """The ego, the static obstacles and the first SUMO step; the ego's state at the first tick."""
-    scene, bridge = lp.scene, lp.bridge
     sc, p = scene.scenario, scene.params
     bridge.sensing_range_m = sc.gains.sensing_range_m
     bridge.add_ego(list(sc.ego.route), sc.ego.lane, sc.ego.depart_pos_m, p.length_m, p.width_m, sc.ego.speed_mps)
@@ -326,8 +325,14 @@ def _insert(lp: Loop) -> PlantState:
         bridge.add_obstacle(oid, shape)
     s = scene.start
     bridge.insert(*frames.front_from_cg(p, s.x, s.y, s.psi), s.psi, sc.ego.speed_mps)
-    lp.record.static_shapes = {o.actor.id: o.shape for o in bridge.static}
     return PlantState(s, sc.ego.speed_mps, False)
+
+
+def _insert(lp: Loop) -> PlantState:
+    """:func:`insert_ego`, and the static obstacles' polygons as SUMO has them into the record."""
+    ego = insert_ego(lp.bridge, lp.scene)
+    lp.record.static_shapes = {o.actor.id: o.shape for o in lp.bridge.static}
+    return ego
 
 
 def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]:

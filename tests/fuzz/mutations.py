@@ -16,6 +16,8 @@ import re
 import tomllib
 from pathlib import Path
 
+from cosim import tomlfile
+
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"
 NETWORKS = ROOT / "networks"
@@ -29,25 +31,14 @@ class Raw(str):
 
 
 def _value(v: object) -> str:
+    """cosim's TOML writer, plus :class:`Raw` literals (which no scenario field takes) anywhere in a value."""
     if isinstance(v, Raw):
         return str(v)
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)  # a TOML basic string (JSON's escapes are TOML's)
     if isinstance(v, list):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     if isinstance(v, dict):
         return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(type(v))
+    return tomlfile.value(v)
 
 
 def _key(k: str) -> str:
