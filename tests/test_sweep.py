@@ -189,10 +189,16 @@ def test_wilson_interval():
     assert sweep_report.wilson(5, 5)[1] == 1.0 and all(map(math.isnan, sweep_report.wilson(0, 0)))
 
 
+def _as_from_a_terminal() -> None:
+    # a shell starts background jobs with SIGINT ignored, and Python then never raises KeyboardInterrupt:
+    # give the sweep the disposition it has when started from a terminal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _sweep_process(spec: Path, out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "cosim.cli", "sweep", str(spec), "--out", str(out), "--quiet", "--workers", "2", *extra],
-        cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_as_from_a_terminal,
     )  # fmt: skip
 
 
@@ -210,15 +216,13 @@ def _rows(out: Path) -> int:
         return 0
 
 
-LONG_SPEC = SPEC.replace("n = 2", "n = 4")  # 16 runs: long enough to kill a worker during one
-# 64 runs (about 4 s on 2 workers): still running when its first rows are written (at most once a second)
-INTERRUPTED_SPEC = SPEC.replace("n = 2", "n = 16")
+LONG_SPEC = SPEC.replace("n = 2", "n = 4")  # 16 runs: long enough to be killed midway
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_a_sweep_killed_midway_and_rerun_has_every_run_once(project, sig):
-    spec = project / "sweeps" / "interrupted.toml"
-    spec.write_text(INTERRUPTED_SPEC)
+    spec = project / "sweeps" / "long.toml"
+    spec.write_text(LONG_SPEC)
     out = project / "results" / f"killed-{sig.name}"  # inside the project: the variants find its networks/
     p = _sweep_process(spec, out)
     _wait_for(lambda: _rows(out) > 0 or p.poll() is not None)
@@ -229,7 +233,7 @@ def test_a_sweep_killed_midway_and_rerun_has_every_run_once(project, sig):
     if sig == signal.SIGINT:
         assert p.returncode == 130 and "interrupted" in err
         df = pd.read_csv(out / "runs.csv")
-        assert len(df) == 64 and (df.status == "interrupted").any() and (df.status == "ok").any()
+        assert len(df) == 16 and (df.status == "interrupted").any() and (df.status == "ok").any()
     else:
         assert p.returncode == -signal.SIGKILL
     _wait_for(lambda: not any(k.is_running() and k.status() != psutil.STATUS_ZOMBIE for k in kids), 30)
@@ -237,7 +241,7 @@ def test_a_sweep_killed_midway_and_rerun_has_every_run_once(project, sig):
     _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
     df = pd.read_csv(out / "runs.csv")
-    assert len(df) == 64 and (df.status == "ok").all()
+    assert len(df) == 16 and (df.status == "ok").all()
     assert not df.duplicated(["variant", "controller"]).any()
     assert not list(out.rglob("*.part"))
 
