@@ -85,18 +85,6 @@ class Command(NamedTuple):
 Interval = tuple[float, float]  # (lo, hi)
 
 
-def feasible_interval(a: list[float], b: list[float], lo: float, hi: float) -> tuple[float, float] | None:
-    """The steers in [lo, hi] that meet every row ``a_i delta <= b_i``, or None if there are none."""
-    for ai, bi in zip(a, b, strict=True):
-        if ai > 1e-12:
-            hi = min(hi, bi / ai)
-        elif ai < -1e-12:
-            lo = max(lo, bi / ai)
-        elif bi < 0.0:
-            return None
-    return (lo, hi) if lo <= hi else None
-
-
 def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> float:
     """Steer in [lo, hi] maximising ``min_i (b_i - a_i delta)``.
 
@@ -260,23 +248,35 @@ class Controller:
             self.trace.append([])
         rows = obstacles + road
         steer = self.steer_interval()
-        friction, barriers = self._limit_blocks(v, rt, rows)
-        blocks = None
-        solve_us = 0.0
         if self.accel_input:
+            friction, barriers = self._limit_blocks(v, rt, rows)
             blocks = self._blocks(v, v_des, track, steer, friction, barriers)
             ws = self._workspace(len(rows), 0, 0)
             ws.fill(blocks)
-            hard = ws.solve(), ws.layout
-        else:
-            hard = self._solve_interval(track, steer, friction, barriers)
-        if hard is not None:
-            sol, layout = hard
-            solve_us += sol.solve_us
+            sol = ws.solve()
+            if sol.status == qp.SOLVED and math.isfinite(sum(sol.x)):
+                return self._command(sol.x, ws.layout, v, steer, "solved", sol.solve_us, False)
+            return self._recover(v, rt, steer, blocks, barriers, len(road), sol.solve_us)
+        # steer only: the hard QP's interval first, the blocks of the relaxed QP only when it is needed
+        box = self.hard_interval(v, rt, rows, steer)
+        solve_us = 0.0
+        if box is not None:
+            sol, layout = self._solve_box(track, box)
+            solve_us = sol.solve_us
             if sol.status == qp.SOLVED and math.isfinite(sum(sol.x)):
                 return self._command(sol.x, layout, v, steer, "solved", solve_us, False)
-        ws = self._workspace(len(rows), len(rows), len(road))
-        ws.fill(blocks or self._blocks(v, v_des, track, steer, friction, barriers))
+        friction, barriers = self._limit_blocks(v, rt, rows)
+        blocks = self._blocks(v, v_des, track, steer, friction, barriers)
+        return self._recover(v, rt, steer, blocks, barriers, len(road), solve_us)
+
+    def _recover(
+        self, v: float, rt: Rates, steer: Interval, blocks: dict[str, Rows], barriers: Rows, n_road: int,
+        solve_us: float,
+    ) -> Command:  # fmt: skip
+        """The hard QP failed: the relaxed QP, else the last resort. ``solve_us``: PIQP's time so far [us]."""
+        n = len(barriers.steer)
+        ws = self._workspace(n, n, n_road)
+        ws.fill(blocks)
         relaxed = ws.solve()
         solve_us += relaxed.solve_us
         if relaxed.status == qp.SOLVED and math.isfinite(sum(relaxed.x)):
@@ -284,19 +284,33 @@ class Controller:
         name = "nonfinite" if relaxed.status == qp.SOLVED else qp.status_name(relaxed.status)
         return self._last_resort(v, rt, steer, barriers, name, solve_us)
 
-    def _solve_interval(
-        self, track: ClfRow, steer: Interval, friction: Rows, barriers: Rows
-    ) -> tuple[qp.Solution, qp.Layout] | None:
-        """The steer-only hard QP; None when its interval is empty (infeasible without asking PIQP).
+    def hard_interval(self, v: float, rt: Rates, rows: list[Terms], steer: Interval) -> Interval | None:
+        """The steer-only hard QP's feasible steers: the steer interval cut by the friction rows and every
+        barrier row (each ``a delta <= b``), or None when it is empty.
 
         Every hard row but the HOCLF constrains the steer alone: together they are one interval, so the
-        QP is ``min delta^2 + q slack^2`` over that interval (the same optimum, three rows for PIQP).
+        hard QP is ``min delta^2 + q slack^2`` over it (the same optimum, three rows for PIQP). One pass
+        over the rows, without building the blocks (the relaxed QP builds them when it runs).
         """
-        box: Interval | None = steer
-        for block in (friction, barriers):
-            if box is not None and block.steer:
-                box = feasible_interval(block.steer, block.bound, *box)
-        return None if box is None else self._solve_box(track, box)
+        lo, hi = steer
+        amax = self._lat_accel_max_mps2
+        k, f = v * rt.thd, v * rt.thf  # friction: k delta <= amax - f and -k delta <= amax + f
+        if k > 1e-12:
+            hi, lo = min(hi, (amax - f) / k), max(lo, (amax + f) / -k)
+        elif k < -1e-12:
+            lo, hi = max(lo, (amax - f) / k), min(hi, (amax + f) / -k)
+        elif amax - f < 0.0 or amax + f < 0.0:
+            return None
+        a3, a4 = self._cbf_a3, self._cbf_a4
+        for h in rows:  # HOCBF: -lglf delta <= lf2 + a3 d1 + a4 h
+            a, b = -h.lglf, h.lf2 + a3 * h.d1 + a4 * h.value
+            if a > 1e-12:
+                hi = min(hi, b / a)
+            elif a < -1e-12:
+                lo = max(lo, b / a)
+            elif b < 0.0:
+                return None
+        return (lo, hi) if lo <= hi else None
 
     def _solve_box(self, track: ClfRow, box: tuple[float, float]) -> tuple[qp.Solution, qp.Layout]:
         """``min delta^2 + q slack^2`` s.t. the HOCLF row and ``box[0] <= delta <= box[1]``."""

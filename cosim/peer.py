@@ -20,7 +20,7 @@ SUMO's client differ. SUMO goes through :class:`cosim.sumo_bridge.SumoBridge` wi
 the peer is given TraCI at its best, not a getter per vehicle and variable.
 
 The difference from cosim's own QP is what cvxpy cannot know: cosim solves the steer-only hard QP as
-an interval (an exact feasibility test, three rows for PIQP; :meth:`Controller._solve_interval`),
+an interval (an exact feasibility test, three rows for PIQP; :meth:`Controller.hard_interval`),
 the peer hands the solver every row, as one writes it first. Both have the same optimum.
 
 Needs the ``peer`` extra (``pip install -e ".[peer]"``: cvxpy and traci); nothing else in cosim imports
