@@ -25,8 +25,14 @@ def along(x: float, y: float, yaw_rad: float, distance_m: float) -> tuple[float,
 
 def center_from_front(xf: float, yf: float, yaw_rad: float, length_m: float) -> tuple[float, float]:
     """Footprint centre [m] of a vehicle of ``length_m`` whose front bumper is at (xf, yf)."""
-    d = -0.5 * length_m  # written out, not through along(): the bridge calls it for every road user every tick
-    return xf + d * math.cos(yaw_rad), yf + d * math.sin(yaw_rad)
+    return center_from_front_axis(xf, yf, math.cos(yaw_rad), math.sin(yaw_rad), length_m)
+
+
+def center_from_front_axis(xf: float, yf: float, cos_yaw: float, sin_yaw: float, length_m: float) -> tuple[float, float]:
+    """:func:`center_from_front` with the heading given by its cosine and sine (the bridge has them for
+    every road user every tick: computed once)."""
+    d = -0.5 * length_m
+    return xf + d * cos_yaw, yf + d * sin_yaw
 
 
 def front_from_cg(p: VehicleParams, x: float, y: float, yaw_rad: float) -> tuple[float, float]:

@@ -431,17 +431,18 @@ class SumoBridge:
     def _read_actors(self) -> list[Actor]:
         """libsumo: the road users in range, read with getters."""
         v = self._s.vehicle
-        position = v.getPosition
+        position, angle, speed, accel, actor = v.getPosition, v.getAngle, v.getSpeed, v.getAcceleration, self._actor
         ex, ey = position(EGO)
+        reach = self.sensing_range_m
         out = []
         for vid in sorted(v.getIDList()):
             if vid == EGO:
                 continue
             xf, yf = position(vid)
             dx, dy = xf - ex, yf - ey
-            if math.sqrt(dx * dx + dy * dy) > self.sensing_range_m:
+            if math.sqrt(dx * dx + dy * dy) > reach:
                 continue
-            out.append(self._actor(vid, xf, yf, v.getAngle(vid), v.getSpeed(vid), v.getAcceleration(vid)))
+            out.append(actor(vid, xf, yf, angle(vid), speed(vid), accel(vid)))
         return out
 
     def _subscribed_actors(self) -> list[Actor]:
@@ -463,10 +464,11 @@ class SumoBridge:
             d = self._dims[vid] = (ln, wd, v.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
         ln, wd, vcl, rad = d
         yaw = frames.yaw_from_sumo(angle_deg)
-        x, y = frames.center_from_front(xf, yf, yaw, ln)
         c, s = math.cos(yaw), math.sin(yaw)
+        x, y = frames.center_from_front_axis(xf, yf, c, s, ln)
         spd, acc = speed_mps, accel_mps2
-        return Actor(vid, vcl, x, y, yaw, ln, wd, spd, spd * c, spd * s, acc * c, acc * s, rad)
+        # Actor's fields in order, through tuple.__new__ (_make): a third of the keyword constructor's cost
+        return Actor._make((vid, vcl, x, y, yaw, ln, wd, spd, spd * c, spd * s, acc * c, acc * s, rad))
 
     def present(self) -> set[str]:
         """Ids of the road users in the simulation now."""

@@ -101,27 +101,41 @@ class Tyres:
 
     def _lateral_dynamics(self) -> Callable[[float, float, float, float], tuple[float, float]]:
         """(beta, r, v, delta) -> (beta', r') of the lateral dynamics at constant speed [rad/s, rad/s^2]: the
-        plant calls it four times a tick, so :meth:`slips` and :meth:`forces` are written out and the
-        constants are held in the closure."""
+        plant calls it four times a tick, so :meth:`slips`, :meth:`forces` and the Fiala curves are written
+        out and the constants are held in the closure (the same arithmetic as :class:`FialaAxle`)."""
         p = self.params
         lf, lr, m, iz = p.lf_m, p.lr_m, p.mass_kg, p.yaw_inertia_kgm2
-        if self.fiala:
-            front, rear = self.front.force, self.rear.force
-        else:
-            cf, cr = p.cf_n_per_rad, p.cr_n_per_rad
+        cf, cr = p.cf_n_per_rad, p.cr_n_per_rad
+        if not self.fiala:
 
-            def front(a: float) -> float:
-                return -cf * a
+            def linear(beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
+                if v < MIN_SLIP_SPEED_MPS:
+                    af = ar = 0.0
+                else:
+                    af, ar = beta + lf * r / v - delta, beta - lr * r / v
+                ff, fr = -cf * af, -cr * ar
+                return (ff + fr) / (m * v) - r, (lf * ff - lr * fr) / iz
 
-            def rear(a: float) -> float:
-                return -cr * a
+            return linear
+        fs, fk2, fk3, fmax = self.front.slide_rad, self.front.k2, self.front.k3, self.front.mu_fz
+        rs, rk2, rk3, rmax = self.rear.slide_rad, self.rear.k2, self.rear.k3, self.rear.mu_fz
+        tan, copysign = math.tan, math.copysign
 
-        def derivatives(beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
+        def fiala(beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
             if v < MIN_SLIP_SPEED_MPS:
                 af = ar = 0.0
             else:
                 af, ar = beta + lf * r / v - delta, beta - lr * r / v
-            ff, fr = front(af), rear(ar)
+            if abs(af) >= fs:
+                ff = -copysign(fmax, af)
+            else:
+                z = tan(af)
+                ff = (-cf + fk2 * abs(z) - fk3 * z * z) * z
+            if abs(ar) >= rs:
+                fr = -copysign(rmax, ar)
+            else:
+                z = tan(ar)
+                fr = (-cr + rk2 * abs(z) - rk3 * z * z) * z
             return (ff + fr) / (m * v) - r, (lf * ff - lr * fr) / iz
 
-        return derivatives
+        return fiala
