@@ -116,21 +116,24 @@ def circles_rates(
     lf2_turn = v * rt.thf  # d.n's coefficient in h''/2: the drift of the velocity's heading
     lglf_per_cross = 2.0 * v * rt.thd
     lga_per_cross = 2.0 * v * rt.tha
+    along_gain = 2.0 if accel_input else 0.0  # v' = a: h'' gains 2 d.t a
+    x, y = s.x, s.y
+    make = Terms._make  # tuple.__new__: the fields in order, cheaper than the keyword constructor
     out = []
     for o, radius in zip(obstacles, radii, strict=True):
-        dx, dy = s.x - o.x, s.y - o.y
+        dx, dy = x - o.x, y - o.y
         ex, ey = vx - o.vx, vy - o.vy
         cross = -dx * st + dy * ct  # d . n
         along = dx * ct + dy * st  # d . t
         out.append(
-            Terms(
+            make((
                 dx * dx + dy * dy - radius * radius,  # value
                 2.0 * (dx * ex + dy * ey),  # d1
                 2.0 * (ex * ex + ey * ey) + 2.0 * (lf2_turn * cross - dx * o.ax - dy * o.ay),  # lf2
                 lglf_per_cross * cross,  # lglf
-                (2.0 * along if accel_input else 0.0) + lga_per_cross * cross,  # lga
-            )
-        )
+                along_gain * along + lga_per_cross * cross,  # lga
+            ))
+        )  # fmt: skip
     return out
 
 
