@@ -193,6 +193,7 @@ class Workspace:
         if self.trace is not None:
             self.trace[-1].append((self, self.G.copy(order="F"), self.h_u.copy()))
         t0 = time.perf_counter_ns()
-        self.solver.setup(self.P, self.c, G=self.G, h_u=self.h_u)
+        # positional (P, c, A, b, G, h_l, h_u): pybind11's keyword matching costs 0.7 us a call
+        self.solver.setup(self.P, self.c, None, None, self.G, None, self.h_u)
         status = self.solver.solve()
         return Solution(status, self.solver.result.x.tolist(), (time.perf_counter_ns() - t0) * 1e-3)

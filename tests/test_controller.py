@@ -215,3 +215,22 @@ def test_traced_qps_solve_again_to_the_same_input():
             ws.G[...], ws.h_u[...] = g, h
             sol = ws.solve()
             assert sol.x[ws.layout.steer_col] == pytest.approx(cmd.steer_rad, abs=1e-12)
+
+
+def test_workspace_passes_piqp_the_matrices_in_their_places():
+    """``Workspace.solve`` calls PIQP's setup positionally (faster than by keyword): the same solution as
+    naming every matrix, so a PIQP that reorders setup's parameters fails here, not silently."""
+    from cosim import qp
+
+    ctl = controller("hoclf-hocbf-brake")
+    s = State(0.0, 0.0, 0.0, 0.3, 0.0)
+    rt = rates(s, C, V, P, False)
+    cmd = ctl.step(V, rt, track(s, V, True), terms(s, V, rt, [Circle(25.0, 3.0, 0, 0, 0, 0, 2.0)], True), [], V)
+    ws = ctl._workspace(1, 0, 0)
+    named = qp.BUILD.DenseSolver()
+    named.settings.verbose = False
+    named.settings.eps_abs = named.settings.eps_rel = qp.TOLERANCE
+    named.setup(P=ws.P, c=ws.c, G=ws.G, h_u=ws.h_u)
+    assert named.solve() == qp.SOLVED and not cmd.relaxed
+    assert named.result.x.tolist() == ws.solve().x
+    assert named.result.x[ws.layout.accel_col] == pytest.approx(cmd.accel_mps2, abs=1e-12)
