@@ -42,6 +42,7 @@ from typing import NamedTuple
 import numpy as np
 
 from cosim import batch, scene, simulate
+from cosim.overrides import Override
 from cosim.scene import Scene
 from cosim.sumo_bridge import ActorRoute, RunFiles, SumoBridge
 
@@ -157,15 +158,17 @@ def with_road_users(sn: Scene, n: int) -> Scene:
 
 
 def actor_scaling(
-    controller: str, counts: Sequence[int], repeat: int, fcd: bool, tmp: Path, bridge: SumoBridge
-) -> dict:
-    """Per count of added road users, the loop's medians; the least-squares slope of each over the count."""
-    base = scene.build(batch.prepare(SCALING_SCENARIO))
+    controller: str, counts: Sequence[int], case: Case, fcd: bool, bridge: SumoBridge,
+    overrides: Sequence[Override] = (),
+) -> dict:  # fmt: skip
+    """Per count of added road users, the loop's medians; the least-squares slope of each over the count.
+    ``case`` gives the runs per count and the folder; ``overrides`` apply to the scaling scenario too."""
+    base = scene.build(batch.prepare(SCALING_SCENARIO, tuple(overrides)))
     per_n = []
     for n in counts:
-        case = Case(with_road_users(base, n), controller, repeat, tmp)
-        stats = tick_stats(case, fcd, bridge)
-        stats["isolated_sumo_step_us_median"] = _r(isolated_sumo(case, fcd, bridge))
+        at_n = Case(with_road_users(base, n), controller, case.repeat, case.tmp)
+        stats = tick_stats(at_n, fcd, bridge)
+        stats["isolated_sumo_step_us_median"] = _r(isolated_sumo(at_n, fcd, bridge))
         per_n.append(stats)
     keys = ("step_us_median", "sumo_step_us_median", "controller_us_median", "piqp_us_median", "python_us_median",
             "isolated_sumo_step_us_median")  # fmt: skip
@@ -185,9 +188,11 @@ def bench(
     modes: Sequence[str] = tuple(FCD_MODES),
     actors: Sequence[int] = (),
     comparisons: Mapping[str, Callable[[Case], dict]] | None = None,
+    overrides: Sequence[Override] = (),
 ) -> dict:
-    """The JSON object of the module docstring, for FCD ``modes`` (``fcd``, ``no_fcd``)."""
-    sc = batch.prepare(scenario_path)
+    """The JSON object of the module docstring, for FCD ``modes`` (``fcd``, ``no_fcd``); ``overrides``
+    (``--set``) apply to the scenario and to the scaling scene of ``actors``."""
+    sc = batch.prepare(scenario_path, tuple(overrides))
     bridge = SumoBridge()
     repeat = max(repeat, 1)
     result: dict = {"scenario": sc.name, "controller": controller, "dt_s": sc.dt_s, "runs": repeat}
@@ -204,7 +209,7 @@ def bench(
             result[mode] = stats
         if actors:
             result["actors"] = {
-                mode: actor_scaling(controller, actors, repeat, FCD_MODES[mode], Path(tmp), bridge) for mode in modes
+                mode: actor_scaling(controller, actors, case, FCD_MODES[mode], bridge, overrides) for mode in modes
             }
         for name, fn in (comparisons or {}).items():
             result[name] = fn(case)

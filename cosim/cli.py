@@ -257,13 +257,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise InputError(f"--actors: expected counts like 0,10,20, got {args.actors!r}") from None
     if any(n < 0 for n in actors):
         raise InputError(f"--actors: counts must be >= 0, got {args.actors!r}")
+    if args.peer and args.set:
+        raise InputError("--set: not with --peer (the peer runs the scenario file as it is)")
     try:
         if args.peer:
             from cosim.peer import compare  # the optional extra (cvxpy): imported only here
 
             result = compare(args.scenario, args.controller, args.peer_ticks, args.repeat, args.peer_solver)
         else:
-            result = bench(args.scenario, args.controller, args.repeat, modes, actors)
+            result = bench(args.scenario, args.controller, args.repeat, modes, actors, overrides=_overrides(args))
     except ImportError as e:
         print(f'cosim: bench --peer needs the peer extra (pip install -e ".[peer]"): {e}', file=sys.stderr)
         return 1
@@ -413,6 +415,7 @@ def _bench_command(sub: argparse._SubParsersAction) -> None:
     )
     m.add_argument("--peer-ticks", type=int, default=0, help="with --peer: measure the first N ticks (0: all)")
     m.add_argument("--peer-solver", default=None, help="with --peer: cvxpy's solver (default: PIQP if installed)")
+    _add_set(m)
     m.set_defaults(func=cmd_bench)
 
 

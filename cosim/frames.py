@@ -28,7 +28,9 @@ def center_from_front(xf: float, yf: float, yaw_rad: float, length_m: float) -> 
     return center_from_front_axis(xf, yf, math.cos(yaw_rad), math.sin(yaw_rad), length_m)
 
 
-def center_from_front_axis(xf: float, yf: float, cos_yaw: float, sin_yaw: float, length_m: float) -> tuple[float, float]:
+def center_from_front_axis(
+    xf: float, yf: float, cos_yaw: float, sin_yaw: float, length_m: float
+) -> tuple[float, float]:
     """:func:`center_from_front` with the heading given by its cosine and sine (the bridge has them for
     every road user every tick: computed once)."""
     d = -0.5 * length_m

@@ -79,6 +79,33 @@ def test_bench_rejects_bad_actor_counts():
     assert cli.main(["bench", "--actors", "10,x"]) == 2
 
 
+def test_bench_set_applies_to_the_scenario_and_the_scaling_scene(workspace, capsys):
+    """``--set`` changes what is timed: with disc barriers the controller relaxes its QP as often as a
+    run with the same override does, in the scenario and in the scaling scene with no road user added."""
+    from cosim import scene, simulate
+    from cosim.overrides import parse_assignment
+    from cosim.sumo_bridge import RunFiles, SumoBridge
+
+    f = str(workspace / "scenarios" / "dynamic_obstacle.toml")
+    disc = "gains.barrier_shape=discs"
+    args = ["bench", "--scenario", f, "--repeat", "1", "--no-fcd", "--actors", "0", "--set", disc]
+    assert cli.main(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    sc = batch.prepare(f, (parse_assignment(disc),))
+    files = RunFiles(None, str(workspace / "log"), str(workspace / "rou"))
+    rec = simulate.run(scene.build(sc), "hoclf-hocbf", SumoBridge(), files)
+    relaxed = sum(t.relaxed for t in rec.ticks)
+    assert data["no_fcd"]["relaxed_ticks"] == relaxed
+    # the scaling scene with none added is the scenario with a longer sensing range: the same bicyclist
+    assert data["actors"]["no_fcd"]["relaxed_ticks"] == [relaxed]
+    circle = batch.prepare(f)
+    assert circle.gains.barrier_shape == "circle" and relaxed != sum(  # the override is what changed it
+        t.relaxed for t in simulate.run(scene.build(circle), "hoclf-hocbf", SumoBridge(),
+                                        RunFiles(None, str(workspace / "log2"), str(workspace / "rou2"))).ticks
+    )  # fmt: skip
+    assert cli.main(["bench", "--peer", "--set", disc]) == 2  # the peer runs the file as it is
+
+
 def test_duplicate_scenario_names_do_not_overwrite_each_other(workspace):
     a = workspace / "scenarios" / "a.toml"
     b = workspace / "scenarios" / "b.toml"
