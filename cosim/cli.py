@@ -131,7 +131,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.time_budget_s is None and spec.time_budget_s is not None:
         settings = engine.Settings(settings.workers, settings.scheduler, spec.time_budget_s, settings.memory_limit,
                                    settings.progress)  # fmt: skip
-    pl = sweep.plan(spec, out)
+    pl = sweep.plan(spec, out, _overrides(args))
     res = sweep.run(pl, settings, keep_runs=args.keep_runs)
     df = pd.DataFrame(res.rows, columns=sweep.columns(spec))
     ok = int((df["status"] == "ok").sum())
@@ -349,6 +349,7 @@ def _sweep_command(sub: argparse._SubParsersAction) -> None:
     sw.add_argument("--out", default=None, help="default: results/sweeps/<sweep file name>/")
     sw.add_argument("--keep-runs", action="store_true", help="keep every run's folder (tables, FCD, figures)")
     _add_engine(sw)
+    _add_set(sw)
     sw.set_defaults(func=cmd_sweep)
 
 

@@ -417,14 +417,19 @@ def load(path: str | Path, overrides: tuple[Override, ...] | list[Override] = ()
     """Read and validate a scenario file, with ``overrides`` (dotted path, value) set first
     (:mod:`cosim.overrides`); raises :class:`InputError` naming the file and the field."""
     src = Path(path)
+    return from_raw(read_overridden(src, overrides), src, tuple(overrides))
+
+
+def read_overridden(src: Path, overrides: tuple[Override, ...] | list[Override] = ()) -> dict:
+    """The TOML table of a scenario file with ``overrides`` set, not yet validated; a bad path is an
+    :class:`InputError` naming the ``--set``."""
     raw = read_raw(src)
-    if overrides:
-        for p, v in overrides:
-            try:
-                raw = apply_overrides(raw, [(p, v)])
-            except PathError as e:
-                raise InputError(f"--set {p}={tomlfile.value(v)}: {e}") from None
-    return from_raw(raw, src, tuple(overrides))
+    for p, v in overrides:
+        try:
+            raw = apply_overrides(raw, [(p, v)])
+        except PathError as e:
+            raise InputError(f"--set {p}={tomlfile.value(v)}: {e}") from None
+    return raw
 
 
 def from_raw(raw: dict, src: Path, overrides: tuple[Override, ...] = ()) -> Scenario:

@@ -300,14 +300,16 @@ def default_out(spec_path: Path) -> Path:
     return Path("results") / "sweeps" / spec_path.stem
 
 
-def plan(spec: Spec, out: Path | None) -> Plan:
+def plan(spec: Spec, out: Path | None, overrides: tuple[Override, ...] = ()) -> Plan:
     """The variants' scenario tables, checked by the scenario loader as files in ``out/variants/``
     (``None``: the default output folder of the project the base scenario belongs to, as ``cosim check``
-    uses); raises :class:`InputError` naming the sweep file, the variant and the field."""
-    base_sc = batch.prepare(spec.base)  # rebuilds a stale network once, here
+    uses); raises :class:`InputError` naming the sweep file, the variant and the field. ``overrides``
+    (``cosim sweep --set``) are set in the base before any variant's values, so every variant file has them."""
+    base_sc = batch.prepare(spec.base, overrides)  # rebuilds a stale network once, here
     if out is None:
         out = base_sc.network.folder.resolve().parent.parent / default_out(spec.path)
-    base_raw = scenario.read_raw(spec.base)
+    base_raw = scenario.read_overridden(spec.base, overrides)
+    fixed = "".join(f"; --set {p} = {tomlfile.value(x)}" for p, x in overrides)
     base_name = base_sc.name
     folder = out / "variants"
     pl = Plan(spec, out, variants(spec), {}, {}, {}, base_name)
@@ -323,7 +325,7 @@ def plan(spec: Spec, out: Path | None) -> Plan:
         if spec.controllers:
             raw["controllers"] = list(spec.controllers)
         values = ", ".join(f"{p} = {tomlfile.value(x)}" for p, x in v.values)
-        raw["description"] = f"sweep variant {v.id}: {values}" if values else f"sweep variant {v.id}"
+        raw["description"] = (f"sweep variant {v.id}: {values}" if values else f"sweep variant {v.id}") + fixed
         raw = {k: raw[k] for k in ("name", "description", "network") if k in raw} | raw  # the header first
         text = tomlfile.dumps(raw)
         path = (folder / f"{v.id}.toml").resolve()

@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import pandas as pd
@@ -181,6 +182,27 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
         assert cli.main(["check", str(bad)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and str(bad) in err[0] and message in err[0], err
+
+
+def test_set_goes_into_every_variant_file(project, capsys):
+    """``cosim sweep --set``: the base with the override, then the variants' values; a variant file
+    alone reproduces the run, so the override is in it (and in its hash: a rerun without it runs again)."""
+    from cosim import scenario, sweep
+
+    spec = sweep.load_spec(project / "sweeps" / "short.toml")
+    out = project / "results" / "discs"
+    plain = sweep.plan(spec, out)
+    discs = sweep.plan(spec, out, (("gains.barrier_shape", "discs"),))
+    assert [v.id for v in discs.variants] == [v.id for v in plain.variants]
+    for vid, path in discs.files.items():
+        sc = scenario.from_raw(tomllib.loads(discs.texts[vid]), path)
+        assert sc.gains.barrier_shape == "discs" and "--set gains.barrier_shape" in sc.description
+        assert discs.sha[vid] != plain.sha[vid]
+    bad = ["sweep", str(project / "sweeps" / "short.toml"), "--out", str(out), "--set", "gains.bogus=1"]
+    assert cli.main(bad) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "gains.bogus" in err[0], err
+    assert not out.exists()  # nothing half-written
 
 
 def test_wilson_interval():
