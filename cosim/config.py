@@ -177,6 +177,8 @@ class Gains:
     barrier_model: str = "moving"  # moving: obstacle velocity and acceleration from SUMO; static: frozen
     barrier_shape: str = "circle"  # circle: one per road user about the ego's CG (eq. 20); discs: disc covers
     relaxation_penalty: float = 1.0e6  # weight of each barrier slack in the relaxed QP
+    # discs only: a disc pair whose road-user disc is behind the ego's and catches up with it gets no row
+    overtakers_exempt: bool = True
     # hoclf-hocbf-brake only
     accel_weight: float = 0.01  # w_a [rad^2 per (m/s^2)^2]: 1 m/s^2 costs as much as 0.1 rad of steer
     speed_clf_gain: float = 1.0  # c_v [1/s]

@@ -10,7 +10,13 @@ Disc covers (beyond the paper, ``[gains] barrier_shape = "discs"``): the ego's f
 user's covered by discs along their axes (:mod:`cosim.discs`; a static obstacle is its own disc), one
 HOCBF per pair of discs, radius ``ego disc + road-user disc + barrier_margin_m``. A pair gets a row only
 if it could close its gap within ``PAIR_HORIZON_S`` at the current relative speed plus
-``PAIR_ACCEL_MPS2`` of relative acceleration, so a road user in the next lane adds no row that cannot bind.
+``PAIR_ACCEL_MPS2`` of relative acceleration, so a road user in the next lane adds no row that cannot bind. With ``overtakers_exempt`` (the default)
+a pair whose road-user disc is behind the ego disc along the ego's heading and catches up with it gets no
+row either: an overtaking road user keeps its own lateral distance (as the law asks of it). The HOCBF
+would otherwise object to a fast pass however clear: ``h' + p1 h >= 0`` asks a disc pair closing at
+``c`` [m/s] along their distance to be at least ``c / p1`` beyond the radius (more in the squared form),
+and a car passing at 5 m/s in the next lane is 0.4 m beyond it when level. The pair comes back into the QP when the discs are level, where
+``h' = 0`` and ``h > 0``.
 
 Road edges (beyond the paper): ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0``, the lateral
 offsets from the reference path where the CG may go (the drivable road less half the ego's width and
@@ -100,6 +106,7 @@ class RoadUserDiscs:
         self.rear_m = params.cg_to_rear_m
         self.ego = discs.cover(params.length_m, params.width_m, params.cg_to_center_m)
         self.margin_m = gains.barrier_margin_m
+        self.overtakers_exempt = gains.overtakers_exempt
         self._covers: dict[tuple[str, float, float, float], discs.DiscCover] = {}
 
     def cover(self, a: Actor) -> discs.DiscCover:
@@ -148,10 +155,19 @@ class RoadUserDiscs:
             for q in self.points(a):
                 for ahead in self.ego.offsets_m:
                     dx, dy = s.x + ahead * cp - q.x, s.y + ahead * sp - q.y
-                    closing = math.hypot(vx - ahead * s.r * sp - q.vx, vy + ahead * s.r * cp - q.vy)
-                    if math.hypot(dx, dy) - radius <= closing * PAIR_HORIZON_S + reach:
+                    ex, ey = vx - ahead * s.r * sp - q.vx, vy + ahead * s.r * cp - q.vy
+                    if self.overtakers_exempt and overtaking(dx * cp + dy * sp, ex * cp + ey * sp):
+                        continue
+                    if math.hypot(dx, dy) - radius <= math.hypot(ex, ey) * PAIR_HORIZON_S + reach:
                         rows.append(discs.disc_pair(ego, ahead, q, radius))
         return rows
+
+
+def overtaking(ahead_m: float, closing_mps: float) -> bool:
+    """A road-user disc behind the ego disc (``ahead_m`` > 0: the ego disc's lead along the ego's heading
+    [m]) that catches up with it (``closing_mps`` < 0: the ego disc's speed less the road-user disc's along
+    the heading [m/s]) is overtaking it (or running into it from behind): keeping clear is its business."""
+    return ahead_m > 0.0 and closing_mps < 0.0
 
 
 def circle_value(s: State, a: Actor, radius_m: float) -> float:

@@ -11,6 +11,10 @@ from shapely.geometry import Polygon
 from test_barriers import P, check, check6, random_state
 
 from cosim import discs
+from cosim.config import Gains
+from cosim.constraints import RoadUserDiscs
+from cosim.constraints import overtaking as overtaking_rule
+from cosim.sumo_bridge import Actor
 from cosim.vehicle import State, coefficients, rates, yaw_rates
 
 
@@ -142,3 +146,29 @@ def test_a_disc_run_keeps_footprints_apart_wherever_its_barriers_hold(workspace)
         assert (ac.barrier_radius_m < 2.3).all()  # ego disc + bicyclist disc + 0.5 m margin, not 4.1 m
         held = ac[ac.h >= 0]
         assert len(held) > 100 and (held.gap_m > 0).all()
+
+
+def _car(x: float, y: float, vx: float) -> Actor:
+    return Actor("car", "passenger", x, y, 0.0, 4.8, 1.8, abs(vx), vx, 0.0, 0.0, 0.0, 0.5 * math.hypot(4.8, 1.8))
+
+
+@pytest.mark.parametrize("exempt", [True, False])
+def test_a_car_catching_up_in_the_next_lane_gets_no_row_only_while_it_overtakes(exempt):
+    # the ego at 8 m/s, a car 3.2 m to its left: 6 m behind at 13 m/s (overtaking), 6 m behind at 5 m/s
+    # (falling back), level at 13 m/s (pulling away)
+    s, v = State(0.0, 0.0, 0.0, 0.0, 0.0), 8.0
+    c = coefficients(P, v)
+    rows = RoadUserDiscs(P, Gains(barrier_shape="discs", overtakers_exempt=exempt), False, False,
+                         lambda s, v: yaw_rates(s, c, False))  # fmt: skip
+    rt = rates(s, c, v, P, False)
+
+    def count(car: Actor) -> int:
+        return len(rows(s, v, rt, [car], rows.radii([car])))
+
+    overtaking = count(_car(-6.0, 3.2, 13.0))
+    assert (overtaking == 0) if exempt else (overtaking > 0)
+    assert count(_car(-6.0, 3.2, 5.0)) == 9  # falling back: the ego is overtaking it, every pair counts
+    level = count(_car(0.0, 3.2, 13.0))  # only the pairs whose car disc has drawn level or ahead
+    assert (0 < level < 9) if exempt else (level == 9)
+    assert count(_car(0.0, 3.2, 8.0)) == 9  # level at the ego's speed: nobody overtakes
+    assert overtaking_rule(1.0, -0.1) and not overtaking_rule(-1.0, -0.1) and not overtaking_rule(1.0, 0.1)
