@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import shapely
 
-from cosim import ssm
+from cosim import ssm, unsafe_entry
 from cosim.simulate import Record
 from cosim.ssm import footprints
 from cosim.tables import ACTORS_COLUMNS, AXLE_COLUMNS, TIMESERIES_COLUMNS, ActorRow, SummaryRow, TickRow
@@ -107,6 +107,7 @@ def summarize(rec: Record, tab: RunTables) -> dict:
         "fallback_ticks": int(ts["fallback"].sum()),
         "qp_status_counts": status_counts(ts["qp_status"]),
         "min_h_solved": math.nan,
+        "entered_unsafe_ticks": 0,
         "min_speed_mps": float(ts["ego_v_mps"].min()),
         "max_lat_accel_mps2": float(ts["lat_accel_mps2"].abs().max()),
         "max_abs_steer_rad": float(ts["steer_rad"].abs().max()),
@@ -138,7 +139,9 @@ def summarize(rec: Record, tab: RunTables) -> dict:
         row["closest_actor"] = str(ac["actor"].iloc[i])
         row["min_center_distance_m"] = float(ac["center_distance_m"].min())
         ok_t = ts.loc[solved, "t_s"]
-        h_ok = ac.loc[ac["t_s"].isin(ok_t), "h"]
+        unsafe = unsafe_entry.entered_unsafe(ac, rec.scene.scenario.dt_s)  # not the barrier's to hold yet
+        row["entered_unsafe_ticks"] = int(ac.loc[unsafe, "t_s"].nunique())
+        h_ok = ac.loc[ac["t_s"].isin(ok_t).to_numpy() & ~unsafe, "h"]
         if len(h_ok):
             row["min_h_solved"] = float(h_ok.min())
     return SummaryRow(**row).as_dict()

@@ -97,7 +97,7 @@ class SummaryRow:
     relaxed_ticks: int  # ticks that applied the relaxed QP's solution
     fallback_ticks: int  # ticks that applied the last resort (PIQP failed on the relaxed QP too)
     qp_status_counts: str  # every QP status of the run with its tick count, e.g. "solved=1013 relaxed=87"
-    min_h_solved: float  # smallest h at a tick whose hard QP was solved
+    min_h_solved: float  # smallest h at a tick whose hard QP was solved (road users entered unsafe left out)
     min_speed_mps: float
     max_lat_accel_mps2: float
     max_abs_steer_rad: float
@@ -122,6 +122,8 @@ class SummaryRow:
     pet_s: float  # smallest post-encroachment time at the conflict area of the two paths
     t_first_contact_s: float  # first tick with a footprint overlap
     impact_speed_mps: float  # relative speed at first contact
+    # ticks at which a road user sensed with h < 0 from its first sensed tick on has not yet reached h >= 0
+    entered_unsafe_ticks: int
 
     @classmethod
     def failed(cls, scenario: str, controller: str, error: str) -> SummaryRow:
