@@ -19,6 +19,8 @@ CONTROLLERS = ("hoclf", "hoclf-hocbf", "hoclf-hocbf-brake")  # implemented in co
 TRACKING = ("sliding", "cross_track", "lookahead", "goal")  # the HOCLF targets of cosim.tracking
 BARRIER_MODELS = ("moving", "static")
 BARRIER_SHAPES = ("circle", "discs")  # cosim.constraints: the paper's circle, or disc covers of both footprints
+ONCOMING_RULES = ("auto", "always", "when_free", "never")  # cosim.passing: when the oncoming lanes are drivable
+PASS_RULES = ("auto", "on", "off")  # cosim.passing: shift the reference past a stopped obstacle
 TYRES = ("linear", "fiala")  # the plant's tyre models (cosim.tyres)
 
 
@@ -185,6 +187,9 @@ class Gains:
     speed_slack_weight: float = 1.0  # q_v
     road_margin_m: float = 0.3  # kept between the footprint's side and the drivable edge
     kinematic_below_mps: float = 3.0  # below this speed the kinematic single-track model runs
+    # lane use and passing (cosim.passing; "auto": when_free and on with discs, always and off with the circle)
+    oncoming_lane: str = "auto"  # always | when_free (no road user in the oncoming lanes ahead) | never | auto
+    pass_stopped: str = "auto"  # on: shift the reference sideways past a stopped obstacle on the path | off | auto
 
     # documented ranges of the lengths (README: Writing a scenario); beyond them squares overflow
     RANGES = {"barrier_margin_m": (0.0, 10.0), "barrier_radius_m": (0.0, 100.0), "sensing_range_m": (1.0, 1000.0),
@@ -195,6 +200,8 @@ class Gains:
         check_ranges(self, self.RANGES)
         check_choice(self, "barrier_model", BARRIER_MODELS)
         check_choice(self, "barrier_shape", BARRIER_SHAPES)
+        check_choice(self, "oncoming_lane", ONCOMING_RULES)
+        check_choice(self, "pass_stopped", PASS_RULES)
         if self.barrier_shape == "discs" and self.barrier_radius_m > 0:
             raise ConfigError("barrier_radius_m", 'sets the circle\'s radius; with barrier_shape = "discs" leave it 0')
         # below it the dynamic model's 1/v terms are too stiff for RK4 at a 0.01 s tick

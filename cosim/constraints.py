@@ -6,17 +6,17 @@ Road users (paper eq. 20-24): a circle about each road user's footprint centre, 
 ``barrier_model = "moving"`` the barrier uses the road user's velocity and acceleration as sensed;
 ``"static"`` freezes it within each tick, as the paper's eq. 21-23 do.
 
-Disc covers (beyond the paper, ``[gains] barrier_shape = "discs"``): the ego's footprint and each road
-user's covered by discs along their axes (:mod:`cosim.discs`; a static obstacle is its own disc), one
-HOCBF per pair of discs, radius ``ego disc + road-user disc + barrier_margin_m``. A pair gets a row only
-if it could close its gap within ``PAIR_HORIZON_S`` at the current relative speed plus
-``PAIR_ACCEL_MPS2`` of relative acceleration, so a road user in the next lane adds no row that cannot bind. With ``overtakers_exempt`` (the default)
-a pair whose road-user disc is behind the ego disc along the ego's heading and catches up with it gets no
-row either: an overtaking road user keeps its own lateral distance (as the law asks of it). The HOCBF
-would otherwise object to a fast pass however clear: ``h' + p1 h >= 0`` asks a disc pair closing at
-``c`` [m/s] along their distance to be at least ``c / p1`` beyond the radius (more in the squared form),
-and a car passing at 5 m/s in the next lane is 0.4 m beyond it when level. The pair comes back into the QP when the discs are level, where
-``h' = 0`` and ``h > 0``.
+Disc covers (beyond the paper, ``[gains] barrier_shape = "discs"``): the ego's footprint and each road user's
+covered by discs along their axes (:mod:`cosim.discs`; a static obstacle is its own disc), one HOCBF per pair
+of discs, radius ``ego disc + road-user disc + barrier_margin_m``. A pair gets a row only if it could close
+its gap within ``PAIR_HORIZON_S`` at the current relative speed plus ``PAIR_ACCEL_MPS2`` of relative
+acceleration, so a road user in the next lane adds no row that cannot bind. With ``overtakers_exempt`` (the
+default) a pair whose road-user disc is behind the ego disc along the ego's heading and catches up with it
+gets no row either: an overtaking road user keeps its own lateral distance (as the law asks of it). The HOCBF
+would otherwise object to a fast pass however clear: ``h' + p1 h >= 0`` asks a disc pair closing at ``c``
+[m/s] along their distance to be at least ``c / p1`` beyond the radius (more in the squared form), and a car
+passing at 5 m/s in the next lane is 0.4 m beyond it when level. The pair comes back into the QP when the
+discs are level, where ``h' = 0`` and ``h > 0``.
 
 Road edges (beyond the paper): ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0``, the lateral
 offsets from the reference path where the CG may go (the drivable road less half the ego's width and

@@ -30,7 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from cosim import constraints, frames
+from cosim import constraints, frames, passing
 from cosim.barriers import Terms
 from cosim.config import Robustness, VehicleParams
 from cosim.controller import DESIGNS, Command, Controller, Design
@@ -189,6 +189,7 @@ class Loop:
     goal_tolerance_m: float | None  # tracking = "goal": the run ends this close to the goal; else None
     end_s_m: float  # path tracking: the run ends when the ego's projection passes this arc length
     radii: Callable[[list[Actor]], list[float]]  # each sensed road user's barrier radius [m]
+    plan: passing.RoadPlan | None = None  # lane-use rules and passing (braking controller), else None
 
 
 class Sources(NamedTuple):
@@ -295,6 +296,12 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
     ref = sc.reference
     tracker = Tracker(scene.path, ref.tracking, ref.lookahead_m, scene.goal_xy, sc.gains)
     sources = row_sources(design, scene, plant)
+    plan, road_rows = None, sources.road
+    if design.road_edges and passing.resolve(sc.gains) != ("always", False):
+        plan = passing.RoadPlan(scene, sources.radii, sc.dt_s)
+        road_rows = passing.RuledRoadEdges(plan, p, sc.gains)
+        if plan.passing:
+            tracker = passing.OffsetTracker(tracker, plan)
     return Loop(
         scene=scene,
         design=design,
@@ -303,7 +310,7 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
         tracker=tracker,
         controller=Controller(design, sc.gains, sc.limits, sc.dt_s),
         obstacle_rows=sources.obstacles,
-        road_rows=sources.road,
+        road_rows=road_rows,
         sensor=SensorModel(sc.robustness),
         delay=ActuationDelay(round(sc.robustness.actuation_delay_s / sc.dt_s)),
         scripts=ScriptRunner(sc.actors, scene.conflict_s),
@@ -313,6 +320,7 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
         goal_tolerance_m=ref.goal_tolerance_m if ref.tracking == "goal" else None,
         end_s_m=scene.path.length_m - p.cg_to_front_m - 0.5,
         radii=sources.radii,
+        plan=plan,
     )
 
 
@@ -363,6 +371,8 @@ def sense(lp: Loop) -> Sensed:
 def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
     """The tracking row and the barrier rows the design plugs in, at the ego's state."""
     s, v = ego.state, ego.speed_mps
+    if lp.plan is not None:  # this tick's road bounds and reference offset, before the rows
+        lp.plan.observe(s, v, sensed.seen)
     rt = lp.plant.rates(s, v)
     tr = lp.tracker(s, v, rt, lp.design.accel_input)
     radii = lp.radii(sensed.seen)

@@ -26,7 +26,8 @@ def test_a_sighting_that_begins_inside_the_barrier_is_flagged_until_h_is_reached
         (4, "c", -1.0), (5, "c", -1.0),
     ]  # fmt: skip
     ac = frame(rows).sample(frac=1.0, random_state=3)  # the order of the rows must not matter
-    got = dict(zip(zip((ac.t_s / DT).round().astype(int), ac.actor), entered_unsafe(ac, DT), strict=True))
+    keys = zip((ac.t_s / DT).round().astype(int), ac.actor, strict=True)
+    got = dict(zip(keys, entered_unsafe(ac, DT), strict=True))
     flagged = {key for key, f in got.items() if f}
     assert flagged == {(0, "a"), (1, "a"), (3, "b"), (4, "b"), (4, "c"), (5, "c")}
     assert len(entered_unsafe(frame([]), DT)) == 0

@@ -1,0 +1,210 @@
+"""Lane-use rules and passing for the braking controller: where its road edges lie, and where it aims.
+
+Two rules, decided once per tick from the road users sensed (:meth:`RoadPlan.observe`), before the rows:
+
+**Lane use** (``[gains] oncoming_lane``). The road-edge barriers (:class:`cosim.constraints.RoadEdgeBarriers`)
+keep the CG between lateral bounds along the reference path. The drivable road they come from is the
+union of the car lanes and junctions, so bike lanes and sidewalks are never in it: the ego never enters
+them to avoid anyone. The oncoming car lanes (those that run against the path, :mod:`cosim.lanes`) are in
+it with ``always``; with ``when_free`` only while no road user is in them ahead of the ego's rear bumper
+(within the sensing range), else the bounds are those of the own-direction road; ``never`` keeps them out.
+Where the ego is already beyond the narrowed bound when it narrows (it was overtaking), that bound is
+held at the ego's CG (``h = 0``), so the barrier stops it going farther and the tracking takes it back.
+
+**Passing** (``[gains] pass_stopped``). With the reference path running through a stopped obstacle (a static
+obstacle, or a road user slower than :data:`STOPPED_MPS`), the barriers leave the braking controller only one
+answer, to stop: heading straight at a disc, no steer changes its margin. Here the reference is shifted
+sideways by an offset ``o`` [m] that clears the obstacle: for the nearest obstacle ahead (within
+``PASS_AHEAD_S`` at the current speed, at least ``PASS_AHEAD_MIN_M``, beyond ``R``: near enough for the
+sensors to judge the lane beside it) whose centre lies within the pair radius ``R`` of the path (lateral
+offset ``e_o``), ``o = e_o + R + PASS_CLEARANCE_M`` (left) or ``e_o - R - PASS_CLEARANCE_M`` (right),
+whichever lies within the road bounds now in force at the obstacle (less the ego's half width and
+``road_margin_m``): a side within the own-direction road first, then the one nearer the path; a tie goes left,
+the overtaking side. A side once chosen is kept while it fits. When no side fits the offset is 0 and the ego
+stops, as before. The offset moves towards its target at :data:`OFFSET_RATE_MPS` and returns to 0 once the
+obstacle is behind the ego's rear bumper.
+
+Limits: one obstacle at a time (the nearest); the bounds are checked at the obstacle, not along the way
+to it; the tracking kinds that follow the path's lateral error (``sliding``, ``cross_track``) take the
+offset, the point-goal kinds (``lookahead``, ``goal``) do not. The barriers still hold the ego, so an
+offset only ever makes room; it does not make the pass fast: the HOCBF lets a disc pair close at ``c`` only
+if it is about ``c / p1`` beyond its radius, so the ego slows to pass close by (measured in README).
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from collections.abc import Callable
+
+import numpy as np
+import shapely
+
+from cosim import barriers
+from cosim.barriers import Lateral, Terms, road_edges
+from cosim.config import Gains, VehicleParams
+from cosim.reference import Projection, ReferencePath, lateral_bounds
+from cosim.scene import Scene
+from cosim.sumo_bridge import Actor
+from cosim.tracking import ClfRow, Tracker, Tracking
+from cosim.vehicle import Rates, State
+
+STOPPED_MPS = 0.5  # a road user slower than this is an obstacle to pass, not to follow [m/s]
+PASS_CLEARANCE_M = 0.3  # beyond the pair radius, laterally, at which the offset reference passes [m]
+OFFSET_RATE_MPS = 1.0  # how fast the reference's lateral offset moves [m/s]
+PASS_AHEAD_S = 3.0  # an obstacle is passed from this far ahead (in time at the current speed) [s]
+PASS_AHEAD_MIN_M = 10.0  # ... and at least this far [m]
+
+_OWN_BOUNDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def own_road_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right edges [m] of the own-direction road (the drivable road less its oncoming car lanes)
+    at each path vertex, (N,) each; computed once per scene."""
+    got = _OWN_BOUNDS.get(scene)
+    if got is None:
+        own = scene.network.drivable.difference(scene.lane_use.areas["oncoming"]).buffer(0.05).buffer(-0.05)
+        got = _OWN_BOUNDS[scene] = lateral_bounds(scene.path, own)
+    return got
+
+
+def resolve(gains: Gains) -> tuple[str, bool]:
+    """The rules in force: the oncoming-lane rule and whether to pass stopped obstacles (``auto`` is
+    ``when_free`` and on with disc barriers, ``always`` and off with the paper's circle)."""
+    discs = gains.barrier_shape == "discs"
+    oncoming = gains.oncoming_lane if gains.oncoming_lane != "auto" else ("when_free" if discs else "always")
+    passing = gains.pass_stopped == "on" or (gains.pass_stopped == "auto" and discs)
+    return oncoming, passing
+
+
+class RoadPlan:
+    """Per tick: the road bounds in force (lane-use rule) and the reference's lateral offset (passing).
+
+    State across ticks: ``offset_m`` (the reference's offset now), ``target`` (the obstacle being passed
+    and the side, +1 left, -1 right), ``narrowed`` (this tick's bounds leave the oncoming lanes out),
+    and projection hints.
+    """
+
+    def __init__(self, scene: Scene, radii: Callable[[list[Actor]], list[float]], dt_s: float):
+        g, p = scene.scenario.gains, scene.params
+        self.oncoming_rule, self.passing = resolve(g)
+        self.path: ReferencePath = scene.path
+        self.full = tuple(np.asarray(b) for b in scene.road_bounds)
+        self.own = own_road_bounds(scene)
+        self.oncoming_area = scene.lane_use.areas["oncoming"]
+        self.radii, self.dt_s = radii, dt_s
+        self.side_m = 0.5 * p.width_m + g.road_margin_m
+        self.rear_m = p.cg_to_rear_m
+        self.narrowed = self.oncoming_rule == "never"
+        self.offset_m = 0.0
+        self.target: tuple[str, int] | None = None
+        self._hint = -1
+        self._hints: dict[str, int] = {}
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right road edges in force this tick, per path vertex [m]."""
+        return self.own if self.narrowed else self.full
+
+    def observe(self, s: State, v: float, seen: list[Actor]) -> None:
+        """Decide this tick's bounds and offset from the ego's state, speed [m/s] and the road users sensed."""
+        pr = self.path.project(s.x, s.y, self._hint)
+        self._hint = pr.index
+        if self.oncoming_rule == "when_free":
+            self.narrowed = self.oncoming_occupied(s, seen)
+        if self.passing:
+            goal = self._offset_target(s, v, pr, seen)
+            step = OFFSET_RATE_MPS * self.dt_s
+            self.offset_m += min(max(goal - self.offset_m, -step), step)
+
+    def oncoming_occupied(self, s: State, seen: list[Actor]) -> bool:
+        """A road user's footprint centre lies in an oncoming car lane, ahead of the ego's rear bumper."""
+        c, sn = math.cos(s.psi), math.sin(s.psi)
+        ahead = [a for a in seen if (a.x - s.x) * c + (a.y - s.y) * sn > -self.rear_m]
+        if not ahead:
+            return False
+        return bool(shapely.contains_xy(self.oncoming_area, [a.x for a in ahead], [a.y for a in ahead]).any())
+
+    def _project(self, a: Actor) -> Projection:
+        pr = self.path.project(a.x, a.y, self._hints.get(a.id, -1))
+        self._hints[a.id] = pr.index
+        return pr
+
+    def _offset_target(self, s: State, v: float, pr: Projection, seen: list[Actor]) -> float:
+        """The offset the reference should have: one that clears the nearest stopped obstacle on the path."""
+        stopped = [a for a in seen if a.kind == "static" or a.speed < STOPPED_MPS]
+        best: tuple[float, Actor, Projection, float] | None = None
+        for a, radius in zip(stopped, self.radii(stopped), strict=True):
+            po = self._project(a)
+            if po.s_m < pr.s_m - self.rear_m - radius:  # passed: behind the rear bumper
+                continue
+            if po.s_m - pr.s_m > max(PASS_AHEAD_S * v, PASS_AHEAD_MIN_M) + radius:
+                continue  # not yet: the lane beside it is judged when the ego is near
+            if abs(po.e_y_m) >= radius and (self.target is None or self.target[0] != a.id):
+                continue  # off the path: not in the way
+            if best is None or po.s_m < best[0]:
+                best = (po.s_m, a, po, radius)
+        if best is None:
+            self.target = None
+            return 0.0
+        _, a, po, radius = best
+        left, right = (b[min(po.index, len(b) - 1)] for b in self.bounds())
+        sides = {+1: po.e_y_m + radius + PASS_CLEARANCE_M, -1: po.e_y_m - radius - PASS_CLEARANCE_M}
+        fits = {k: o for k, o in sides.items() if right + self.side_m <= o <= left - self.side_m}
+        if self.target is not None and self.target[0] == a.id and self.target[1] in fits:
+            return fits[self.target[1]]  # keep the side chosen
+        if not fits:
+            self.target = None
+            return 0.0
+        own_l, own_r = (b[min(po.index, len(b) - 1)] for b in self.own)
+        own = {k: own_r + self.side_m <= o <= own_l - self.side_m for k, o in fits.items()}
+        # within the own-direction road first, then nearer the path; a tie goes left
+        side = min(fits, key=lambda k: (not own[k], abs(fits[k]), -k))
+        self.target = (a.id, side)
+        return fits[side]
+
+
+class OffsetTracker(Tracker):
+    """The tracker of a path shifted sideways by the plan's offset (``sliding`` and ``cross_track``).
+
+    The lateral error it drives to zero is ``e_y - offset``; ``lateral_error_m`` and ``lat`` stay those of
+    the reference path itself (the outputs and the road edges are measured from it).
+    """
+
+    def __init__(self, base: Tracker, plan: RoadPlan):
+        super().__init__(base.path, base.kind, base.lookahead_m, base.goal, base.gains)
+        self.plan = plan
+
+    def __call__(self, s: State, v: float, rt: Rates, accel_input: bool) -> Tracking:
+        tr = super().__call__(s, v, rt, accel_input)
+        o = self.plan.offset_m
+        if o == 0.0 or self.kind not in ("sliding", "cross_track"):
+            return tr
+        # the tracker's row (the same formulas) on the shifted error
+        return tr._replace(row=lateral_row(self.kind, tr.lat._replace(e_y=tr.lat.e_y - o), self.gains))
+
+
+def lateral_row(kind: str, lat: Lateral, g: Gains) -> ClfRow:
+    """The HOCLF row of :class:`cosim.tracking.Tracker` for ``sliding`` or ``cross_track`` on ``lat``."""
+    if kind == "sliding":
+        val, lfv, lgd, lga, _ = barriers.sliding(lat, g.sliding_lambda)
+        return ClfRow(lgd, lga, -(lfv + g.sliding_rate * val))
+    t = barriers.cross_track_rates(lat)
+    return ClfRow(t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value))
+
+
+class RuledRoadEdges:
+    """The two road-edge HOCBFs at the ego's projection, between the bounds the plan has in force."""
+
+    def __init__(self, plan: RoadPlan, params: VehicleParams, gains: Gains):
+        self.plan = plan
+        self.side_m = 0.5 * params.width_m + gains.road_margin_m
+
+    def __call__(self, pr: Projection, lat: Lateral) -> list[Terms]:
+        left_b, right_b = self.plan.bounds()
+        i = pr.index
+        left, right = left_b[i] - self.side_m, right_b[i] + self.side_m
+        if self.plan.narrowed:  # already beyond a bound that just narrowed: hold it where the CG is
+            full_l, full_r = self.plan.full
+            left = max(left, min(full_l[i] - self.side_m, lat.e_y))
+            right = min(right, max(full_r[i] + self.side_m, lat.e_y))
+        return list(road_edges(lat, left, right))

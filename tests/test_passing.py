@@ -1,0 +1,85 @@
+"""Lane-use rules and passing for the braking controller with disc barriers, in real SUMO runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from conftest import NETWORKS, SCENARIOS
+
+from cosim import cli, scenario
+from cosim.config import Gains
+from cosim.errors import InputError
+from cosim.passing import resolve
+
+BRAKE = "hoclf-hocbf-brake"
+
+
+def run(out: Path, name: str, *sets: str) -> tuple[pd.Series, Path]:
+    args = ["run", str(SCENARIOS / f"{name}.toml"), "--out", str(out), "--no-figures", "--no-fcd"]
+    args += ["--controller", BRAKE]
+    for s in sets:
+        args += ["--set", s]
+    assert cli.main(args) == 0
+    return pd.read_csv(out / "summary.csv").iloc[0], out / name / BRAKE
+
+
+@pytest.fixture(scope="module")
+def oncoming(tmp_path_factory) -> dict[str, tuple[pd.Series, Path]]:
+    return {rule: run(tmp_path_factory.mktemp(rule), "passing_oncoming", f"gains.oncoming_lane={rule}")
+            for rule in ("when_free", "always")}  # fmt: skip
+
+
+def in_oncoming_lane_with_the_car_ahead(folder: Path) -> int:
+    """Ticks with the ego's footprint in the oncoming lane while the oncoming car is ahead of its rear."""
+    ts = pd.read_csv(folder / "timeseries.csv")
+    car = pd.read_csv(folder / "actors.csv").query("actor == 'car'")[["t_s", "x_m"]]
+    both = ts.merge(car, on="t_s")
+    return int((both.oncoming & (both.x_m > both.ego_cx_m - 2.5)).sum())
+
+
+def test_the_oncoming_lane_is_used_only_when_no_one_comes_in_it(oncoming):
+    row, folder = oncoming["when_free"]
+    assert not row.collided and row.end_reason == "end_of_path"  # it passed the van and went on
+    assert row.oncoming_ticks > 200 and in_oncoming_lane_with_the_car_ahead(folder) == 0
+    assert row.bike_lane_ticks == row.sidewalk_ticks == row.off_pavement_ticks == 0  # never to the right
+    assert row.min_h_solved >= 0 and row.min_gap_m > 1.0
+    ts = pd.read_csv(folder / "timeseries.csv")
+    assert ts.ego_v_mps.min() < 0.1  # it waited behind the van for the car to pass
+
+
+def test_without_the_rule_it_pulls_out_in_front_of_the_oncoming_car(oncoming):
+    row, folder = oncoming["always"]
+    assert in_oncoming_lane_with_the_car_ahead(folder) > 100
+    assert row.min_h_solved < 0 and row.end_reason != "end_of_path"  # its barrier broke, and it got stuck
+
+
+def test_the_braking_controller_passes_a_static_obstacle_instead_of_stalling(tmp_path):
+    row, _ = run(tmp_path, "static_obstacle_discs")
+    assert not row.collided and row.end_reason == "end_of_path"
+    assert row.relaxed_ticks == 0 and row.min_h_solved >= 0
+    assert row.oncoming_ticks == row.bike_lane_ticks == row.off_pavement_ticks == 0  # passed on the right
+    off, _ = run(tmp_path / "off", "static_obstacle_discs", "gains.pass_stopped=off")
+    assert off.end_reason == "duration" and off.min_speed_mps < 0.1  # without it: stuck in front of it
+
+
+def test_the_rules_default_to_the_disc_behaviour_and_leave_the_circle_as_it_was():
+    assert resolve(Gains()) == ("always", False)
+    assert resolve(Gains(barrier_shape="discs")) == ("when_free", True)
+    assert resolve(Gains(oncoming_lane="never", pass_stopped="on")) == ("never", True)
+
+
+def test_unknown_rule_values_are_rejected_naming_the_file_and_field(tmp_path):
+    import shutil
+
+    shutil.copytree(NETWORKS, tmp_path / "networks")
+    (tmp_path / "scenarios").mkdir()
+    path = tmp_path / "scenarios" / "bad.toml"
+    text = (SCENARIOS / "passing_oncoming.toml").read_text()
+    path.write_text(text.replace('barrier_shape = "discs"', 'barrier_shape = "discs"\noncoming_lane = "sometimes"'))
+    with pytest.raises(InputError, match=r"bad.toml: gains.oncoming_lane: unknown value 'sometimes', expected one of"):
+        scenario.load(path)
+    path.write_text(text.replace('barrier_shape = "discs"', 'barrier_shape = "discs"\npass_stoped = "on"'))
+    with pytest.raises(InputError, match=r"gains.pass_stoped: unknown key"):
+        scenario.load(path)
