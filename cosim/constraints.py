@@ -107,6 +107,7 @@ class RoadUserDiscs:
         self.ego = discs.cover(params.length_m, params.width_m, params.cg_to_center_m)
         self.margin_m = gains.barrier_margin_m
         self.overtakers_exempt = gains.overtakers_exempt
+        self.distance = gains.disc_barrier == "distance"  # h = |d| - R [m], else |d|^2 - R^2 [m^2]
         self._covers: dict[tuple[str, float, float, float], discs.DiscCover] = {}
 
     def cover(self, a: Actor) -> discs.DiscCover:
@@ -131,13 +132,15 @@ class RoadUserDiscs:
         return discs.actor_discs(centre, a.heading, self.cover(a))
 
     def value(self, s: State, a: Actor, radius_m: float) -> float:
-        """The smallest ``h`` over the road user's disc pairs [m^2] (``h >= 0``: the footprints do not touch)."""
+        """The smallest ``h`` over the road user's disc pairs [m^2], or [m] in the distance form (``h >= 0``:
+        the footprints do not touch)."""
         cp, sp = math.cos(s.psi), math.sin(s.psi)
-        return min(
-            (s.x + ahead * cp - q.x) ** 2 + (s.y + ahead * sp - q.y) ** 2 - radius_m * radius_m
+        d2 = min(
+            (s.x + ahead * cp - q.x) ** 2 + (s.y + ahead * sp - q.y) ** 2
             for q in self.points(a)
             for ahead in self.ego.offsets_m
         )
+        return math.sqrt(d2) - radius_m if self.distance else d2 - radius_m * radius_m
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
         if self.behind_exempt:
@@ -159,7 +162,8 @@ class RoadUserDiscs:
                     if self.overtakers_exempt and overtaking(dx * cp + dy * sp, ex * cp + ey * sp):
                         continue
                     if math.hypot(dx, dy) - radius <= math.hypot(ex, ey) * PAIR_HORIZON_S + reach:
-                        rows.append(discs.disc_pair(ego, ahead, q, radius))
+                        t = discs.disc_pair(ego, ahead, q, radius)
+                        rows.append(discs.distance_form(t, radius) if self.distance else t)
         return rows
 
 

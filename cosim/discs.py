@@ -21,6 +21,15 @@ sensed: the disc offset turns with it only through ``w``). With ``d = p - q`` an
     h   = d.d - R^2,     h' = 2 d.e,     h'' = 2 e.e + 2 d.(p'' - alpha)
     L_g L_f h (steer) = 2 d.(v thd n + l rd m),   (accel) = 2 d.(t + v tha n)
 
+**Distance form** (``[gains] disc_barrier = "distance"``): ``h = |d| - R`` instead of ``|d|^2 - R^2``,
+smooth wherever ``|d| > 0``. From the squared form's terms ``H = rho^2 - R^2`` (``rho = |d|``):
+
+    h = rho - R,   h' = H' / (2 rho),   h'' = H'' / (2 rho) - H'^2 / (4 rho^3)
+
+so ``L_f^2 h = L_f^2 H / (2 rho) - H'^2 / (4 rho^3)`` and ``L_g L_f h = L_g L_f H / (2 rho)``. With the same
+class-K gains the condition binds where the distance beyond ``R`` falls below about ``2 c / p`` (closing
+speed ``c``), not ``2 c rho / p (rho + R)`` as in the squared form: later, and in metres, not square metres.
+
 In the kinematic model near standstill ``r`` follows the steer algebraically; there ``r'`` is taken
 as 0 (the offset's share of ``p''``, ``l r'``, is small at walking pace; :func:`cosim.vehicle.yaw_rates`).
 """
@@ -94,6 +103,19 @@ class EgoMotion(NamedTuple):
     rt: Rates
     yr: YawRates
     accel_input: bool
+
+
+def distance_form(t: Terms, radius_m: float) -> Terms:
+    """The terms of ``h = |d| - radius_m`` [m] from those of ``H = |d|^2 - radius_m^2`` (:func:`disc_pair`)."""
+    rho = math.sqrt(max(t.value + radius_m * radius_m, 1e-12))
+    inv = 0.5 / rho
+    return Terms(
+        value=rho - radius_m,
+        d1=t.d1 * inv,
+        lf2=t.lf2 * inv - 2.0 * t.d1 * t.d1 * inv**3,
+        lglf=t.lglf * inv,
+        lga=t.lga * inv,
+    )
 
 
 def disc_pair(ego: EgoMotion, ahead_m: float, q: MovingPoint, radius_m: float) -> Terms:

@@ -172,3 +172,23 @@ def test_a_car_catching_up_in_the_next_lane_gets_no_row_only_while_it_overtakes(
     assert (0 < level < 9) if exempt else (level == 9)
     assert count(_car(0.0, 3.2, 8.0)) == 9  # level at the ego's speed: nobody overtakes
     assert overtaking_rule(1.0, -0.1) and not overtaking_rule(-1.0, -0.1) and not overtaking_rule(1.0, 0.1)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_distance_form_matches_finite_differences(seed):
+    rng = random.Random(970 + seed)
+    s, v = random_state(rng), rng.uniform(4, 20)
+    ahead, q, radius = _random_disc(rng)
+    c = coefficients(P, v)
+    ego = discs.EgoMotion(s, v, rates(s, c, v, P, False), yaw_rates(s, c, False), True)
+    terms = discs.distance_form(discs.disc_pair(ego, ahead, q, radius), radius)
+    sq = _disc_h(ahead, q, radius)
+    assert terms.value == pytest.approx(math.sqrt(sq(s, 0.0) + radius * radius) - radius, rel=1e-12, abs=1e-12)
+    check6(terms, lambda qs, vq, t: math.sqrt(sq(qs, t) + radius * radius) - radius, s, v)
+
+
+def test_an_unknown_disc_barrier_form_is_rejected():
+    from cosim.config import ConfigError
+
+    with pytest.raises(ConfigError, match="disc_barrier: unknown value 'cubic', expected one of squared, distance"):
+        Gains(barrier_shape="discs", disc_barrier="cubic")
