@@ -102,8 +102,9 @@ def test_lane_use_is_reported(summary):
     brake = summary[summary.controller == "hoclf-hocbf-brake"]
     assert (brake[["bike_lane_ticks", "sidewalk_ticks", "off_pavement_ticks", "offroad_ticks"]] == 0).all().all()
     # the braking controller keeps to its own side, but for the goal past three obstacles, which it
-    # passes on the left through the (empty) oncoming lanes: its road barrier is the drivable road
-    own_side = brake[brake.scenario != "static_obstacles_goal"]
+    # passes on the left through the (empty) oncoming lanes: its road barrier is the drivable road; and
+    # passing_oncoming, where it passes a van through the oncoming lane once the oncoming car is by
+    own_side = brake[~brake.scenario.isin(["static_obstacles_goal", "passing_oncoming"])]
     assert (own_side.oncoming_ticks == 0).all()
 
 
