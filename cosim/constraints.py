@@ -105,6 +105,7 @@ class RoadUserDiscs:
         self.moving = gains.barrier_model == "moving"
         self.rear_m = params.cg_to_rear_m
         self.ego = discs.cover(params.length_m, params.width_m, params.cg_to_center_m)
+        self._ego_reach = max(abs(o) for o in self.ego.offsets_m)  # farthest ego disc centre from the CG [m]
         self.margin_m = gains.barrier_margin_m
         self.overtakers_exempt = gains.overtakers_exempt
         self.distance = gains.disc_barrier == "distance"  # h = |d| - R [m], else |d|^2 - R^2 [m^2]
@@ -117,6 +118,10 @@ class RoadUserDiscs:
             static = a.kind == "static"
             self._covers[key] = discs.DiscCover((0.0,), a.radius) if static else discs.cover(a.length, a.width)
         return self._covers[key]
+
+    def _reach(self, a: Actor) -> float:
+        """How far the road user's farthest disc centre lies from its footprint centre [m]."""
+        return max(abs(o) for o in self.cover(a).offsets_m)
 
     def radii(self, actors: list[Actor]) -> list[float]:
         """Each road user's pair radius: ego disc + its disc + margin [m]."""
@@ -153,8 +158,14 @@ class RoadUserDiscs:
         th = s.beta + s.psi
         vx, vy = v * math.cos(th), v * math.sin(th)
         reach = 0.5 * PAIR_ACCEL_MPS2 * PAIR_HORIZON_S**2
+        ego_reach = self._ego_reach
         rows = []
         for a, radius in pairs:
+            # one bound for all of a road user's pairs: most road users are too far for any to matter
+            wx, wy = (a.vx, a.vy) if self.moving else (0.0, 0.0)
+            lead = math.hypot(s.x - a.x, s.y - a.y) - ego_reach - self._reach(a) - radius
+            if lead > (math.hypot(vx - wx, vy - wy) + abs(s.r) * ego_reach) * PAIR_HORIZON_S + reach:
+                continue
             for q in self.points(a):
                 for ahead in self.ego.offsets_m:
                     dx, dy = s.x + ahead * cp - q.x, s.y + ahead * sp - q.y
