@@ -19,6 +19,9 @@ CONTROLLERS = ("hoclf", "hoclf-hocbf", "hoclf-hocbf-brake")  # implemented in co
 TRACKING = ("sliding", "cross_track", "lookahead", "goal")  # the HOCLF targets of cosim.tracking
 BARRIER_MODELS = ("moving", "static")
 BARRIER_SHAPES = ("circle", "discs")  # cosim.constraints: the paper's circle, or disc covers of both footprints
+ONCOMING_RULES = ("auto", "always", "when_free", "never")  # cosim.passing: when the oncoming lanes are drivable
+PASS_RULES = ("auto", "on", "off")  # cosim.passing: shift the reference past a stopped obstacle
+DISC_FORMS = ("squared", "distance")  # cosim.discs: h = |d|^2 - R^2 or |d| - R per disc pair
 TYRES = ("linear", "fiala")  # the plant's tyre models (cosim.tyres)
 
 
@@ -177,12 +180,18 @@ class Gains:
     barrier_model: str = "moving"  # moving: obstacle velocity and acceleration from SUMO; static: frozen
     barrier_shape: str = "circle"  # circle: one per road user about the ego's CG (eq. 20); discs: disc covers
     relaxation_penalty: float = 1.0e6  # weight of each barrier slack in the relaxed QP
+    # discs only: a disc pair whose road-user disc is behind the ego's and catches up with it gets no row
+    overtakers_exempt: bool = True
+    disc_barrier: str = "squared"  # discs only: h = |d|^2 - R^2 (the paper's form) | distance: h = |d| - R
     # hoclf-hocbf-brake only
     accel_weight: float = 0.01  # w_a [rad^2 per (m/s^2)^2]: 1 m/s^2 costs as much as 0.1 rad of steer
     speed_clf_gain: float = 1.0  # c_v [1/s]
     speed_slack_weight: float = 1.0  # q_v
     road_margin_m: float = 0.3  # kept between the footprint's side and the drivable edge
     kinematic_below_mps: float = 3.0  # below this speed the kinematic single-track model runs
+    # lane use and passing (cosim.passing; "auto": when_free and on with discs, always and off with the circle)
+    oncoming_lane: str = "auto"  # always | when_free (no road user in the oncoming lanes ahead) | never | auto
+    pass_stopped: str = "auto"  # on: shift the reference sideways past a stopped obstacle on the path | off | auto
 
     # documented ranges of the lengths (README: Writing a scenario); beyond them squares overflow
     RANGES = {"barrier_margin_m": (0.0, 10.0), "barrier_radius_m": (0.0, 100.0), "sensing_range_m": (1.0, 1000.0),
@@ -193,6 +202,9 @@ class Gains:
         check_ranges(self, self.RANGES)
         check_choice(self, "barrier_model", BARRIER_MODELS)
         check_choice(self, "barrier_shape", BARRIER_SHAPES)
+        check_choice(self, "oncoming_lane", ONCOMING_RULES)
+        check_choice(self, "pass_stopped", PASS_RULES)
+        check_choice(self, "disc_barrier", DISC_FORMS)
         if self.barrier_shape == "discs" and self.barrier_radius_m > 0:
             raise ConfigError("barrier_radius_m", 'sets the circle\'s radius; with barrier_shape = "discs" leave it 0')
         # below it the dynamic model's 1/v terms are too stiff for RK4 at a 0.01 s tick

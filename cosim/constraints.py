@@ -6,11 +6,17 @@ Road users (paper eq. 20-24): a circle about each road user's footprint centre, 
 ``barrier_model = "moving"`` the barrier uses the road user's velocity and acceleration as sensed;
 ``"static"`` freezes it within each tick, as the paper's eq. 21-23 do.
 
-Disc covers (beyond the paper, ``[gains] barrier_shape = "discs"``): the ego's footprint and each road
-user's covered by discs along their axes (:mod:`cosim.discs`; a static obstacle is its own disc), one
-HOCBF per pair of discs, radius ``ego disc + road-user disc + barrier_margin_m``. A pair gets a row only
-if it could close its gap within ``PAIR_HORIZON_S`` at the current relative speed plus
-``PAIR_ACCEL_MPS2`` of relative acceleration, so a road user in the next lane adds no row that cannot bind.
+Disc covers (beyond the paper, ``[gains] barrier_shape = "discs"``): the ego's footprint and each road user's
+covered by discs along their axes (:mod:`cosim.discs`; a static obstacle is its own disc), one HOCBF per pair
+of discs, radius ``ego disc + road-user disc + barrier_margin_m``. A pair gets a row only if it could close
+its gap within ``PAIR_HORIZON_S`` at the current relative speed plus ``PAIR_ACCEL_MPS2`` of relative
+acceleration, so a road user in the next lane adds no row that cannot bind. With ``overtakers_exempt`` (the
+default) a pair whose road-user disc is behind the ego disc along the ego's heading and catches up with it
+gets no row either: an overtaking road user keeps its own lateral distance (as the law asks of it). The HOCBF
+would otherwise object to a fast pass however clear: ``h' + p1 h >= 0`` asks a disc pair closing at ``c``
+[m/s] along their distance to be at least ``c / p1`` beyond the radius (more in the squared form), and a car
+passing at 5 m/s in the next lane is 0.4 m beyond it when level. The pair comes back into the QP when the
+discs are level, where ``h' = 0`` and ``h > 0``.
 
 Road edges (beyond the paper): ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0``, the lateral
 offsets from the reference path where the CG may go (the drivable road less half the ego's width and
@@ -99,7 +105,10 @@ class RoadUserDiscs:
         self.moving = gains.barrier_model == "moving"
         self.rear_m = params.cg_to_rear_m
         self.ego = discs.cover(params.length_m, params.width_m, params.cg_to_center_m)
+        self._ego_reach = max(abs(o) for o in self.ego.offsets_m)  # farthest ego disc centre from the CG [m]
         self.margin_m = gains.barrier_margin_m
+        self.overtakers_exempt = gains.overtakers_exempt
+        self.distance = gains.disc_barrier == "distance"  # h = |d| - R [m], else |d|^2 - R^2 [m^2]
         self._covers: dict[tuple[str, float, float, float], discs.DiscCover] = {}
 
     def cover(self, a: Actor) -> discs.DiscCover:
@@ -109,6 +118,10 @@ class RoadUserDiscs:
             static = a.kind == "static"
             self._covers[key] = discs.DiscCover((0.0,), a.radius) if static else discs.cover(a.length, a.width)
         return self._covers[key]
+
+    def _reach(self, a: Actor) -> float:
+        """How far the road user's farthest disc centre lies from its footprint centre [m]."""
+        return max(abs(o) for o in self.cover(a).offsets_m)
 
     def radii(self, actors: list[Actor]) -> list[float]:
         """Each road user's pair radius: ego disc + its disc + margin [m]."""
@@ -124,13 +137,15 @@ class RoadUserDiscs:
         return discs.actor_discs(centre, a.heading, self.cover(a))
 
     def value(self, s: State, a: Actor, radius_m: float) -> float:
-        """The smallest ``h`` over the road user's disc pairs [m^2] (``h >= 0``: the footprints do not touch)."""
+        """The smallest ``h`` over the road user's disc pairs [m^2], or [m] in the distance form (``h >= 0``:
+        the footprints do not touch)."""
         cp, sp = math.cos(s.psi), math.sin(s.psi)
-        return min(
-            (s.x + ahead * cp - q.x) ** 2 + (s.y + ahead * sp - q.y) ** 2 - radius_m * radius_m
+        d2 = min(
+            (s.x + ahead * cp - q.x) ** 2 + (s.y + ahead * sp - q.y) ** 2
             for q in self.points(a)
             for ahead in self.ego.offsets_m
         )
+        return math.sqrt(d2) - radius_m if self.distance else d2 - radius_m * radius_m
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
         if self.behind_exempt:
@@ -143,15 +158,31 @@ class RoadUserDiscs:
         th = s.beta + s.psi
         vx, vy = v * math.cos(th), v * math.sin(th)
         reach = 0.5 * PAIR_ACCEL_MPS2 * PAIR_HORIZON_S**2
+        ego_reach = self._ego_reach
         rows = []
         for a, radius in pairs:
+            # one bound for all of a road user's pairs: most road users are too far for any to matter
+            wx, wy = (a.vx, a.vy) if self.moving else (0.0, 0.0)
+            lead = math.hypot(s.x - a.x, s.y - a.y) - ego_reach - self._reach(a) - radius
+            if lead > (math.hypot(vx - wx, vy - wy) + abs(s.r) * ego_reach) * PAIR_HORIZON_S + reach:
+                continue
             for q in self.points(a):
                 for ahead in self.ego.offsets_m:
                     dx, dy = s.x + ahead * cp - q.x, s.y + ahead * sp - q.y
-                    closing = math.hypot(vx - ahead * s.r * sp - q.vx, vy + ahead * s.r * cp - q.vy)
-                    if math.hypot(dx, dy) - radius <= closing * PAIR_HORIZON_S + reach:
-                        rows.append(discs.disc_pair(ego, ahead, q, radius))
+                    ex, ey = vx - ahead * s.r * sp - q.vx, vy + ahead * s.r * cp - q.vy
+                    if self.overtakers_exempt and overtaking(dx * cp + dy * sp, ex * cp + ey * sp):
+                        continue
+                    if math.hypot(dx, dy) - radius <= math.hypot(ex, ey) * PAIR_HORIZON_S + reach:
+                        t = discs.disc_pair(ego, ahead, q, radius)
+                        rows.append(discs.distance_form(t, radius) if self.distance else t)
         return rows
+
+
+def overtaking(ahead_m: float, closing_mps: float) -> bool:
+    """A road-user disc behind the ego disc (``ahead_m`` > 0: the ego disc's lead along the ego's heading
+    [m]) that catches up with it (``closing_mps`` < 0: the ego disc's speed less the road-user disc's along
+    the heading [m/s]) is overtaking it (or running into it from behind): keeping clear is its business."""
+    return ahead_m > 0.0 and closing_mps < 0.0
 
 
 def circle_value(s: State, a: Actor, radius_m: float) -> float:
