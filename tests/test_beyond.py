@@ -117,13 +117,13 @@ def test_solver_counts_add_up(summary):
 
 
 def test_a_car_passing_in_the_next_lane_is_no_conflict_for_the_disc_barriers(summary):
-    # passing_car: the same scene with the paper's circle and with disc barriers
+    # passing_car (disc barriers) and passing_car_circle: the same scene with the paper's circle
     def row(scenario: str, controller: str):
         return summary[(summary.scenario == scenario) & (summary.controller == controller)].iloc[0]
 
     for c in ("hoclf-hocbf", "hoclf-hocbf-brake"):
-        discs, circle = row("passing_car_discs", c), row("passing_car", c)
+        discs, circle = row("passing_car", c), row("passing_car_circle", c)
         assert discs.relaxed_ticks == 0 and discs.max_lateral_error_m <= 0.1, c
         assert discs.min_h_solved >= 0 and discs.min_speed_mps >= 8.0 - 1e-6, c
         assert circle.relaxed_ticks > 20, c  # the circle, wider than a lane, reads the car as a threat
-    assert row("passing_car", "hoclf-hocbf").max_lateral_error_m > 3.0  # and the paper's controller swerves
+    assert row("passing_car_circle", "hoclf-hocbf").max_lateral_error_m > 3.0  # and the paper's controller swerves

@@ -34,14 +34,14 @@ def test_a_sighting_that_begins_inside_the_barrier_is_flagged_until_h_is_reached
 
 
 def test_a_car_that_appears_inside_the_circle_is_counted_and_left_out_of_min_h_solved(workspace):
-    # passing_car with a 5 m sensing range: the car is first sensed beside the ego, inside the paper's
+    # passing_car_circle with a 5 m sensing range: the car is first sensed beside the ego, inside the paper's
     # 5.7 m circle; every h < 0 of the run belongs to that entry, none to a barrier that failed
-    path = str(workspace / "scenarios" / "passing_car.toml")
+    path = str(workspace / "scenarios" / "passing_car_circle.toml")
     out = workspace / "out"
     args = ["run", path, "--out", str(out), "--no-figures", "--no-fcd", "--controller", "hoclf-hocbf-brake"]
     assert cli.main([*args, "--set", "gains.sensing_range_m=5"]) == 0
     near = pd.read_csv(out / "summary.csv").iloc[0]
-    ac = pd.read_csv(out / "passing_car" / "hoclf-hocbf-brake" / "actors.csv")
+    ac = pd.read_csv(out / "passing_car_circle" / "hoclf-hocbf-brake" / "actors.csv")
     assert ac.h.iloc[0] < 0 and near.entered_unsafe_ticks == (ac.h < 0).sum() > 50
     assert math.isnan(near.min_h_solved)  # no h of a solved tick is left once the entry is set apart
     assert cli.main(args) == 0  # sensed from 40 m: it enters the circle from outside, a barrier failure
