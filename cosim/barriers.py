@@ -58,6 +58,29 @@ class Terms(NamedTuple):
     lga: float = 0.0  # coefficient of the acceleration input in phi'' (0 at constant speed)
 
 
+class FirstOrder(NamedTuple):
+    """A barrier of relative degree one and its derivative ``h' = lf + lg_steer delta + lg_accel a``."""
+
+    value: float  # h
+    lf: float  # L_f h
+    lg_steer: float  # L_g h per rad of steer
+    lg_accel: float = 0.0  # L_g h per m/s^2 of acceleration (0 at constant speed)
+
+
+def first_order(t: FirstOrder, rate: float, a3: float, a4: float) -> Terms:
+    """The QP row of a relative-degree-one barrier, ``h' + rate h >= 0``, as :class:`Terms` of the HOCBF
+    row ``lf2 + lglf delta + lga a + a3 d1 + a4 value >= 0`` (eq. 24) that every barrier row is written
+    in: ``value = h``, ``d1 = 0``, ``lf2 = L_f h + (rate - a4) h``. ``rate`` [1/s]: its class-K gain."""
+    return Terms(t.value, 0.0, t.lf + (rate - a4) * t.value, t.lg_steer, t.lg_accel)
+
+
+def slower_root(a3: float, a4: float) -> float:
+    """The slower root ``p`` of ``s^2 + a3 s + a4`` (the HOCBF gains ``a3 = p1 + p2``, ``a4 = p1 p2``) [1/s];
+    the real part where the roots are complex."""
+    disc = a3 * a3 - 4.0 * a4
+    return 0.5 * (a3 - math.sqrt(disc)) if disc >= 0 else 0.5 * a3
+
+
 class Circle(NamedTuple):
     """A barrier circle: centre [m], velocity [m/s], acceleration [m/s^2], radius [m]."""
 

@@ -21,7 +21,7 @@ BARRIER_MODELS = ("moving", "static")
 BARRIER_SHAPES = ("circle", "discs")  # cosim.constraints: the paper's circle, or disc covers of both footprints
 ONCOMING_RULES = ("auto", "always", "when_free", "never")  # cosim.passing: when the oncoming lanes are drivable
 PASS_RULES = ("auto", "on", "off")  # cosim.passing: shift the reference past a stopped obstacle
-DISC_FORMS = ("squared", "distance")  # cosim.discs: h = |d|^2 - R^2 or |d| - R per disc pair
+DISC_FORMS = ("squared", "distance", "cone")  # cosim.discs: h = |d|^2 - R^2, |d| - R, or the collision cone
 TYRES = ("linear", "fiala")  # the plant's tyre models (cosim.tyres)
 
 
@@ -182,7 +182,7 @@ class Gains:
     relaxation_penalty: float = 1.0e6  # weight of each barrier slack in the relaxed QP
     # discs only: a disc pair whose road-user disc is behind the ego's and catches up with it gets no row
     overtakers_exempt: bool = True
-    disc_barrier: str = "squared"  # discs only: h = |d|^2 - R^2 (the paper's form) | distance: h = |d| - R
+    disc_barrier: str = "squared"  # discs only: h = |d|^2 - R^2 (the paper's form) | distance: h = |d| - R | cone
     # hoclf-hocbf-brake only
     accel_weight: float = 0.01  # w_a [rad^2 per (m/s^2)^2]: 1 m/s^2 costs as much as 0.1 rad of steer
     speed_clf_gain: float = 1.0  # c_v [1/s]

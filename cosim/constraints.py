@@ -109,6 +109,8 @@ class RoadUserDiscs:
         self.margin_m = gains.barrier_margin_m
         self.overtakers_exempt = gains.overtakers_exempt
         self.distance = gains.disc_barrier == "distance"  # h = |d| - R [m], else |d|^2 - R^2 [m^2]
+        self.cone = gains.disc_barrier == "cone"  # rows of the collision cone (the record keeps |d|^2 - R^2)
+        self._cone_gains = (barriers.slower_root(gains.cbf_a3, gains.cbf_a4), gains.cbf_a3, gains.cbf_a4)
         self._covers: dict[tuple[str, float, float, float], discs.DiscCover] = {}
 
     def cover(self, a: Actor) -> discs.DiscCover:
@@ -173,9 +175,15 @@ class RoadUserDiscs:
                     if self.overtakers_exempt and overtaking(dx * cp + dy * sp, ex * cp + ey * sp):
                         continue
                     if math.hypot(dx, dy) - radius <= math.hypot(ex, ey) * PAIR_HORIZON_S + reach:
-                        t = discs.disc_pair(ego, ahead, q, radius)
-                        rows.append(discs.distance_form(t, radius) if self.distance else t)
+                        rows.append(self._pair(ego, ahead, q, radius))
         return rows
+
+    def _pair(self, ego: discs.EgoMotion, ahead_m: float, q: discs.MovingPoint, radius_m: float) -> Terms:
+        """The row terms of one disc pair in the form ``[gains] disc_barrier`` names."""
+        if self.cone:
+            return barriers.first_order(discs.disc_pair_cone(ego, ahead_m, q, radius_m), *self._cone_gains)
+        t = discs.disc_pair(ego, ahead_m, q, radius_m)
+        return discs.distance_form(t, radius_m) if self.distance else t
 
 
 def overtaking(ahead_m: float, closing_mps: float) -> bool:

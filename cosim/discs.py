@@ -30,6 +30,21 @@ so ``L_f^2 h = L_f^2 H / (2 rho) - H'^2 / (4 rho^3)`` and ``L_g L_f h = L_g L_f 
 class-K gains the condition binds where the distance beyond ``R`` falls below about ``2 c / p`` (closing
 speed ``c``), not ``2 c rho / p (rho + R)`` as in the squared form: later, and in metres, not square metres.
 
+**Collision-cone form** (``[gains] disc_barrier = "cone"``, beyond the paper): a barrier on the relative
+velocity rather than the distance. The pair cannot touch while ``e`` points outside the cone from ``q``'s
+disc of radius ``R`` (or away from it):
+
+    h = d.e + |e| S,   S = sqrt(d.d - R^2)
+    h' = e.e + |e| d.e / S + g.e',   g = d + (S / |e|) e,   e' = p'' - alpha
+
+``e'`` holds the inputs (``v thd n + l rd m`` per rad of steer, ``t + v tha n`` per m/s^2), so ``h`` is of
+relative degree one: its condition is ``h' + k h >= 0`` (:func:`cosim.barriers.first_order`), ``k`` the
+slower root of ``s^2 + a3 s + a4`` (1.5 1/s with the default gains). Far from the road user the cone is
+narrow and a small steer leaves it, so the condition asks for a gentle early turn where the distance
+forms ask for nothing and then for more than the steer can give. ``|e|`` is taken as ``sqrt(e.e +
+EPS_MPS^2)`` (smooth at ``e = 0``; it admits an approach slower than about ``EPS_MPS`` until ``S`` is 0,
+where ``h = d.e`` forbids any approach) and ``S`` as at least ``S_MIN_M``.
+
 In the kinematic model near standstill ``r`` follows the steer algebraically; there ``r'`` is taken
 as 0 (the offset's share of ``p''``, ``l r'``, is small at walking pace; :func:`cosim.vehicle.yaw_rates`).
 """
@@ -40,10 +55,12 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from cosim.barriers import Terms
+from cosim.barriers import FirstOrder, Terms
 from cosim.vehicle import Rates, State, YawRates
 
 MAX_DISCS = 8  # per footprint; more only shrinks the radius towards W/2
+EPS_MPS = 0.1  # collision-cone form: |e| smoothed at e = 0 [m/s]
+S_MIN_M = 1e-3  # collision-cone form: the tangent length S kept above this [m] (the discs touch at 0)
 
 
 @dataclass(frozen=True)
@@ -140,4 +157,37 @@ def disc_pair(ego: EgoMotion, ahead_m: float, q: MovingPoint, radius_m: float) -
         lf2=2.0 * (ex * ex + ey * ey) + 2.0 * drift,
         lglf=2.0 * (v * rt.thd * d_n + ahead_m * yr.rd * d_m),
         lga=(2.0 * d_t if accel_input else 0.0) + 2.0 * v * rt.tha * d_n,
+    )
+
+
+def disc_pair_cone(ego: EgoMotion, ahead_m: float, q: MovingPoint, radius_m: float) -> FirstOrder:
+    """The collision-cone barrier ``h = d.e + |e| S`` of the ego disc ``ahead_m`` [m] ahead of the CG and the
+    road-user disc ``q`` (module docstring); ``radius_m`` is the pair's radius [m]."""
+    s, v, rt, yr, accel_input = ego
+    th = s.beta + s.psi
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(s.psi), math.sin(s.psi)
+    dx = s.x + ahead_m * cp - q.x
+    dy = s.y + ahead_m * sp - q.y
+    ex = v * ct - ahead_m * s.r * sp - q.vx
+    ey = v * st + ahead_m * s.r * cp - q.vy
+    e_norm = math.sqrt(ex * ex + ey * ey + EPS_MPS * EPS_MPS)
+    tangent2 = dx * dx + dy * dy - radius_m * radius_m
+    tangent = math.sqrt(max(tangent2, S_MIN_M * S_MIN_M))
+    d_e = dx * ex + dy * ey
+    k = tangent / e_norm
+    gx, gy = dx + k * ex, dy + k * ey  # dh/de
+    # e' = a t + v theta' n + l r' m - l r^2 b - alpha, t = (ct, st), n = (-st, ct), m = (-sp, cp), b = (cp, sp)
+    drift_x = -v * rt.thf * st - ahead_m * yr.rf * sp - ahead_m * s.r * s.r * cp - q.ax
+    drift_y = v * rt.thf * ct + ahead_m * yr.rf * cp - ahead_m * s.r * s.r * sp - q.ay
+    steer_x, steer_y = -v * rt.thd * st - ahead_m * yr.rd * sp, v * rt.thd * ct + ahead_m * yr.rd * cp
+    accel_x, accel_y = -v * rt.tha * st, v * rt.tha * ct
+    if accel_input:
+        accel_x, accel_y = accel_x + ct, accel_y + st
+    tangent_rate = d_e / tangent if tangent2 > S_MIN_M * S_MIN_M else 0.0  # S' = d.e / S
+    return FirstOrder(
+        value=d_e + e_norm * tangent,
+        lf=ex * ex + ey * ey + e_norm * tangent_rate + gx * drift_x + gy * drift_y,
+        lg_steer=gx * steer_x + gy * steer_y,
+        lg_accel=gx * accel_x + gy * accel_y,
     )

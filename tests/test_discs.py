@@ -8,7 +8,7 @@ import random
 import pandas as pd
 import pytest
 from shapely.geometry import Polygon
-from test_barriers import P, check, check6, random_state
+from test_barriers import P, check, check6, fd, fd6, random_state
 
 from cosim import discs
 from cosim.config import Gains
@@ -187,8 +187,93 @@ def test_the_distance_form_matches_finite_differences(seed):
     check6(terms, lambda qs, vq, t: math.sqrt(sq(qs, t) + radius * radius) - radius, s, v)
 
 
+def _cone_h(ahead: float, q: discs.MovingPoint, radius: float):
+    """The collision-cone barrier of the pair written out from positions and velocities: phi(state, v, t)."""
+
+    def h(s, v, t):
+        th, cp, sp = s.beta + s.psi, math.cos(s.psi), math.sin(s.psi)
+        dx = s.x + ahead * cp - (q.x + q.vx * t + 0.5 * q.ax * t * t)
+        dy = s.y + ahead * sp - (q.y + q.vy * t + 0.5 * q.ay * t * t)
+        ex = v * math.cos(th) - ahead * s.r * sp - (q.vx + q.ax * t)
+        ey = v * math.sin(th) + ahead * s.r * cp - (q.vy + q.ay * t)
+        e = math.sqrt(ex * ex + ey * ey + discs.EPS_MPS**2)
+        return dx * ex + dy * ey + e * math.sqrt(dx * dx + dy * dy - radius * radius)
+
+    return h
+
+
+def _far_disc(rng: random.Random) -> tuple[float, discs.MovingPoint, float]:
+    """A pair farther apart than its radius (the cone is defined outside the disc)."""
+    while True:
+        ahead, q, radius = _random_disc(rng)
+        if math.hypot(q.x, q.y) > radius + 4.0:
+            return ahead, q, radius
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_collision_cone_matches_finite_differences(seed):
+    """h' = L_f h + L_g h delta (+ L_g h a): the cone is of relative degree one in both inputs."""
+    rng = random.Random(990 + seed)
+    s, v = random_state(rng), rng.uniform(4, 20)
+    s = s._replace(x=rng.uniform(-2, 2), y=rng.uniform(-2, 2))
+    ahead, q, radius = _far_disc(rng)
+    c = coefficients(P, v)
+    h = _cone_h(ahead, q, radius)
+    # constant speed: the paper's model
+    rt = discs.Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0)
+    t = discs.disc_pair_cone(discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), False), ahead, q, radius)
+    assert t.value == pytest.approx(h(s, v, 0.0), rel=1e-12, abs=1e-12)
+    d0, _ = fd(lambda qs, tt: h(qs, v, tt), s, 0.0, v)
+    d1, _ = fd(lambda qs, tt: h(qs, v, tt), s, 0.1, v)
+    scale = max(abs(d0), abs(d1), 1.0)
+    assert t.lf == pytest.approx(d0, abs=1e-6 * scale)
+    assert t.lg_steer == pytest.approx((d1 - d0) / 0.1, abs=1e-5 * scale)
+    assert t.lg_accel == 0.0
+    # speed a state, acceleration an input
+    t6 = discs.disc_pair_cone(discs.EgoMotion(s, v, rates(s, c, v, P, False), yaw_rates(s, c, False), True), ahead, q,
+                              radius)  # fmt: skip
+    e0, _ = fd6(h, s, v, 0.0, 0.0)
+    ed, _ = fd6(h, s, v, 0.1, 0.0)
+    ea, _ = fd6(h, s, v, 0.0, 1.0)
+    scale = max(abs(e0), abs(ed), abs(ea), 1.0)
+    assert t6.lf == pytest.approx(e0, abs=1e-6 * scale)
+    assert t6.lg_steer == pytest.approx((ed - e0) / 0.1, abs=1e-5 * scale)
+    assert t6.lg_accel == pytest.approx(ea - e0, abs=1e-5 * scale)
+
+
+def test_the_cone_row_is_the_first_order_condition():
+    """The cone's row in the HOCBF form: lf2 + lglf delta + a3 d1 + a4 value = h' + k h, k the slower root."""
+    from cosim import barriers
+
+    assert barriers.slower_root(3.0, 2.25) == pytest.approx(1.5)
+    assert barriers.slower_root(5.0, 6.0) == pytest.approx(2.0)
+    f = barriers.FirstOrder(value=-2.0, lf=1.5, lg_steer=40.0, lg_accel=3.0)
+    a3, a4, k = 3.0, 2.25, 1.5
+    row = barriers.first_order(f, k, a3, a4)
+    for delta, a in ((0.0, 0.0), (0.05, -2.0)):
+        got = row.lf2 + row.lglf * delta + row.lga * a + a3 * row.d1 + a4 * row.value
+        assert got == pytest.approx(f.lf + f.lg_steer * delta + f.lg_accel * a + k * f.value)
+
+
+def test_the_cone_reads_a_pair_heading_past_as_safe_and_one_heading_in_as_not():
+    """Far behind a slower road user: inside the cone when the relative velocity points at its disc,
+    outside when the lateral offset is more than the radius."""
+    s, v = State(0.0, 0.0, 0.0, 0.0, 0.0), 12.0
+    c = coefficients(P, v)
+    rt = discs.Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0)
+    ego = discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), False)
+    ahead = discs.MovingPoint(20.0, -0.4, 4.0, 0.0, 0.0, 0.0)
+    beside = discs.MovingPoint(20.0, -3.0, 4.0, 0.0, 0.0, 0.0)
+    assert discs.disc_pair_cone(ego, 0.0, ahead, 2.04).value < 0
+    assert discs.disc_pair_cone(ego, 0.0, beside, 2.04).value > 0
+    # steering left (away from the road user on the right) leaves the cone: L_g h > 0
+    assert discs.disc_pair_cone(ego, 0.0, ahead, 2.04).lg_steer > 0
+
+
 def test_an_unknown_disc_barrier_form_is_rejected():
     from cosim.config import ConfigError
 
-    with pytest.raises(ConfigError, match="disc_barrier: unknown value 'cubic', expected one of squared, distance"):
+    with pytest.raises(
+        ConfigError, match="disc_barrier: unknown value 'cubic', expected one of squared, distance, cone"
+    ):
         Gains(barrier_shape="discs", disc_barrier="cubic")
