@@ -168,6 +168,7 @@ class RoadUserDiscs:
             lead = math.hypot(s.x - a.x, s.y - a.y) - ego_reach - self._reach(a) - radius
             if lead > (math.hypot(vx - wx, vy - wy) + abs(s.r) * ego_reach) * PAIR_HORIZON_S + reach:
                 continue
+            cone = self.cone and _moving_with(a, math.cos(th), math.sin(th))
             for q in self.points(a):
                 for ahead in self.ego.offsets_m:
                     dx, dy = s.x + ahead * cp - q.x, s.y + ahead * sp - q.y
@@ -175,15 +176,27 @@ class RoadUserDiscs:
                     if self.overtakers_exempt and overtaking(dx * cp + dy * sp, ex * cp + ey * sp):
                         continue
                     if math.hypot(dx, dy) - radius <= math.hypot(ex, ey) * PAIR_HORIZON_S + reach:
-                        rows.append(self._pair(ego, ahead, q, radius))
+                        rows.append(self._pair(ego, ahead, q, radius, cone))
         return rows
 
-    def _pair(self, ego: discs.EgoMotion, ahead_m: float, q: discs.MovingPoint, radius_m: float) -> Terms:
-        """The row terms of one disc pair in the form ``[gains] disc_barrier`` names."""
-        if self.cone:
+    def _pair(self, ego: discs.EgoMotion, ahead_m: float, q: discs.MovingPoint, radius_m: float, cone: bool) -> Terms:
+        """The row terms of one disc pair: the collision cone where ``cone``, else the distance form
+        ``[gains] disc_barrier`` names."""
+        if cone:
             return barriers.first_order(discs.disc_pair_cone(ego, ahead_m, q, radius_m), *self._cone_gains)
         t = discs.disc_pair(ego, ahead_m, q, radius_m)
         return discs.distance_form(t, radius_m) if self.distance else t
+
+
+CONE_COS = 0.5  # the collision cone applies to road users moving within 60 degrees of the ego's heading
+CONE_STILL_MPS = 0.5  # ... and to those (nearly) at rest
+
+
+def _moving_with(a: Actor, cos_th: float, sin_th: float) -> bool:
+    """The road user rests or moves roughly the ego's way: the collision cone's case (one the ego follows,
+    overtakes or passes). One crossing or coming towards the ego is not the ego's alone to keep out of the
+    cone (stopped in its path, the ego would still be in it): the distance form holds those."""
+    return a.speed < CONE_STILL_MPS or a.vx * cos_th + a.vy * sin_th >= CONE_COS * a.speed
 
 
 def overtaking(ahead_m: float, closing_mps: float) -> bool:

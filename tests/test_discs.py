@@ -270,6 +270,34 @@ def test_the_cone_reads_a_pair_heading_past_as_safe_and_one_heading_in_as_not():
     assert discs.disc_pair_cone(ego, 0.0, ahead, 2.04).lg_steer > 0
 
 
+def test_the_cone_holds_road_users_moving_the_egos_way_and_the_distance_form_the_others():
+    from cosim.constraints import _moving_with
+
+    east = (1.0, 0.0)
+    assert _moving_with(_car(20.0, 0.0, 4.0), *east)  # followed or overtaken
+    assert _moving_with(_car(20.0, 0.0, 0.0), *east)  # at rest
+    assert not _moving_with(_car(20.0, 0.0, -4.0), *east)  # oncoming
+    crossing = _car(20.0, 0.0, 0.0)._replace(vx=0.0, vy=4.0, speed=4.0)
+    assert not _moving_with(crossing, *east)
+
+
+def test_with_the_cone_the_papers_controller_passes_a_bicyclist_within_its_lanes(workspace):
+    """dynamic_obstacle, discs in collision-cone form: the paper's controller starts its turn early and
+    gently, passes with the footprints apart and stays within 3 m of its path (5.8 m in the squared
+    form, where the hard QP is infeasible from 17 m on and the relaxed one steers at its limits)."""
+    from cosim import cli
+
+    path = workspace / "scenarios" / "dynamic_obstacle.toml"
+    path.write_text(path.read_text() + '\n[gains]\nbarrier_shape = "discs"\ndisc_barrier = "cone"\n')
+    out = workspace / "out"
+    args = ["run", str(path), "--out", str(out), "--no-figures", "--no-fcd", "--controller", "hoclf-hocbf"]
+    assert cli.main(args) == 0
+    row = pd.read_csv(out / "summary.csv").iloc[0]
+    assert not row.collided and row.min_gap_m > 0.5
+    assert row.max_lateral_error_m <= 3.0 and row.oncoming_ticks == 0
+    assert row.min_h_solved >= -1e-3 and row.relaxed_ticks < 50
+
+
 def test_an_unknown_disc_barrier_form_is_rejected():
     from cosim.config import ConfigError
 
