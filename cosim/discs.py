@@ -135,17 +135,38 @@ def distance_form(t: Terms, radius_m: float) -> Terms:
     )
 
 
+class PairMotion(NamedTuple):
+    """One disc pair at one tick: the ego's velocity heading ``theta`` and yaw ``psi`` (cosines and sines),
+    ``d = p - q`` [m] and ``e = p' - w`` [m/s] (module docstring)."""
+
+    ct: float
+    st: float
+    cp: float
+    sp: float
+    dx: float
+    dy: float
+    ex: float
+    ey: float
+
+
+def pair_motion(ego: EgoMotion, ahead_m: float, q: MovingPoint) -> PairMotion:
+    """Where the ego disc ``ahead_m`` [m] ahead of the CG is and moves relative to the road-user disc ``q``."""
+    s, v = ego.s, ego.v
+    th = s.beta + s.psi
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(s.psi), math.sin(s.psi)
+    return PairMotion(
+        ct, st, cp, sp,
+        s.x + ahead_m * cp - q.x, s.y + ahead_m * sp - q.y,
+        v * ct - ahead_m * s.r * sp - q.vx, v * st + ahead_m * s.r * cp - q.vy,
+    )  # fmt: skip
+
+
 def disc_pair(ego: EgoMotion, ahead_m: float, q: MovingPoint, radius_m: float) -> Terms:
     """``h = |p - q|^2 - radius^2`` for the ego disc ``ahead_m`` [m] ahead of the CG and the road-user
     disc ``q``; ``radius_m`` is the sum of both discs' radii and the margin. Terms as in :mod:`cosim.barriers`."""
     s, v, rt, yr, accel_input = ego
-    th = s.beta + s.psi
-    ct, st = math.cos(th), math.sin(th)
-    cp, sp = math.cos(s.psi), math.sin(s.psi)
-    dx = s.x + ahead_m * cp - q.x
-    dy = s.y + ahead_m * sp - q.y
-    ex = v * ct - ahead_m * s.r * sp - q.vx
-    ey = v * st + ahead_m * s.r * cp - q.vy
+    ct, st, cp, sp, dx, dy, ex, ey = pair_motion(ego, ahead_m, q)
     d_n = -dx * st + dy * ct  # d . n (normal to the velocity)
     d_t = dx * ct + dy * st  # d . t
     d_m = -dx * sp + dy * cp  # d . m (normal to the body axis)
@@ -164,13 +185,7 @@ def disc_pair_cone(ego: EgoMotion, ahead_m: float, q: MovingPoint, radius_m: flo
     """The collision-cone barrier ``h = d.e + |e| S`` of the ego disc ``ahead_m`` [m] ahead of the CG and the
     road-user disc ``q`` (module docstring); ``radius_m`` is the pair's radius [m]."""
     s, v, rt, yr, accel_input = ego
-    th = s.beta + s.psi
-    ct, st = math.cos(th), math.sin(th)
-    cp, sp = math.cos(s.psi), math.sin(s.psi)
-    dx = s.x + ahead_m * cp - q.x
-    dy = s.y + ahead_m * sp - q.y
-    ex = v * ct - ahead_m * s.r * sp - q.vx
-    ey = v * st + ahead_m * s.r * cp - q.vy
+    ct, st, cp, sp, dx, dy, ex, ey = pair_motion(ego, ahead_m, q)
     e_norm = math.sqrt(ex * ex + ey * ey + EPS_MPS * EPS_MPS)
     tangent2 = dx * dx + dy * dy - radius_m * radius_m
     tangent = math.sqrt(max(tangent2, S_MIN_M * S_MIN_M))
