@@ -97,6 +97,10 @@ class RoadUserDiscs:
 
     ``yaw(s, v)`` gives the design model's yaw acceleration terms (the plant's ``yaw_rates``). The
     covers of road users are cached by footprint size.
+
+    State across ticks (``disc_barrier = "cone"``): ``cone_for``, per road user sensed at the last tick,
+    whether its pairs take the collision cone (:func:`takes_cone`, decided when it is first sensed and kept
+    while it stays sensed, so that the form does not flip as the ego turns to avoid it).
     """
 
     def __init__(self, params: VehicleParams, gains: Gains, accel_input: bool, behind_exempt: bool,
@@ -111,6 +115,7 @@ class RoadUserDiscs:
         self.distance = gains.disc_barrier == "distance"  # h = |d| - R [m], else |d|^2 - R^2 [m^2]
         self.cone = gains.disc_barrier == "cone"  # rows of the collision cone (the record keeps |d|^2 - R^2)
         self._cone_gains = (barriers.slower_root(gains.cbf_a3, gains.cbf_a4), gains.cbf_a3, gains.cbf_a4)
+        self.cone_for: dict[str, bool] = {}
         self._covers: dict[tuple[str, float, float, float], discs.DiscCover] = {}
 
     def cover(self, a: Actor) -> discs.DiscCover:
@@ -161,6 +166,9 @@ class RoadUserDiscs:
         vx, vy = v * math.cos(th), v * math.sin(th)
         reach = 0.5 * PAIR_ACCEL_MPS2 * PAIR_HORIZON_S**2
         ego_reach = self._ego_reach
+        if self.cone:
+            ct, st = math.cos(th), math.sin(th)
+            self.cone_for = {a.id: self.cone_for.get(a.id, takes_cone(a, ct, st)) for a in seen}
         rows = []
         for a, radius in pairs:
             # one bound for all of a road user's pairs: most road users are too far for any to matter
@@ -168,7 +176,7 @@ class RoadUserDiscs:
             lead = math.hypot(s.x - a.x, s.y - a.y) - ego_reach - self._reach(a) - radius
             if lead > (math.hypot(vx - wx, vy - wy) + abs(s.r) * ego_reach) * PAIR_HORIZON_S + reach:
                 continue
-            cone = self.cone and _moving_with(a, math.cos(th), math.sin(th))
+            cone = self.cone and self.cone_for[a.id]
             for q in self.points(a):
                 for ahead in self.ego.offsets_m:
                     dx, dy = s.x + ahead * cp - q.x, s.y + ahead * sp - q.y
@@ -188,15 +196,18 @@ class RoadUserDiscs:
         return discs.distance_form(t, radius_m) if self.distance else t
 
 
-CONE_COS = 0.5  # the collision cone applies to road users moving within 60 degrees of the ego's heading
-CONE_STILL_MPS = 0.5  # ... and to those (nearly) at rest
+CONE_COS = 0.5  # the collision cone holds road users moving within 60 degrees of the ego's heading
+CONE_MOVING_MPS = 0.5  # ... at least this fast [m/s]
 
 
-def _moving_with(a: Actor, cos_th: float, sin_th: float) -> bool:
-    """The road user rests or moves roughly the ego's way: the collision cone's case (one the ego follows,
-    overtakes or passes). One crossing or coming towards the ego is not the ego's alone to keep out of the
-    cone (stopped in its path, the ego would still be in it): the distance form holds those."""
-    return a.speed < CONE_STILL_MPS or a.vx * cos_th + a.vy * sin_th >= CONE_COS * a.speed
+def takes_cone(a: Actor, cos_th: float, sin_th: float) -> bool:
+    """A static obstacle, or a road user moving roughly the ego's way (``cos_th, sin_th``: the ego's
+    velocity heading): the collision cone's cases, one the ego follows, overtakes or passes. One crossing,
+    coming towards the ego or at rest (it may set off across the ego's path) is not the ego's alone to
+    keep out of the cone (stopped in its path, the ego would still be in it): the squared form holds those."""
+    if a.kind == "static":
+        return True
+    return a.speed >= CONE_MOVING_MPS and a.vx * cos_th + a.vy * sin_th >= CONE_COS * a.speed
 
 
 def overtaking(ahead_m: float, closing_mps: float) -> bool:

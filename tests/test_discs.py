@@ -270,15 +270,35 @@ def test_the_cone_reads_a_pair_heading_past_as_safe_and_one_heading_in_as_not():
     assert discs.disc_pair_cone(ego, 0.0, ahead, 2.04).lg_steer > 0
 
 
-def test_the_cone_holds_road_users_moving_the_egos_way_and_the_distance_form_the_others():
-    from cosim.constraints import _moving_with
+def test_the_cone_holds_road_users_moving_the_egos_way_and_the_squared_form_the_others():
+    from cosim.constraints import takes_cone
 
     east = (1.0, 0.0)
-    assert _moving_with(_car(20.0, 0.0, 4.0), *east)  # followed or overtaken
-    assert _moving_with(_car(20.0, 0.0, 0.0), *east)  # at rest
-    assert not _moving_with(_car(20.0, 0.0, -4.0), *east)  # oncoming
+    assert takes_cone(_car(20.0, 0.0, 4.0), *east)  # followed or overtaken
+    assert not takes_cone(_car(20.0, 0.0, 0.0), *east)  # at rest: it may set off across the ego's path
+    assert takes_cone(_car(20.0, 0.0, 0.0)._replace(kind="static"), *east)  # a static obstacle never does
+    assert not takes_cone(_car(20.0, 0.0, -4.0), *east)  # oncoming
     crossing = _car(20.0, 0.0, 0.0)._replace(vx=0.0, vy=4.0, speed=4.0)
-    assert not _moving_with(crossing, *east)
+    assert not takes_cone(crossing, *east)
+
+
+def test_a_road_users_form_is_kept_while_it_is_sensed():
+    """Decided when first sensed: a crossing bicyclist keeps the squared form when the ego turns its way."""
+    from cosim.constraints import RoadUserDiscs
+    from cosim.vehicle import Rates, YawRates
+
+    cover = RoadUserDiscs(P, Gains(barrier_shape="discs", disc_barrier="cone"), False, False,
+                          lambda s, v: YawRates(0.0, 0.0))  # fmt: skip
+    crossing = _car(20.0, 0.0, 0.0)._replace(vx=0.0, vy=-4.0, speed=4.0)
+    rt = Rates(0.0, 5.0, 0.0)
+    east, south = State(0.0, 0.0, 0.0, 0.0, 0.0), State(0.0, 0.0, 0.0, 0.0, -1.4)
+    cover(east, 10.0, rt, [crossing], cover.radii([crossing]))
+    assert cover.cone_for == {"car": False}
+    cover(south, 10.0, rt, [crossing], cover.radii([crossing]))  # now heading its way: the form stays
+    assert cover.cone_for == {"car": False}
+    cover(south, 10.0, rt, [], [])  # out of range: forgotten; sensed again, decided again
+    cover(south, 10.0, rt, [crossing], cover.radii([crossing]))
+    assert cover.cone_for == {"car": True}
 
 
 def test_with_the_cone_the_papers_controller_passes_a_bicyclist_within_its_lanes(workspace):
