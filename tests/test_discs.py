@@ -77,12 +77,18 @@ def _random_disc(rng: random.Random) -> tuple[float, discs.MovingPoint, float]:
     return rng.uniform(-2.5, 2.5), q, rng.uniform(0.5, 3)
 
 
+def _disc_case(seed: int, v_min: float = 4.0):
+    """A random ego state, speed [m/s], disc pair (ahead [m], road-user disc, radius [m]) and the model's
+    coefficients at that speed."""
+    rng = random.Random(seed)
+    s, v = random_state(rng), rng.uniform(v_min, 20)
+    ahead, q, radius = _random_disc(rng)
+    return s, v, ahead, q, radius, coefficients(P, v)
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_disc_pair_matches_finite_differences_at_constant_speed(seed):
-    rng = random.Random(900 + seed)
-    s, v = random_state(rng), rng.uniform(3, 20)
-    ahead, q, radius = _random_disc(rng)
-    c = coefficients(P, v)
+    s, v, ahead, q, radius, c = _disc_case(900 + seed, v_min=3.0)
     rt = discs.Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, 0.0)
     terms = discs.disc_pair(discs.EgoMotion(s, v, rt, yaw_rates(s, c, False), False), ahead, q, radius)
     check(terms, _disc_h(ahead, q, radius), s, v)
@@ -90,10 +96,7 @@ def test_disc_pair_matches_finite_differences_at_constant_speed(seed):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_disc_pair_matches_finite_differences_with_acceleration_input(seed):
-    rng = random.Random(950 + seed)
-    s, v = random_state(rng), rng.uniform(4, 20)
-    ahead, q, radius = _random_disc(rng)
-    c = coefficients(P, v)
+    s, v, ahead, q, radius, c = _disc_case(950 + seed)
     terms = discs.disc_pair(
         discs.EgoMotion(s, v, rates(s, c, v, P, False), yaw_rates(s, c, False), True), ahead, q, radius
     )
@@ -176,10 +179,7 @@ def test_a_car_catching_up_in_the_next_lane_gets_no_row_only_while_it_overtakes(
 
 @pytest.mark.parametrize("seed", range(6))
 def test_the_distance_form_matches_finite_differences(seed):
-    rng = random.Random(970 + seed)
-    s, v = random_state(rng), rng.uniform(4, 20)
-    ahead, q, radius = _random_disc(rng)
-    c = coefficients(P, v)
+    s, v, ahead, q, radius, c = _disc_case(970 + seed)
     ego = discs.EgoMotion(s, v, rates(s, c, v, P, False), yaw_rates(s, c, False), True)
     terms = discs.distance_form(discs.disc_pair(ego, ahead, q, radius), radius)
     sq = _disc_h(ahead, q, radius)
