@@ -67,10 +67,11 @@ class FirstOrder(NamedTuple):
     lg_accel: float = 0.0  # L_g h per m/s^2 of acceleration (0 at constant speed)
 
 
-def first_order(t: FirstOrder, rate: float, a3: float, a4: float) -> Terms:
+def first_order(t: FirstOrder, rate: float, a4: float) -> Terms:
     """The QP row of a relative-degree-one barrier, ``h' + rate h >= 0``, as :class:`Terms` of the HOCBF
     row ``lf2 + lglf delta + lga a + a3 d1 + a4 value >= 0`` (eq. 24) that every barrier row is written
-    in: ``value = h``, ``d1 = 0``, ``lf2 = L_f h + (rate - a4) h``. ``rate`` [1/s]: its class-K gain."""
+    in: ``value = h``, ``d1 = 0`` (so ``a3`` drops out), ``lf2 = L_f h + (rate - a4) h``. ``rate`` [1/s]:
+    its class-K gain; ``a4``: the HOCBF gain the controller applies to ``value``."""
     return Terms(t.value, 0.0, t.lf + (rate - a4) * t.value, t.lg_steer, t.lg_accel)
 
 

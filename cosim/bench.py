@@ -158,12 +158,10 @@ def with_road_users(sn: Scene, n: int) -> Scene:
 
 
 def actor_scaling(
-    controller: str, counts: Sequence[int], case: Case, fcd: bool, bridge: SumoBridge,
-    overrides: Sequence[Override] = (),
-) -> dict:  # fmt: skip
+    controller: str, counts: Sequence[int], case: Case, fcd: bool, bridge: SumoBridge, base: Scene
+) -> dict:
     """Per count of added road users, the loop's medians; the least-squares slope of each over the count.
-    ``case`` gives the runs per count and the folder; ``overrides`` apply to the scaling scenario too."""
-    base = scene.build(batch.prepare(SCALING_SCENARIO, tuple(overrides)))
+    ``case`` gives the runs per count and the folder; ``base``: the scaling scene before any is added."""
     per_n = []
     for n in counts:
         at_n = Case(with_road_users(base, n), controller, case.repeat, case.tmp)
@@ -193,6 +191,8 @@ def bench(
     """The JSON object of the module docstring, for FCD ``modes`` (``fcd``, ``no_fcd``); ``overrides``
     (``--set``) apply to the scenario and to the scaling scene of ``actors``."""
     sc = batch.prepare(scenario_path, tuple(overrides))
+    # the scaling scene too, before anything is timed: an override it cannot take fails now, not after minutes
+    scaling = scene.build(batch.prepare(SCALING_SCENARIO, tuple(overrides))) if actors else None
     bridge = SumoBridge()
     repeat = max(repeat, 1)
     result: dict = {"scenario": sc.name, "controller": controller, "dt_s": sc.dt_s, "runs": repeat}
@@ -209,7 +209,7 @@ def bench(
             result[mode] = stats
         if actors:
             result["actors"] = {
-                mode: actor_scaling(controller, actors, case, FCD_MODES[mode], bridge, overrides) for mode in modes
+                mode: actor_scaling(controller, actors, case, FCD_MODES[mode], bridge, scaling) for mode in modes
             }
         for name, fn in (comparisons or {}).items():
             result[name] = fn(case)

@@ -207,6 +207,10 @@ class Gains:
         check_choice(self, "disc_barrier", DISC_FORMS)
         if self.barrier_shape == "discs" and self.barrier_radius_m > 0:
             raise ConfigError("barrier_radius_m", 'sets the circle\'s radius; with barrier_shape = "discs" leave it 0')
+        if self.barrier_shape != "discs" and self.disc_barrier != "squared":
+            raise ConfigError(
+                "disc_barrier", f'{self.disc_barrier!r} is a form of disc pairs: it needs barrier_shape = "discs"'
+            )
         # below it the dynamic model's 1/v terms are too stiff for RK4 at a 0.01 s tick
         check_number(self, "kinematic_below_mps", low=0.5, allow_low=True)
 

@@ -114,7 +114,7 @@ class RoadUserDiscs:
         self.overtakers_exempt = gains.overtakers_exempt
         self.distance = gains.disc_barrier == "distance"  # h = |d| - R [m], else |d|^2 - R^2 [m^2]
         self.cone = gains.disc_barrier == "cone"  # rows of the collision cone (the record keeps |d|^2 - R^2)
-        self._cone_gains = (barriers.slower_root(gains.cbf_a3, gains.cbf_a4), gains.cbf_a3, gains.cbf_a4)
+        self._cone_gains = (barriers.slower_root(gains.cbf_a3, gains.cbf_a4), gains.cbf_a4)  # rate, a4
         self.cone_for: dict[str, bool] = {}
         self._covers: dict[tuple[str, float, float, float], discs.DiscCover] = {}
 
@@ -168,7 +168,8 @@ class RoadUserDiscs:
         ego_reach = self._ego_reach
         if self.cone:
             ct, st = math.cos(th), math.sin(th)
-            self.cone_for = {a.id: self.cone_for.get(a.id, takes_cone(a, ct, st)) for a in seen}
+            known = self.cone_for
+            self.cone_for = {a.id: known[a.id] if a.id in known else takes_cone(a, ct, st) for a in seen}
         rows = []
         for a, radius in pairs:
             # one bound for all of a road user's pairs: most road users are too far for any to matter

@@ -28,7 +28,8 @@ smooth wherever ``|d| > 0``. From the squared form's terms ``H = rho^2 - R^2`` (
 
 so ``L_f^2 h = L_f^2 H / (2 rho) - H'^2 / (4 rho^3)`` and ``L_g L_f h = L_g L_f H / (2 rho)``. With the same
 class-K gains the condition binds where the distance beyond ``R`` falls below about ``2 c / p`` (closing
-speed ``c``), not ``2 c rho / p (rho + R)`` as in the squared form: later, and in metres, not square metres.
+speed ``c``), not about ``4 c rho / p (rho + R)`` as in the squared form (16.4 m against 10.7 m at ``c`` = 8 m/s,
+``p`` = 1.5 1/s, ``R`` = 2.04 m): later, and in metres, not square metres.
 
 **Collision-cone form** (``[gains] disc_barrier = "cone"``, beyond the paper): a barrier on the relative
 velocity rather than the distance. The pair cannot touch while ``e`` points outside the cone from ``q``'s
@@ -41,7 +42,9 @@ disc of radius ``R`` (or away from it):
 relative degree one: its condition is ``h' + k h >= 0`` (:func:`cosim.barriers.first_order`), ``k`` the
 slower root of ``s^2 + a3 s + a4`` (1.5 1/s with the default gains). Far from the road user the cone is
 narrow and a small steer leaves it, so the condition asks for a gentle early turn where the distance
-forms ask for nothing and then for more than the steer can give. ``|e|`` is taken as ``sqrt(e.e +
+forms ask for nothing and then for more than the steer can give; "early" within the pair horizon of
+:class:`cosim.constraints.RoadUserDiscs` (a pair has a row from 1 s of closing plus 10 m beyond ``R``:
+18 m at 8 m/s), which the cone shares with the other forms. ``|e|`` is taken as ``sqrt(e.e +
 EPS_MPS^2)`` (smooth at ``e = 0``; it admits an approach slower than about ``EPS_MPS`` until ``S`` is 0,
 where ``h = d.e`` forbids any approach) and ``S`` as at least ``S_MIN_M``.
 

@@ -9,7 +9,9 @@ them to avoid anyone. The oncoming car lanes (those that run against the path, :
 it with ``always``; with ``when_free`` only while no road user is in them ahead of the ego's rear bumper
 (within the sensing range), else the bounds are those of the own-direction road; ``never`` keeps them out.
 Where the ego is already beyond the narrowed bound when it narrows (it was overtaking), that bound is
-held at the ego's CG (``h = 0``), so the barrier stops it going farther and the tracking takes it back.
+put at the ego's CG each tick (``h = 0``): the barrier row then asks ``e_y'' + a3 e_y' <= 0`` outwards, so
+the ego's outward drift dies away (it goes at most about ``e_y' / a3`` farther: 0.17 m at 0.5 m/s) and
+the tracking takes it back. The bound follows the CG, it is not a fixed line.
 
 **Passing** (``[gains] pass_stopped``). With the reference path running through a stopped obstacle (a static
 obstacle, or a road user slower than :data:`STOPPED_MPS`), the barriers leave the braking controller only one

@@ -309,7 +309,8 @@ def plan(spec: Spec, out: Path | None, overrides: tuple[Override, ...] = ()) -> 
     if out is None:
         out = base_sc.network.folder.resolve().parent.parent / default_out(spec.path)
     base_raw = scenario.read_overridden(spec.base, overrides)
-    fixed = "".join(f"; --set {p} = {tomlfile.value(x)}" for p, x in overrides)
+    swept = set(spec.axes)  # a variant's own value of a path wins over --set: its description says only that
+    fixed = "".join(f"; --set {p} = {tomlfile.value(x)}" for p, x in overrides if p not in swept)
     base_name = base_sc.name
     folder = out / "variants"
     pl = Plan(spec, out, variants(spec), {}, {}, {}, base_name)

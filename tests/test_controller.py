@@ -234,3 +234,31 @@ def test_workspace_passes_piqp_the_matrices_in_their_places():
     assert named.solve() == qp.SOLVED and not cmd.relaxed
     assert named.result.x.tolist() == ws.solve().x
     assert named.result.x[ws.layout.accel_col] == pytest.approx(cmd.accel_mps2, abs=1e-12)
+
+
+def test_the_steer_only_hard_interval_is_the_one_its_rows_give():
+    """``hard_interval`` writes the friction and barrier rows out in one pass: it must give the interval
+    of the rows ``_limit_blocks`` builds for the relaxed QP (each ``a delta <= b``), for rows of every sign."""
+    import random
+
+    ctl = controller("hoclf-hocbf")
+    rng = random.Random(11)
+    for _ in range(500):
+        v = rng.uniform(0.5, 20.0)
+        rt = rates(State(rng.uniform(-0.05, 0.05), rng.uniform(-0.4, 0.4), 0.0, 0.0, 0.0), C, v, P, False)
+        rt = rt._replace(thd=rng.choice([rt.thd, 0.0, -rt.thd]))
+        rows = [barriers.Terms(*(rng.uniform(-50, 50) for _ in range(4))) for _ in range(rng.randint(0, 4))]
+        rows += [barriers.Terms(1.0, 0.0, rng.uniform(-1, 1), 0.0)] * rng.randint(0, 1)  # no steer authority
+        steer = (-0.1, 0.1)
+        lo, hi = steer
+        friction, bars = ctl._limit_blocks(v, rt, rows)
+        empty = False
+        for a, b in (*zip(friction.steer, friction.bound, strict=True), *zip(bars.steer, bars.bound, strict=True)):
+            if a > 1e-12:
+                hi = min(hi, b / a)
+            elif a < -1e-12:
+                lo = max(lo, b / a)
+            elif b < 0.0:
+                empty = True
+        expected = None if empty or lo > hi else (lo, hi)
+        assert ctl.hard_interval(v, rt, rows, steer) == expected

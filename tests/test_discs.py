@@ -249,7 +249,7 @@ def test_the_cone_row_is_the_first_order_condition():
     assert barriers.slower_root(5.0, 6.0) == pytest.approx(2.0)
     f = barriers.FirstOrder(value=-2.0, lf=1.5, lg_steer=40.0, lg_accel=3.0)
     a3, a4, k = 3.0, 2.25, 1.5
-    row = barriers.first_order(f, k, a3, a4)
+    row = barriers.first_order(f, k, a4)
     for delta, a in ((0.0, 0.0), (0.05, -2.0)):
         got = row.lf2 + row.lglf * delta + row.lga * a + a3 * row.d1 + a4 * row.value
         assert got == pytest.approx(f.lf + f.lg_steer * delta + f.lg_accel * a + k * f.value)
@@ -316,6 +316,16 @@ def test_with_the_cone_the_papers_controller_passes_a_bicyclist_within_its_lanes
     assert not row.collided and row.min_gap_m > 0.5
     assert row.max_lateral_error_m <= 3.0 and row.oncoming_ticks == 0
     assert row.min_h_solved >= -1e-3 and row.relaxed_ticks < 50
+
+
+def test_a_disc_form_without_discs_is_rejected():
+    from cosim.config import ConfigError
+
+    with pytest.raises(
+        ConfigError, match='disc_barrier: .cone. is a form of disc pairs: it needs barrier_shape = "discs"'
+    ):
+        Gains(disc_barrier="cone")
+    assert Gains(barrier_shape="discs", disc_barrier="cone").disc_barrier == "cone"
 
 
 def test_an_unknown_disc_barrier_form_is_rejected():
