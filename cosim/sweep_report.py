@@ -204,7 +204,8 @@ def write_report(out: Path, df: pd.DataFrame, info: SweepInfo) -> None:
         for c in df["controller"].unique():
             if ((df["controller"] == c) & (df["status"] == "ok")).any():
                 name = f"heatmap_{c}.png"
-                report.write_figure(out / name, heatmap_figure(df, c, *pair))
+                with report.figure_style():
+                    report.write_figure(out / name, heatmap_figure(df, c, *pair))
                 heatmaps[c] = name
     text = markdown(df, rt, out, heatmaps, info)
     report.atomic_write(out / "report.md", lambda tmp: tmp.write_text(text, encoding="utf-8"))
