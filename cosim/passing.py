@@ -57,16 +57,16 @@ OFFSET_RATE_MPS = 1.0  # how fast the reference's lateral offset moves [m/s]
 PASS_AHEAD_S = 3.0  # an obstacle is passed from this far ahead (in time at the current speed) [s]
 PASS_AHEAD_MIN_M = 10.0  # ... and at least this far [m]
 
-_OWN_BOUNDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_OWN_BOUNDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # PathAreas -> own road bounds
 
 
 def own_road_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """Left and right edges [m] of the own-direction road (the drivable road less its oncoming car lanes)
-    at each path vertex, (N,) each; computed once per scene."""
-    got = _OWN_BOUNDS.get(scene)
+    at each path vertex, (N,) each; computed once per network and path (:class:`cosim.scene.PathAreas`)."""
+    got = _OWN_BOUNDS.get(scene.areas)
     if got is None:
         own = scene.network.drivable.difference(scene.lane_use.areas["oncoming"]).buffer(0.05).buffer(-0.05)
-        got = _OWN_BOUNDS[scene] = lateral_bounds(scene.path, own)
+        got = _OWN_BOUNDS[scene.areas] = lateral_bounds(scene.path, own)
     return got
 
 

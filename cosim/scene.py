@@ -9,6 +9,7 @@ Every controller of a scenario runs on the same scene.
 
 from __future__ import annotations
 
+import collections
 import functools
 import math
 from dataclasses import dataclass
@@ -28,6 +29,48 @@ from cosim.vehicle import State
 OBSTACLE_VERTICES = 16  # a static obstacle's circle as a SUMO polygon
 
 
+class PathAreas:
+    """What one network and one reference path give, computed on first use: the drivable road's edges
+    along the path and the lane areas prepared for per-tick tests.
+
+    Shared by every scene on the same network and path in this process (:func:`path_areas`): a sweep's
+    variants mostly differ in their road users, and the edges alone take about 30 ms a path.
+    """
+
+    def __init__(self, network: NetworkData, path: ReferencePath):
+        self.network, self.path = network, path
+
+    @functools.cached_property
+    def road_bounds(self) -> tuple[list[float], list[float]]:
+        """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each."""
+        left, right = lateral_bounds(self.path, self.network.drivable)
+        return left.tolist(), right.tolist()
+
+    @functools.cached_property
+    def lane_use(self) -> LaneUse:
+        """The network's lane areas, with the oncoming lanes of this path, for per-tick tests."""
+        nd = self.network
+        return LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, self.path.points, self.path.headings)
+
+
+_AREAS: collections.OrderedDict[tuple[str, bytes], PathAreas] = collections.OrderedDict()
+_AREAS_SIZE = 32  # paths kept per process (least recently used goes first)
+
+
+def path_areas(network: NetworkData, path: ReferencePath) -> PathAreas:
+    """The :class:`PathAreas` of ``network`` (by its hash) and ``path`` (by its vertices), from this process's
+    cache when a scene on both asked before."""
+    key = (network.sha256, path.points.tobytes())
+    got = _AREAS.get(key)
+    if got is None:
+        got = _AREAS[key] = PathAreas(network, path)
+        if len(_AREAS) > _AREAS_SIZE:
+            _AREAS.popitem(last=False)
+    else:
+        _AREAS.move_to_end(key)
+    return got
+
+
 @dataclass(frozen=True, eq=False)
 class Scene:
     """What every run of one scenario shares. Positions are SUMO network coordinates [m]."""
@@ -45,16 +88,20 @@ class Scene:
     conflict_s: dict[str, float]  # actor id -> arc length of its conflict point on the path (scripts)
 
     @functools.cached_property
-    def road_bounds(self) -> tuple[list[float], list[float]]:
-        """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each."""
-        left, right = lateral_bounds(self.path, self.network.drivable)
-        return left.tolist(), right.tolist()
+    def areas(self) -> PathAreas:
+        """The road edges and lane areas along the reference path (shared with other scenes on both)."""
+        return path_areas(self.network, self.path)
 
-    @functools.cached_property
+    @property
+    def road_bounds(self) -> tuple[list[float], list[float]]:
+        """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each
+        (shared: not to be changed)."""
+        return self.areas.road_bounds
+
+    @property
     def lane_use(self) -> LaneUse:
         """The network's lane areas, with the oncoming lanes of this reference path, for per-tick tests."""
-        nd = self.network
-        return LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, self.path.points, self.path.headings)
+        return self.areas.lane_use
 
 
 def build(sc: Scenario) -> Scene:

@@ -47,3 +47,20 @@ def test_oncoming_lanes_follow_the_path_direction():
     lu = LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, west.points, west.headings)
     fp = footprints(np.array([200.0, 200.0]), np.array([-4.8, 4.8]), np.zeros(2), np.full(2, 4.5), np.full(2, 1.6))
     assert list(lu.classify(fp)["oncoming"]) == [True, False]
+
+
+def test_scenes_on_one_network_and_path_share_their_edges_and_lane_areas():
+    """A sweep's variants differ in their road users: they share the road edges and lane areas of their
+    network and path (computed once a process); a scene with another path gets its own."""
+    from conftest import SCENARIOS
+
+    from cosim import batch, scene
+    from cosim.overrides import parse_assignment
+
+    base = batch.prepare(SCENARIOS / "fars220.toml")
+    faster = batch.prepare(SCENARIOS / "fars220.toml", (parse_assignment("actors.bike.speed_mps=6.5"),))
+    a, b = scene.build(base), scene.build(faster)
+    assert a.areas is b.areas and a.road_bounds is b.road_bounds and a.lane_use is b.lane_use
+    other = scene.build(batch.prepare(SCENARIOS / "fars210.toml"))
+    assert other.areas is not a.areas
+    assert len(other.road_bounds[0]) == len(other.path.points)  # its own path's vertices
