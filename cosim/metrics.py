@@ -18,7 +18,7 @@ from cosim import ssm, unsafe_entry
 from cosim.simulate import Record
 from cosim.ssm import footprints
 from cosim.tables import ACTORS_COLUMNS, AXLE_COLUMNS, TIMESERIES_COLUMNS, ActorRow, SummaryRow, TickRow
-from cosim.tyres import AxleState, Tyres
+from cosim.tyres import Tyres
 
 
 def ego_footprints(rec: Record, ts: pd.DataFrame) -> np.ndarray:
@@ -32,8 +32,8 @@ def axle_columns(rec: Record, ts: pd.DataFrame) -> pd.DataFrame:
     """Slip angles and friction use of both axles per tick (:data:`cosim.tables.AXLE_COLUMNS`)."""
     tyres = Tyres(rec.params, rec.scene.scenario.limits.friction_mu)
     cols = ("ego_beta_rad", "ego_r_radps", "ego_v_mps", "steer_rad")
-    rows = [tyres.axles(*x) for x in zip(*(ts[c].to_numpy().tolist() for c in cols), strict=True)]
-    return pd.DataFrame.from_records(rows, columns=AxleState._fields, index=ts.index)[list(AXLE_COLUMNS)]
+    axles = tyres.axles_of(*(ts[c].to_numpy(dtype=float) for c in cols))
+    return pd.DataFrame(axles._asdict(), index=ts.index)[list(AXLE_COLUMNS)]
 
 
 class RunTables(NamedTuple):
@@ -73,10 +73,13 @@ def tables(rec: Record) -> RunTables:
         )
         ac["gap_m"] = shapely.distance(ego_poly[at], act_poly)
     else:
+        act_poly = np.empty(0, dtype=object)
         ac["center_distance_m"] = pd.Series(dtype=float)
         ac["gap_m"] = pd.Series(dtype=float)
     p = rec.params
-    ac["ttc_s"], measures = ssm.run_measures(ts, ac, p.length_m, p.width_m, static_shapes=rec.static_shapes)
+    ac["ttc_s"], measures = ssm.run_measures(
+        ts, ac, p.length_m, p.width_m, static_shapes=rec.static_shapes, footprints_of=(ego_poly, act_poly)
+    )
     return RunTables(ts, ac[list(ACTORS_COLUMNS)], measures)
 
 

@@ -109,20 +109,41 @@ def ttc_s(ego: Box, other: Box, horizon_s: float = HORIZON_S) -> np.ndarray:
     return np.where(hit, t_in, np.nan)
 
 
+PET_CHUNK = 256  # candidate pairs tested at a time while looking for the first touching one
+
+
 def _pet(t_a: np.ndarray, polys_a: np.ndarray, t_b: np.ndarray, polys_b: np.ndarray) -> float:
     """PET [s] of two road users given their ticks and footprints (see the module docstring).
 
     Without forming the swept areas: a footprint of a lies in a's swept area, so it touches the conflict
-    area (a's swept area and b's) exactly when it touches one of b's footprints. One STRtree query gives
-    every touching pair (the unions cost about 80 ms a road user, the query about 1 ms).
+    area (a's swept area and b's) exactly when it touches one of b's footprints. Only the first and last
+    such tick of each road user count, so the pairs whose bounding boxes meet (one STRtree query) are
+    tested in tick order from either end until one touches: two road users on one path have some 10^5
+    touching pairs, and testing them all took 30-40 ms.
     """
-    ia, ib = shapely.STRtree(polys_b).query(polys_a, predicate="intersects")
+    ia, ib = shapely.STRtree(polys_b).query(polys_a)
     if ia.size == 0:
         return np.nan
     ta, tb = np.asarray(t_a, float)[ia], np.asarray(t_b, float)[ib]
-    in_a, out_a, in_b, out_b = ta.min(), ta.max(), tb.min(), tb.max()
+    pa, pb = polys_a[ia], polys_b[ib]
+    by_a, by_b = np.argsort(ta, kind="stable"), np.argsort(tb, kind="stable")
+    first = _first_touching(by_a, pa, pb)
+    if first is None:
+        return np.nan
+    in_a, out_a = ta[first], ta[_first_touching(by_a[::-1], pa, pb)]
+    in_b, out_b = tb[_first_touching(by_b, pa, pb)], tb[_first_touching(by_b[::-1], pa, pb)]
     gap = in_b - out_a if in_a <= in_b else in_a - out_b
     return float(max(gap, 0.0))
+
+
+def _first_touching(order: np.ndarray, pa: np.ndarray, pb: np.ndarray) -> int | None:
+    """The first index in ``order`` whose pair of footprints ``pa[i]``, ``pb[i]`` touches (closed sets), or None."""
+    for k in range(0, order.size, PET_CHUNK):
+        idx = order[k : k + PET_CHUNK]
+        hit = shapely.intersects(pa[idx], pb[idx])
+        if hit.any():
+            return int(idx[np.argmax(hit)])
+    return None
 
 
 def post_encroachment_time_s(t_a: np.ndarray, polys_a: np.ndarray, t_b: np.ndarray, polys_b: np.ndarray) -> float:
@@ -167,11 +188,14 @@ def run_measures(
     ego_width_m: float,
     horizon_s: float = HORIZON_S,
     static_shapes: Mapping[str, Sequence[tuple[float, float]]] | None = None,
+    footprints_of: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, dict[str, float]]:
     """The ``ttc_s`` column of ``actors.csv`` and a run's ``min_ttc_s, pet_s, t_first_contact_s, impact_speed_mps``.
 
     ``ts`` and ``ac`` are the data frames :func:`cosim.metrics.tables` returns; ``static_shapes``
-    (obstacle id -> polygon, ``Record.static_shapes``) replaces the static obstacles' squares for PET.
+    (obstacle id -> polygon, ``Record.static_shapes``) replaces the static obstacles' squares for PET;
+    ``footprints_of``: the footprints (ego per ``ts`` row, road user per ``ac`` row, static obstacles as their
+    polygons) when the caller has them already, else they are built here.
     Returns the TTC [s] of every ``ac`` row, shape (len(ac),), in its order, and per run:
 
     - ``min_ttc_s``: the smallest TTC over every row (every road user, every tick);
@@ -199,10 +223,13 @@ def run_measures(
     ttc = ttc_s(ego_box, actor_box, horizon_s)
     if np.isfinite(ttc).any():
         out["min_ttc_s"] = float(np.nanmin(ttc))
-    act_polys = footprints(ac["x_m"], ac["y_m"], ac["heading_rad"], ac["length_m"], ac["width_m"])
-    for sid, shape in (static_shapes or {}).items():
-        act_polys[~moving & (ac["actor"].to_numpy() == sid)] = shapely.Polygon(shape)
-    ego_polys = footprints(ts["ego_cx_m"], ts["ego_cy_m"], ts["ego_psi_rad"], ego_length_m, ego_width_m)
+    if footprints_of is not None:
+        ego_polys, act_polys = footprints_of
+    else:
+        act_polys = footprints(ac["x_m"], ac["y_m"], ac["heading_rad"], ac["length_m"], ac["width_m"])
+        for sid, shape in (static_shapes or {}).items():
+            act_polys[~moving & (ac["actor"].to_numpy() == sid)] = shapely.Polygon(shape)
+        ego_polys = footprints(ts["ego_cx_m"], ts["ego_cy_m"], ts["ego_psi_rad"], ego_length_m, ego_width_m)
     t_ac, gap = ac["t_s"].to_numpy(), ac["gap_m"].to_numpy()
     ego_run = (ts["t_s"].to_numpy(), ego_polys)
     pets, contacts = [], []

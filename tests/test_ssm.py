@@ -217,6 +217,40 @@ def test_pet_road_user_seen_on_part_of_the_run():
     assert pet == pytest.approx(3.01 - 2.25, abs=1e-9)
 
 
+def pet_of_every_touching_pair(t_a, polys_a, t_b, polys_b) -> float:
+    """PET from every pair of footprints that touch (the definition, pair by pair)."""
+    pairs = [(ta, tb) for ta, pa in zip(t_a, polys_a) for tb, pb in zip(t_b, polys_b) if pa.intersects(pb)]
+    if not pairs:
+        return math.nan
+    in_a, out_a = min(p[0] for p in pairs), max(p[0] for p in pairs)
+    in_b, out_b = min(p[1] for p in pairs), max(p[1] for p in pairs)
+    return max(in_b - out_a if in_a <= in_b else in_a - out_b, 0.0)
+
+
+def test_pet_matches_the_touching_pairs_on_crossing_and_following_tracks():
+    """The PET search (first and last touching tick from either end) against every pair: crossing tracks,
+    a follower on the same line, rectangles that only touch, and tracks that miss."""
+    rng = np.random.default_rng(5)
+    finite = 0
+    for trial in range(300):
+        n, m = int(rng.integers(1, 60)), int(rng.integers(1, 60))
+        t_a, t_b = np.arange(n) * 0.1, (np.arange(m) + int(rng.integers(0, 5))) * 0.1
+        a0, va = rng.uniform(-8, 0, 2), rng.uniform(-1, 3, 2)
+        b0, vb = rng.uniform(-8, 0, 2), rng.uniform(-1, 3, 2)
+        yaw_a, yaw_b = rng.uniform(-math.pi, math.pi, 2)
+        if trial % 3 == 0:  # the same line: following or overtaking, or side by side 2 m apart (touching)
+            vb, yaw_a, yaw_b = va * rng.uniform(0.5, 1.5), 0.0, 0.0
+            b0 = a0 + np.array([rng.choice([0.0, 3.0]), rng.choice([0.0, 2.0, 2.5])])
+        xa, xb = a0 + np.outer(t_a, va), b0 + np.outer(t_b, vb)
+        pa = ssm.footprints(xa[:, 0], xa[:, 1], np.full(n, yaw_a), 4.0, 2.0)
+        pb = ssm.footprints(xb[:, 0], xb[:, 1], np.full(m, yaw_b), 2.0, rng.choice([1.0, 2.0]))
+        want = pet_of_every_touching_pair(t_a, pa, t_b, pb)
+        got = ssm.post_encroachment_time_s(t_a, pa, t_b, pb)
+        assert got == want or (math.isnan(got) and math.isnan(want)), trial
+        finite += math.isfinite(want)
+    assert 50 < finite < 280  # both kinds of case were drawn
+
+
 # ---- first contact --------------------------------------------------------------------------------
 
 
