@@ -23,6 +23,8 @@ import math
 from collections.abc import Callable
 from typing import NamedTuple
 
+import numpy as np
+
 from cosim.config import G_MPS2, VehicleParams
 
 MIN_SLIP_SPEED_MPS = 0.1  # below this speed the slip angles are taken as 0 (the vehicle is at rest)
@@ -68,6 +70,14 @@ def _fiala_curve(c: float, k2: float, k3: float, slide_rad: float, mu_fz: float)
     return force
 
 
+def _fiala_forces(axle: FialaAxle, alpha: np.ndarray) -> np.ndarray:
+    """:meth:`FialaAxle.force` of slip angles of shape (N,). ``math.tan``, as the plant: numpy's tan may
+    differ from it in the last bit."""
+    z = np.array([math.tan(a) for a in alpha.tolist()])
+    grip = (-axle.c + axle.k2 * np.abs(z) - axle.k3 * z * z) * z
+    return np.where(np.abs(alpha) >= axle.slide_rad, -np.copysign(axle.mu_fz, alpha), grip)
+
+
 class Tyres:
     """The tyre model of one vehicle on one road: ``model`` (linear | fiala) and friction ``mu``."""
 
@@ -80,24 +90,32 @@ class Tyres:
         self.rear = FialaAxle(p.cr_n_per_rad, self.fz_rear_n, mu)
         self.derivatives = self._lateral_dynamics()  # (beta, r, v, delta) -> (beta', r') [rad/s, rad/s^2]
 
-    def slips(self, beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
-        """(alpha_f, alpha_r) [rad]; 0 at rest."""
-        if v < MIN_SLIP_SPEED_MPS:
-            return 0.0, 0.0
+    def slips(self, beta: np.ndarray, r: np.ndarray, v: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(alpha_f, alpha_r) [rad], shape (N,) each, of states and steers of shape (N,); 0 at rest."""
         p = self.params
-        return beta + p.lf_m * r / v - delta, beta - p.lr_m * r / v
+        moving = v >= MIN_SLIP_SPEED_MPS
+        with np.errstate(divide="ignore", invalid="ignore"):  # v = 0 only where not moving
+            return np.where(moving, beta + p.lf_m * r / v - delta, 0.0), np.where(moving, beta - p.lr_m * r / v, 0.0)
 
-    def forces(self, alpha_f: float, alpha_r: float) -> tuple[float, float]:
-        """(Fy_f, Fy_r) [N] at the slip angles."""
+    def forces(self, alpha_f: np.ndarray, alpha_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(Fy_f, Fy_r) [N] at the slip angles, shape (N,) each."""
         if not self.fiala:
             return -self.params.cf_n_per_rad * alpha_f, -self.params.cr_n_per_rad * alpha_r
-        return self.front.force(alpha_f), self.rear.force(alpha_r)
+        return _fiala_forces(self.front, alpha_f), _fiala_forces(self.rear, alpha_r)
 
-    def axles(self, beta: float, r: float, v: float, delta: float) -> AxleState:
-        """Both axles at a state and steer, for the record."""
+    def axles_of(self, beta: np.ndarray, r: np.ndarray, v: np.ndarray, delta: np.ndarray) -> AxleState:
+        """Both axles at states and steers of shape (N,), for the record: each field of shape (N,).
+
+        The same arithmetic as the plant's, to the last bit (the record's friction use is what the plant had)."""
         af, ar = self.slips(beta, r, v, delta)
         ff, fr = self.forces(af, ar)
-        return AxleState(af, ar, ff, fr, abs(ff) / (self.mu * self.fz_front_n), abs(fr) / (self.mu * self.fz_rear_n))
+        use_f, use_r = np.abs(ff) / (self.mu * self.fz_front_n), np.abs(fr) / (self.mu * self.fz_rear_n)
+        return AxleState(af, ar, ff, fr, use_f, use_r)
+
+    def axles(self, beta: float, r: float, v: float, delta: float) -> AxleState:
+        """Both axles at one state and steer (floats)."""
+        one = self.axles_of(*(np.array([x], float) for x in (beta, r, v, delta)))
+        return AxleState(*(float(x[0]) for x in one))
 
     def _lateral_dynamics(self) -> Callable[[float, float, float, float], tuple[float, float]]:
         """(beta, r, v, delta) -> (beta', r') of the lateral dynamics at constant speed [rad/s, rad/s^2]: the
