@@ -3,6 +3,7 @@ late and fast bicyclists, Euro NCAP cases, and the seeded robustness knobs."""
 
 from __future__ import annotations
 
+import math
 import shutil
 from pathlib import Path
 
@@ -11,7 +12,9 @@ import pytest
 from conftest import SCENARIOS
 
 from cosim import cli
-from cosim.config import Limits
+from cosim.config import Limits, Robustness
+from cosim.simulate import SensorModel
+from cosim.sumo_bridge import Actor
 
 STATIC_DEMO = "fars310_fast_static"  # shows where frozen-obstacle barriers fail: excluded below
 
@@ -80,6 +83,19 @@ def test_noise_is_seeded(tmp_path):
     assert a.steer_rad.equals(b.steer_rad)  # same seed, same run
     assert not a.steer_rad.equals(c.steer_rad)
     assert not a.steer_rad.equals(clean.steer_rad)
+
+
+def test_sensed_speed_is_that_of_the_sensed_velocity():
+    """With velocity noise a road user's sensed speed is |(vx, vy)| as sensed, so what reads it (the cone
+    form, the passing rule's stopped test) sees one road user, not a noisy velocity with the true speed."""
+    bike = Actor("bike", "bicycle", 3.0, 1.0, 0.0, 1.8, 0.6, 0.2, 0.2, 0.0, 0.0, 0.0, 0.95)
+    barrel = Actor("barrel", "static", 9.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.7)
+    sensor = SensorModel(Robustness(position_noise_m=0.1, velocity_noise_mps=0.5, seed=3))
+    for _ in range(50):
+        seen_bike, seen_barrel = sensor([bike, barrel])
+        assert seen_bike.speed == pytest.approx(math.hypot(seen_bike.vx, seen_bike.vy), abs=1e-12)
+        assert (seen_bike.vx, seen_bike.vy) != (bike.vx, bike.vy)
+        assert seen_barrel == barrel  # static obstacles are not perturbed
 
 
 def test_actuation_delay_shifts_the_steer(tmp_path):
