@@ -219,7 +219,8 @@ def test_pet_road_user_seen_on_part_of_the_run():
 
 def pet_of_every_touching_pair(t_a, polys_a, t_b, polys_b) -> float:
     """PET from every pair of footprints that touch (the definition, pair by pair)."""
-    pairs = [(ta, tb) for ta, pa in zip(t_a, polys_a) for tb, pb in zip(t_b, polys_b) if pa.intersects(pb)]
+    a, b = list(zip(t_a, polys_a, strict=True)), list(zip(t_b, polys_b, strict=True))
+    pairs = [(ta, tb) for ta, pa in a for tb, pb in b if pa.intersects(pb)]
     if not pairs:
         return math.nan
     in_a, out_a = min(p[0] for p in pairs), max(p[0] for p in pairs)
