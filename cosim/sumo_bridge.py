@@ -203,6 +203,9 @@ class SumoBridge:
             raise ValueError("libsumo runs SUMO in-process without its GUI: use client='traci' for sumo-gui")
         self.client, self.program, self.gui_delay_ms = client, program, gui_delay_ms
         self._s = libsumo if client == "libsumo" else _traci()
+        # libsumo: its simulation step itself (``simulationStep`` also walks TraCI's step listeners, of which
+        # cosim has none); TraCI: the command that asks the SUMO process for a step
+        self._step = libsumo.simulation.step if client == "libsumo" else self._s.simulationStep
         self._version = ""
         self.running = False
         self.sensing_range_m = 40.0
@@ -409,7 +412,7 @@ class SumoBridge:
         self._ego_sent = (speed_mps, accel_mps2)
 
     def step(self) -> None:
-        self._s.simulationStep()
+        self._step()
 
     def sumo_version(self) -> str:
         """SUMO's own version string, e.g. "SUMO 1.28.0" (of the last run: TraCI asks a running SUMO)."""
