@@ -29,7 +29,7 @@ the tick calls both sources and stacks what they give.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from cosim import barriers, discs
 from cosim.barriers import Circle, Lateral, Terms
@@ -226,7 +226,7 @@ def circle_value(s: State, a: Actor, radius_m: float) -> float:
 class RoadEdgeBarriers:
     """The two road-edge HOCBFs at the ego's projection on its reference path."""
 
-    def __init__(self, bounds: tuple[list[float], list[float]], params: VehicleParams, gains: Gains):
+    def __init__(self, bounds: tuple[Sequence[float], Sequence[float]], params: VehicleParams, gains: Gains):
         self.left, self.right = bounds  # lateral offsets of the drivable edges per path vertex [m]
         self.side_m = 0.5 * params.width_m + gains.road_margin_m  # the CG keeps this far inside the edges
 

@@ -155,12 +155,15 @@ class NetworkData:
 
     ``net``: the sumolib network with internal (junction) lanes; ``sha256``: the built net file's hash,
     the cache key; computed on first use: ``drivable`` (:func:`drivable_area` for passenger cars),
-    ``lane_areas`` and ``junction_shapes`` (:mod:`cosim.lanes`).
+    ``lane_areas`` and ``junction_shapes`` (:mod:`cosim.lanes`). ``per_path``: what is derived from it
+    along one reference path, keyed by the path's vertices (:func:`cosim.scene.path_areas` fills it), so
+    that it goes with the network when the network leaves the cache.
     """
 
     def __init__(self, net: sumolib.net.Net, sha256: str):
         self.net = net
         self.sha256 = sha256
+        self.per_path: collections.OrderedDict[bytes, object] = collections.OrderedDict()
 
     @functools.cached_property
     def drivable(self) -> shapely.Geometry:

@@ -9,7 +9,6 @@ Every controller of a scenario runs on the same scene.
 
 from __future__ import annotations
 
-import collections
 import functools
 import math
 from dataclasses import dataclass
@@ -41,10 +40,11 @@ class PathAreas:
         self.network, self.path = network, path
 
     @functools.cached_property
-    def road_bounds(self) -> tuple[list[float], list[float]]:
-        """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each."""
+    def road_bounds(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each
+        (tuples: every scene on the path shares them)."""
         left, right = lateral_bounds(self.path, self.network.drivable)
-        return left.tolist(), right.tolist()
+        return tuple(left.tolist()), tuple(right.tolist())
 
     @functools.cached_property
     def lane_use(self) -> LaneUse:
@@ -53,21 +53,21 @@ class PathAreas:
         return LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, self.path.points, self.path.headings)
 
 
-_AREAS: collections.OrderedDict[tuple[str, bytes], PathAreas] = collections.OrderedDict()
-_AREAS_SIZE = 32  # paths kept per process (least recently used goes first)
+PATHS_PER_NETWORK = 32  # reference paths whose areas a network keeps (least recently used goes first)
 
 
 def path_areas(network: NetworkData, path: ReferencePath) -> PathAreas:
-    """The :class:`PathAreas` of ``network`` (by its hash) and ``path`` (by its vertices), from this process's
-    cache when a scene on both asked before."""
-    key = (network.sha256, path.points.tobytes())
-    got = _AREAS.get(key)
+    """The :class:`PathAreas` of ``network`` and ``path`` (by its vertices), kept with the network
+    (``NetworkData.per_path``): every scene on both in this process gets the same one."""
+    cache = network.per_path
+    key = path.points.tobytes()
+    got = cache.get(key)
     if got is None:
-        got = _AREAS[key] = PathAreas(network, path)
-        if len(_AREAS) > _AREAS_SIZE:
-            _AREAS.popitem(last=False)
+        got = cache[key] = PathAreas(network, path)
+        if len(cache) > PATHS_PER_NETWORK:
+            cache.popitem(last=False)
     else:
-        _AREAS.move_to_end(key)
+        cache.move_to_end(key)
     return got
 
 
@@ -93,9 +93,8 @@ class Scene:
         return path_areas(self.network, self.path)
 
     @property
-    def road_bounds(self) -> tuple[list[float], list[float]]:
-        """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each
-        (shared: not to be changed)."""
+    def road_bounds(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Left and right edges of the drivable road as lateral offsets [m] at each path vertex, (N,) each."""
         return self.areas.road_bounds
 
     @property

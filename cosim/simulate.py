@@ -150,12 +150,12 @@ class SensorModel:
         return [a if a.kind == "static" else self._perturb(a) for a in actors]
 
     def _perturb(self, a: Actor) -> Actor:
-        """``a`` as sensed: its speed is that of the sensed velocity (what the cone form and the passing
-        rule read as moving or stopped)."""
+        """``a`` as sensed: with velocity noise its speed is that of the sensed velocity (what the cone form
+        and the passing rule read as moving or stopped), else SUMO's."""
         p, w, n = self.position_sd_m, self.velocity_sd_mps, self.rng.standard_normal
         x, y = a.x + p * n(), a.y + p * n()
         vx, vy = a.vx + w * n(), a.vy + w * n()
-        return a._replace(x=x, y=y, vx=vx, vy=vy, speed=math.hypot(vx, vy))
+        return a._replace(x=x, y=y, vx=vx, vy=vy, speed=math.hypot(vx, vy) if w > 0.0 else a.speed)
 
 
 class ActuationDelay:

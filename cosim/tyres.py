@@ -31,14 +31,15 @@ MIN_SLIP_SPEED_MPS = 0.1  # below this speed the slip angles are taken as 0 (the
 
 
 class AxleState(NamedTuple):
-    """Slip angles [rad], lateral forces [N] and friction use ``|Fy| / (mu Fz)`` [-] of both axles."""
+    """Slip angles [rad], lateral forces [N] and friction use ``|Fy| / (mu Fz)`` [-] of both axles: floats
+    (:meth:`Tyres.axles`) or arrays of shape (N,) (:meth:`Tyres.axles_of`)."""
 
-    front_slip_rad: float
-    rear_slip_rad: float
-    front_force_n: float
-    rear_force_n: float
-    front_friction_use: float
-    rear_friction_use: float
+    front_slip_rad: float | np.ndarray
+    rear_slip_rad: float | np.ndarray
+    front_force_n: float | np.ndarray
+    rear_force_n: float | np.ndarray
+    front_friction_use: float | np.ndarray
+    rear_friction_use: float | np.ndarray
 
 
 def fiala(alpha: float, c: float, fz: float, mu: float) -> float:
@@ -71,11 +72,13 @@ def _fiala_curve(c: float, k2: float, k3: float, slide_rad: float, mu_fz: float)
 
 
 def _fiala_forces(axle: FialaAxle, alpha: np.ndarray) -> np.ndarray:
-    """:meth:`FialaAxle.force` of slip angles of shape (N,). ``math.tan``, as the plant: numpy's tan may
-    differ from it in the last bit."""
-    z = np.array([math.tan(a) for a in alpha.tolist()])
+    """:meth:`FialaAxle.force` of slip angles of shape (N,), element by element the same: ``math.tan`` as the
+    plant (numpy's tan may differ in the last bit), and only where the axle grips (``tan`` of a sliding or
+    infinite slip is never taken; a NaN slip gives a NaN force)."""
+    slide = axle.slide_rad
+    z = np.array([math.tan(a) if not abs(a) >= slide else 0.0 for a in alpha.tolist()])
     grip = (-axle.c + axle.k2 * np.abs(z) - axle.k3 * z * z) * z
-    return np.where(np.abs(alpha) >= axle.slide_rad, -np.copysign(axle.mu_fz, alpha), grip)
+    return np.where(np.abs(alpha) >= slide, -np.copysign(axle.mu_fz, alpha), grip)
 
 
 class Tyres:
@@ -93,7 +96,7 @@ class Tyres:
     def slips(self, beta: np.ndarray, r: np.ndarray, v: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(alpha_f, alpha_r) [rad], shape (N,) each, of states and steers of shape (N,); 0 at rest."""
         p = self.params
-        moving = v >= MIN_SLIP_SPEED_MPS
+        moving = ~(v < MIN_SLIP_SPEED_MPS)  # as the plant's test: a NaN speed gives NaN slips, not 0
         with np.errstate(divide="ignore", invalid="ignore"):  # v = 0 only where not moving
             return np.where(moving, beta + p.lf_m * r / v - delta, 0.0), np.where(moving, beta - p.lr_m * r / v, 0.0)
 
@@ -106,7 +109,8 @@ class Tyres:
     def axles_of(self, beta: np.ndarray, r: np.ndarray, v: np.ndarray, delta: np.ndarray) -> AxleState:
         """Both axles at states and steers of shape (N,), for the record: each field of shape (N,).
 
-        The same arithmetic as the plant's, to the last bit (the record's friction use is what the plant had)."""
+        Element by element the arithmetic of the plant's lateral dynamics, to the last bit (at the recorded
+        states; the plant itself evaluates them at its RK4 stages)."""
         af, ar = self.slips(beta, r, v, delta)
         ff, fr = self.forces(af, ar)
         use_f, use_r = np.abs(ff) / (self.mu * self.fz_front_n), np.abs(fr) / (self.mu * self.fz_rear_n)

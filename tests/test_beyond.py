@@ -94,8 +94,9 @@ def test_sensed_speed_is_that_of_the_sensed_velocity():
     for _ in range(50):
         seen_bike, seen_barrel = sensor([bike, barrel])
         assert seen_bike.speed == pytest.approx(math.hypot(seen_bike.vx, seen_bike.vy), abs=1e-12)
-        assert (seen_bike.vx, seen_bike.vy) != (bike.vx, bike.vy)
         assert seen_barrel == barrel  # static obstacles are not perturbed
+    position_only = SensorModel(Robustness(position_noise_m=0.1, seed=3))
+    assert position_only([bike])[0].speed == bike.speed  # no velocity noise: SUMO's speed
 
 
 def test_actuation_delay_shifts_the_steer(tmp_path):

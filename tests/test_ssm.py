@@ -357,6 +357,31 @@ def test_run_measures_ego_velocity_includes_side_slip():
     assert run["min_ttc_s"] == slipping[0]
 
 
+def test_a_runs_measures_are_the_same_from_the_footprints_its_tables_built():
+    """metrics.tables hands run_measures the footprints it built for the gaps (ego per tick, road users per
+    row, the static obstacle's polygon): the TTC column and the run's measures are those run_measures
+    computes on its own, for the baseline hitting static_obstacle's barrel (its polygon, through real SUMO)."""
+    import tempfile
+    from pathlib import Path
+
+    from conftest import SCENARIOS
+
+    from cosim import batch, metrics, scene, simulate
+    from cosim.sumo_bridge import RunFiles, SumoBridge
+
+    sc = batch.prepare(SCENARIOS / "static_obstacle.toml")
+    with tempfile.TemporaryDirectory() as tmp:
+        files = RunFiles(None, str(Path(tmp) / "log"), str(Path(tmp) / "rou"))
+        rec = simulate.run(scene.build(sc), "hoclf", SumoBridge(), files)
+    tab = metrics.tables(rec)
+    p = rec.params
+    ttc, run = ssm.run_measures(tab.timeseries, tab.actors, p.length_m, p.width_m, static_shapes=rec.static_shapes)
+    assert rec.static_shapes and (tab.actors["kind"] == "static").any()
+    np.testing.assert_array_equal(tab.actors["ttc_s"].to_numpy(), ttc)
+    assert run.keys() == tab.measures.keys()
+    assert all(run[k] == tab.measures[k] or (math.isnan(run[k]) and math.isnan(tab.measures[k])) for k in run)
+
+
 def test_run_measures_without_road_users():
     ts, ac = run_tables(bike_y0=-17.0185, wall_x=60.0)
     col, run = ssm.run_measures(ts, ac.iloc[:0], EGO_L, EGO_W)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from cosim.config import G_MPS2, VehicleParams
@@ -79,3 +80,31 @@ def test_linear_tyre_forces_are_eq4():
         assert dr == pytest.approx(c.a21 * beta + c.a22 * r + c.b2 * delta, rel=1e-12, abs=1e-15)
         ax = t.axles(beta, r, v, delta)  # the record's forces are the plant's
         assert (ax.front_force_n + ax.rear_force_n) / (p.mass_kg * v) - r == pytest.approx(db, rel=1e-12)
+
+
+def test_the_recorded_axles_are_the_plants_arithmetic_to_the_last_bit():
+    """``Tyres.axles_of`` (whole columns, for the record) against the plant's lateral dynamics, one state at a
+    time: the force sum gives the plant's beta' and the moment its r', exactly, for random states and at
+    rest, at the slide angle, on NaN and on an infinite steer (a state that blew up is NaN in the record,
+    not a crash or a zero)."""
+    rng = np.random.default_rng(11)
+    for tyre in ("fiala", "linear"):
+        p = VehicleParams(tyre=tyre)
+        t = Tyres(p, MU)
+        n = 4000
+        beta, r, delta = rng.normal(0, 0.1, n), rng.normal(0, 0.6, n), rng.normal(0, 0.4, n)
+        v = rng.uniform(0.0, 25.0, n)
+        v[:20], v[20:40], beta[40] = 0.0, 0.05, math.nan  # at rest, creeping, a NaN state
+        v[41], delta[42], delta[43] = math.nan, math.inf, t.front.slide_rad  # NaN speed, infinite steer
+        ax = t.axles_of(beta, r, v, delta)
+        m, iz = p.mass_kg, p.yaw_inertia_kgm2
+        for i in range(n):
+            ff, fr = ax.front_force_n[i], ax.rear_force_n[i]
+            if v[i] == 0.0:  # at rest: no slip, no force (the plant's dynamics are not evaluated there)
+                assert ff == fr == 0.0
+                continue
+            want = t.derivatives(float(beta[i]), float(r[i]), float(v[i]), float(delta[i]))
+            got = ((ff + fr) / (m * v[i]) - r[i], (p.lf_m * ff - p.lr_m * fr) / iz)
+            assert np.array_equal(got, want, equal_nan=True), (tyre, i, got, want)
+        assert math.isnan(ax.front_force_n[40]) and math.isnan(ax.front_friction_use[41])
+        assert ax.front_friction_use[42] == (pytest.approx(1.0) if tyre == "fiala" else math.inf)
