@@ -99,6 +99,7 @@ class RoadPlan:
         self.rear_m = p.cg_to_rear_m
         self.narrowed = self.oncoming_rule == "never"
         self.offset_m = 0.0
+        self.offset_rate_mps = 0.0  # how fast the offset moved in this tick's step [m/s]
         self.target: tuple[str, int] | None = None
         self._hint = -1
         self._hints: dict[str, int] = {}
@@ -116,7 +117,9 @@ class RoadPlan:
         if self.passing:
             goal = self._offset_target(s, v, pr, seen)
             step = OFFSET_RATE_MPS * self.dt_s
-            self.offset_m += min(max(goal - self.offset_m, -step), step)
+            move = min(max(goal - self.offset_m, -step), step)
+            self.offset_m += move
+            self.offset_rate_mps = move / self.dt_s
 
     def oncoming_occupied(self, s: State, seen: list[Actor]) -> bool:
         """A road user's footprint centre lies in an oncoming car lane, ahead of the ego's rear bumper."""
@@ -168,8 +171,9 @@ class RoadPlan:
 class OffsetTracker(Tracker):
     """The tracker of a path shifted sideways by the plan's offset (``sliding`` and ``cross_track``).
 
-    The lateral error it drives to zero is ``e_y - offset``; ``lateral_error_m`` and ``lat`` stay those of
-    the reference path itself (the outputs and the road edges are measured from it).
+    The lateral error it drives to zero is ``e_y - offset``, whose rate is ``e_y' - offset'`` (the offset
+    ramps at up to :data:`OFFSET_RATE_MPS`; held, its rate is 0); ``lateral_error_m`` and ``lat`` stay
+    those of the reference path itself (the outputs and the road edges are measured from it).
     """
 
     def __init__(self, base: Tracker, plan: RoadPlan):
@@ -178,11 +182,12 @@ class OffsetTracker(Tracker):
 
     def __call__(self, s: State, v: float, rt: Rates, accel_input: bool) -> Tracking:
         tr = super().__call__(s, v, rt, accel_input)
-        o = self.plan.offset_m
-        if o == 0.0 or self.kind not in ("sliding", "cross_track"):
+        o, o_rate = self.plan.offset_m, self.plan.offset_rate_mps
+        if (o == 0.0 and o_rate == 0.0) or self.kind not in ("sliding", "cross_track"):
             return tr
-        # the tracker's row (the same formulas) on the shifted error
-        return tr._replace(row=lateral_row(self.kind, tr.lat._replace(e_y=tr.lat.e_y - o), self.gains))
+        # the tracker's row (the same formulas) on the shifted error and its rate
+        shifted = tr.lat._replace(e_y=tr.lat.e_y - o, rate=tr.lat.rate - o_rate)
+        return tr._replace(row=lateral_row(self.kind, shifted, self.gains))
 
 
 def lateral_row(kind: str, lat: Lateral, g: Gains) -> ClfRow:

@@ -83,3 +83,29 @@ def test_unknown_rule_values_are_rejected_naming_the_file_and_field(tmp_path):
     path.write_text(text.replace('barrier_shape = "discs"', 'barrier_shape = "discs"\npass_stoped = "on"'))
     with pytest.raises(InputError, match=r"gains.pass_stoped: unknown key"):
         scenario.load(path)
+
+
+def test_the_shifted_reference_moves_with_its_offset():
+    """While the offset ramps, the tracker's error is ``e_y - offset`` and its rate ``e_y' - offset'``: an ego
+    on the shifted path and moving sideways with it (e_y = offset, e_y' = offset') gets no tracking demand;
+    the rate left out, it was told to steer back at the ramp's rate."""
+    import math
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from cosim.passing import OffsetTracker
+    from cosim.reference import ReferencePath
+    from cosim.tracking import Tracker
+    from cosim.vehicle import Rates, State
+
+    g = Gains()
+    base = Tracker(ReferencePath(np.array([[0.0, 0.0], [400.0, 0.0]])), "sliding", 8.0, None, g)
+    v, offset, rate = 10.0, 0.6, 1.0  # the offset ramps left at 1 m/s and has reached 0.6 m
+    s = State(0.0, 0.0, 50.0, offset, math.asin(rate / v))  # heading so that e_y' = v sin(psi) = 1 m/s
+    rt = Rates(0.0, 3.0, 0.0)
+    ramping = OffsetTracker(base, SimpleNamespace(offset_m=offset, offset_rate_mps=rate))(s, v, rt, False)
+    assert ramping.row == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+    assert ramping.lateral_error_m == pytest.approx(offset)  # measured from the reference path itself
+    held = OffsetTracker(base, SimpleNamespace(offset_m=offset, offset_rate_mps=0.0))(s, v, rt, False)
+    assert held.row.b < -1.0  # held offset, moving away from it at 1 m/s: steer back
