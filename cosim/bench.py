@@ -5,7 +5,7 @@ default; ``no_fcd``: without it), medians over every tick of ``repeat`` runs (th
 caches and is included):
 
 - ``step_us_median``: a whole tick (sense, constrain, PIQP, act, plant, moveToXY, SUMO step, record);
-- ``sumo_step_us_median``: ``simulationStep`` alone, measured in the same ticks;
+- ``sumo_step_us_median``: SUMO's step alone (``SumoBridge.step``), measured in the same ticks;
 - ``piqp_us_median``: PIQP setup + solve of every QP of the tick;
 - ``controller_us_median``: tracking HOCLF + barrier terms + QP assembly + PIQP;
 - ``python_us_median``: per tick, the tick less SUMO's step less PIQP (the Python between them), and

@@ -9,7 +9,7 @@ outputs such as fcd.xml use the same label; ``libsumo.simulation.getTime()`` is 
     cmd      = controller.step()   # the QP in PIQP: hard, relaxed, last resort
     applied  = act(...)            # actuation delay; crash scripts send their SUMO commands
     nxt      = plant.step(...)     # s_{k+1}: the single-track model
-    advance(...)                   # moveToXY of s_{k+1}'s front bumper, simulationStep: SUMO reaches t_{k+1}
+    advance(...)                   # moveToXY of s_{k+1}'s front bumper, SUMO's step: it reaches t_{k+1}
     record(...)                    # what the tick's rows are made of (the rows are built after the loop)
 
 The loop ends after the scenario's ticks, when a goal is reached, or when the ego runs off the end of

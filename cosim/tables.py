@@ -35,7 +35,7 @@ class TickRow(NamedTuple):
     solve_us: float  # PIQP setup + solve wall time [us], all solves of the tick
     controller_us: float  # tracking + barrier terms + QP assembly + PIQP [us]
     step_us: float  # the whole tick [us]
-    sumo_step_us: float  # libsumo.simulationStep alone [us]
+    sumo_step_us: float  # SUMO's step alone (SumoBridge.step) [us]
     accel_mps2: float  # longitudinal acceleration applied (0 for the constant-speed plant)
     lat_accel_mps2: float  # v theta' at the applied inputs
     relaxed: bool  # the relaxed QP ran (the hard one was infeasible or unsolved)
