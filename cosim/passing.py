@@ -36,7 +36,6 @@ if it is about ``c / p1`` beyond its radius, so the ego slows to pass close by (
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable
 
 import numpy as np
@@ -45,7 +44,7 @@ import shapely
 from cosim import barriers
 from cosim.barriers import Lateral, Terms, road_edges
 from cosim.config import Gains, VehicleParams
-from cosim.reference import Projection, ReferencePath, lateral_bounds
+from cosim.reference import Projection, ReferencePath
 from cosim.scene import Scene
 from cosim.sumo_bridge import Actor
 from cosim.tracking import ClfRow, Tracker, Tracking
@@ -56,19 +55,6 @@ PASS_CLEARANCE_M = 0.3  # beyond the pair radius, laterally, at which the offset
 OFFSET_RATE_MPS = 1.0  # how fast the reference's lateral offset moves [m/s]
 PASS_AHEAD_S = 3.0  # an obstacle is passed from this far ahead (in time at the current speed) [s]
 PASS_AHEAD_MIN_M = 10.0  # ... and at least this far [m]
-
-_OWN_BOUNDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # PathAreas -> own road bounds
-
-
-def own_road_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """Left and right edges [m] of the own-direction road (the drivable road less its oncoming car lanes)
-    at each path vertex, (N,) each; computed once per network and path (:class:`cosim.scene.PathAreas`)."""
-    got = _OWN_BOUNDS.get(scene.areas)
-    if got is None:
-        own = scene.network.drivable.difference(scene.lane_use.areas["oncoming"]).buffer(0.05).buffer(-0.05)
-        got = _OWN_BOUNDS[scene.areas] = lateral_bounds(scene.path, own)
-    return got
-
 
 def resolve(gains: Gains) -> tuple[str, bool]:
     """The rules in force: the oncoming-lane rule and whether to pass stopped obstacles (``auto`` is
@@ -92,7 +78,7 @@ class RoadPlan:
         self.oncoming_rule, self.passing = resolve(g)
         self.path: ReferencePath = scene.path
         self.full = tuple(np.asarray(b) for b in scene.road_bounds)
-        self.own = own_road_bounds(scene)
+        self.own = scene.areas.own_road_bounds
         self.oncoming_area = scene.lane_use.areas["oncoming"]
         self.radii, self.dt_s = radii, dt_s
         self.side_m = 0.5 * p.width_m + g.road_margin_m

@@ -30,7 +30,7 @@ OBSTACLE_VERTICES = 16  # a static obstacle's circle as a SUMO polygon
 
 class PathAreas:
     """What one network and one reference path give, computed on first use: the drivable road's edges
-    along the path and the lane areas prepared for per-tick tests.
+    along the path (and the own-direction road's), and the lane areas prepared for per-tick tests.
 
     Shared by every scene on the same network and path in this process (:func:`path_areas`): a sweep's
     variants mostly differ in their road users, and the edges alone take about 30 ms a path.
@@ -51,6 +51,16 @@ class PathAreas:
         """The network's lane areas, with the oncoming lanes of this path, for per-tick tests."""
         nd = self.network
         return LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, self.path.points, self.path.headings)
+
+    @functools.cached_property
+    def own_road_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right edges [m] of the own-direction road (the drivable road less its oncoming car lanes,
+        slivers closed) at each path vertex, (N,) each, read-only (the braking controller's lane-use rule)."""
+        own = self.network.drivable.difference(self.lane_use.areas["oncoming"]).buffer(0.05).buffer(-0.05)
+        left, right = lateral_bounds(self.path, own)
+        left.setflags(write=False)
+        right.setflags(write=False)
+        return left, right
 
 
 PATHS_PER_NETWORK = 32  # reference paths whose areas a network keeps (least recently used goes first)
