@@ -68,9 +68,9 @@ def resolve(gains: Gains) -> tuple[str, bool]:
 class RoadPlan:
     """Per tick: the road bounds in force (lane-use rule) and the reference's lateral offset (passing).
 
-    State across ticks: ``offset_m`` (the reference's offset now), ``target`` (the obstacle being passed
-    and the side, +1 left, -1 right), ``narrowed`` (this tick's bounds leave the oncoming lanes out),
-    and projection hints.
+    State across ticks: ``offset_m`` (the reference's offset now) and ``offset_rate_mps`` (how far it
+    moved this tick, over dt), ``target`` (the obstacle being passed and the side, +1 left, -1 right),
+    ``narrowed`` (this tick's bounds leave the oncoming lanes out), and projection hints.
     """
 
     def __init__(self, scene: Scene, radii: Callable[[list[Actor]], list[float]], dt_s: float):

@@ -2,9 +2,10 @@
 
 A :class:`Scene` holds the scenario, its parsed network (shared by every scene on the same network in
 this process, see :func:`cosim.network.load_network`), the ego's reference path and start state, the
-actors' route centre lines and route-file entries, the static obstacles, the conflict points of the
-crash scripts, and, for the braking controller, the drivable road's edges along the reference path.
-Every controller of a scenario runs on the same scene.
+actors' route centre lines and route-file entries, the static obstacles and the conflict points of the
+crash scripts. What the network gives along the reference path (the drivable road's edges for the
+braking controller, the lane areas of the lane-use flags) is a :class:`PathAreas`, shared by every scene
+on the same network and path. Every controller of a scenario runs on the same scene.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Lane-use rules and passing for the braking controller with disc barriers, in real SUMO runs."""
+"""Lane-use rules and passing for the braking controller with disc barriers: real SUMO runs, and the
+shifted reference's tracker on its own."""
 
 from __future__ import annotations
 
@@ -52,7 +53,8 @@ def test_the_oncoming_lane_is_used_only_when_no_one_comes_in_it(oncoming):
 def test_without_the_rule_it_pulls_out_in_front_of_the_oncoming_car(oncoming):
     row, folder = oncoming["always"]
     assert in_oncoming_lane_with_the_car_ahead(folder) > 100
-    assert row.min_h_solved < 0 and row.end_reason != "end_of_path"  # its barrier broke, and it got stuck
+    # its barrier broke, and it did not get past: it stops in the oncoming lane, where the car strikes it
+    assert row.min_h_solved < 0 and row.end_reason != "end_of_path"
 
 
 def test_the_braking_controller_passes_a_static_obstacle_instead_of_stalling(tmp_path):
@@ -85,10 +87,12 @@ def test_unknown_rule_values_are_rejected_naming_the_file_and_field(tmp_path):
         scenario.load(path)
 
 
-def test_the_shifted_reference_moves_with_its_offset():
+@pytest.mark.parametrize("kind", ["sliding", "cross_track"])
+@pytest.mark.parametrize(("offset", "rate"), [(0.6, 1.0), (0.0, -1.0)])  # ramping left; landing back on 0
+def test_the_shifted_reference_moves_with_its_offset(kind, offset, rate):
     """While the offset ramps, the tracker's error is ``e_y - offset`` and its rate ``e_y' - offset'``: an ego
-    on the shifted path and moving sideways with it (e_y = offset, e_y' = offset') gets no tracking demand;
-    the rate left out, it was told to steer back at the ramp's rate."""
+    on the shifted path and moving sideways with it (e_y = offset, e_y' = offset') gets no tracking demand,
+    also on the tick the offset lands back on 0; with the rate left out it is told to steer back."""
     import math
     from types import SimpleNamespace
 
@@ -99,13 +103,36 @@ def test_the_shifted_reference_moves_with_its_offset():
     from cosim.tracking import Tracker
     from cosim.vehicle import Rates, State
 
-    g = Gains()
-    base = Tracker(ReferencePath(np.array([[0.0, 0.0], [400.0, 0.0]])), "sliding", 8.0, None, g)
-    v, offset, rate = 10.0, 0.6, 1.0  # the offset ramps left at 1 m/s and has reached 0.6 m
-    s = State(0.0, 0.0, 50.0, offset, math.asin(rate / v))  # heading so that e_y' = v sin(psi) = 1 m/s
+    base = Tracker(ReferencePath(np.array([[0.0, 0.0], [400.0, 0.0]])), kind, 8.0, None, Gains())
+    v = 10.0
+    s = State(0.0, 0.0, 50.0, offset, math.asin(rate / v))  # heading so that e_y' = v sin(psi) = rate
     rt = Rates(0.0, 3.0, 0.0)
-    ramping = OffsetTracker(base, SimpleNamespace(offset_m=offset, offset_rate_mps=rate))(s, v, rt, False)
-    assert ramping.row == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
-    assert ramping.lateral_error_m == pytest.approx(offset)  # measured from the reference path itself
+    moving = OffsetTracker(base, SimpleNamespace(offset_m=offset, offset_rate_mps=rate))(s, v, rt, False)
+    assert moving.row == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+    assert moving.lateral_error_m == pytest.approx(offset)  # measured from the reference path itself
     held = OffsetTracker(base, SimpleNamespace(offset_m=offset, offset_rate_mps=0.0))(s, v, rt, False)
-    assert held.row.b < -1.0  # held offset, moving away from it at 1 m/s: steer back
+    assert abs(held.row.b) > 1.0  # a held offset, the ego moving off it at 1 m/s: steer back
+
+
+def test_the_plan_ramps_the_offset_at_its_rate():
+    """RoadPlan.observe moves the offset towards the side of a stopped obstacle ahead by OFFSET_RATE_MPS dt a
+    tick and says so in ``offset_rate_mps`` (what the tracker subtracts)."""
+    from cosim import batch, scene
+    from cosim.passing import OFFSET_RATE_MPS, RoadPlan
+    from cosim.sumo_bridge import Actor
+
+    sn = scene.build(batch.prepare(SCENARIOS / "static_obstacle_discs.toml"))
+    dt = sn.scenario.dt_s
+    plan = RoadPlan(sn, lambda actors: [1.5] * len(actors), dt)
+    st, v = sn.start, sn.scenario.ego.speed_mps
+    s0 = sn.path.project(st.x, st.y).s_m
+    bx, by = sn.path.point_at(s0 + 15.0)  # a barrel on the path, 15 m ahead
+    barrel = Actor("barrel", "static", bx, by, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.7)
+    offsets = []
+    for _ in range(3):
+        plan.observe(st, v, [barrel])
+        offsets.append(plan.offset_m)
+        assert abs(plan.offset_rate_mps) == pytest.approx(OFFSET_RATE_MPS)
+    assert offsets == pytest.approx([k * plan.offset_rate_mps * dt for k in (1, 2, 3)])
+    plan.observe(st, v, [])  # the obstacle gone: the offset ramps back at the same rate
+    assert plan.offset_rate_mps == pytest.approx(-offsets[-1] / (3 * dt))
