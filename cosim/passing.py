@@ -56,6 +56,7 @@ OFFSET_RATE_MPS = 1.0  # how fast the reference's lateral offset moves [m/s]
 PASS_AHEAD_S = 3.0  # an obstacle is passed from this far ahead (in time at the current speed) [s]
 PASS_AHEAD_MIN_M = 10.0  # ... and at least this far [m]
 
+
 def resolve(gains: Gains) -> tuple[str, bool]:
     """The rules in force: the oncoming-lane rule and whether to pass stopped obstacles (``auto`` is
     ``when_free`` and on with disc barriers, ``always`` and off with the paper's circle)."""
