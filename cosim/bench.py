@@ -22,8 +22,8 @@ caches and is included):
 dynamic_obstacle with N more bicyclists ahead of the ego, riding away from it
 (:func:`with_road_users`: their barriers never bind), the sensing range raised to the whole road so
 every one of them is in the QP (``relaxed_ticks`` per N shows the controller's decisions hardly
-change). Per N the medians above and SUMO's isolated step, and the least-squares slope of each over N
-(``slope_us_per_road_user``).
+change). Per N the medians above and SUMO's isolated step, each the best of ``repeat`` interleaved
+rounds (every N once a round), and the least-squares slope of each over N (``slope_us_per_road_user``).
 
 A comparison that runs the same scenario another way adds its own top-level key: ``bench(...,
 comparisons={"name": fn})`` with ``fn(case: Case) -> dict``.
@@ -161,17 +161,27 @@ def actor_scaling(
     controller: str, counts: Sequence[int], case: Case, fcd: bool, bridge: SumoBridge, base: Scene
 ) -> dict:
     """Per count of added road users, the loop's medians; the least-squares slope of each over the count.
-    ``case`` gives the runs per count and the folder; ``base``: the scaling scene before any is added."""
-    per_n = []
-    for n in counts:
-        at_n = Case(with_road_users(base, n), controller, case.repeat, case.tmp)
-        stats = tick_stats(at_n, fcd, bridge)
-        stats["isolated_sumo_step_us_median"] = _r(isolated_sumo(at_n, fcd, bridge))
-        per_n.append(stats)
+    ``case`` gives the rounds and the folder; ``base``: the scaling scene before any is added.
+
+    The counts are run in ``case.repeat`` interleaved rounds, one run of every count a round, and each
+    median of a count is the best of its rounds: a disturbed run, or the machine's speed drifting while
+    the counts run one after the other, moves one point of one round rather than the slope.
+    ``relaxed_ticks``: the first round's."""
+    scenes = [with_road_users(base, n) for n in counts]
+    rounds = []
+    for _ in range(case.repeat):
+        per_n = []
+        for sn in scenes:
+            at_n = Case(sn, controller, 1, case.tmp)
+            stats = tick_stats(at_n, fcd, bridge)
+            stats["isolated_sumo_step_us_median"] = _r(isolated_sumo(at_n, fcd, bridge))
+            per_n.append(stats)
+        rounds.append(per_n)
     keys = ("step_us_median", "sumo_step_us_median", "controller_us_median", "piqp_us_median", "python_us_median",
             "isolated_sumo_step_us_median")  # fmt: skip
-    out: dict = {"added_road_users": list(counts)}
-    out.update({k: [s[k] for s in per_n] for k in (*keys, "relaxed_ticks")})
+    out: dict = {"added_road_users": list(counts), "rounds": case.repeat}
+    out.update({k: [min(r[i][k] for r in rounds) for i in range(len(counts))] for k in keys})
+    out["relaxed_ticks"] = [s["relaxed_ticks"] for s in rounds[0]]
     if len(counts) > 1:
         out["slope_us_per_road_user"] = {
             k.removesuffix("_median"): round(float(np.polyfit(counts, out[k], 1)[0]), 3) for k in keys

@@ -400,8 +400,10 @@ def _bench_command(sub: argparse._SubParsersAction) -> None:
     )
     m.add_argument("--controller", default="hoclf-hocbf", help="default: hoclf-hocbf")
     m.add_argument(
-        "--repeat", type=int, default=3, help="runs per mode; the medians are over all their ticks (default 3)"
-    )
+        "--repeat", type=int, default=3,
+        help="runs per mode, the medians over all their ticks; with --actors, rounds of every count, the best "
+        "round per count (default 3)",
+    )  # fmt: skip
     m.add_argument("--fcd", action="store_true", help="only with SUMO's FCD output (default: with and without)")
     m.add_argument("--no-fcd", action="store_true", help="only without SUMO's FCD output")
     m.add_argument(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pandas as pd
+import pytest
 
 from cosim import batch, cli, network
 
@@ -173,3 +174,30 @@ def test_run_keeps_the_folder_summary_and_report_consistent(workspace):
     assert new.min_gap_m == run.min_gap_m
     md = (out / "report.md").read_text()
     assert f"{new.min_gap_m:.3f}" in md and f"{old.min_gap_m:.3f}" not in md
+
+
+def test_bench_scaling_takes_the_best_of_interleaved_rounds(monkeypatch, tmp_path):
+    """``--actors``: every count once a round, rounds interleaved, per count the best round, then the slope:
+    one disturbed run (here N = 10 in round 1, +40 us) does not move the slope."""
+    from cosim import bench
+
+    calls: list[int] = []
+    true_us = {0: 40.0, 10: 80.0, 20: 120.0}  # 4 us per road user
+
+    def fake_stats(case, fcd, bridge):
+        n = case.scene
+        calls.append(n)
+        disturbed = 40.0 if (n == 10 and len(calls) == 2) else 0.0
+        v = true_us[n] + disturbed
+        return {k: v for k in ("step_us_median", "sumo_step_us_median", "controller_us_median",
+                               "piqp_us_median", "python_us_median")} | {"relaxed_ticks": len(calls)}  # fmt: skip
+
+    monkeypatch.setattr(bench, "tick_stats", fake_stats)
+    monkeypatch.setattr(bench, "isolated_sumo", lambda case, fcd, bridge: 1.0)
+    monkeypatch.setattr(bench, "with_road_users", lambda base, n: n)  # the "scene" is the count
+    out = bench.actor_scaling("hoclf-hocbf", [0, 10, 20], bench.Case(None, "hoclf-hocbf", 2, tmp_path), False,
+                              None, None)  # fmt: skip
+    assert calls == [0, 10, 20, 0, 10, 20]  # interleaved rounds
+    assert out["step_us_median"] == [40.0, 80.0, 120.0]  # the best round per count
+    assert out["slope_us_per_road_user"]["step_us"] == pytest.approx(4.0)
+    assert out["relaxed_ticks"] == [1, 2, 3] and out["rounds"] == 2
