@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import sumolib
 
 from cosim import frames, scripts
 from cosim.config import VehicleParams
@@ -138,7 +139,7 @@ def build(sc: Scenario) -> Scene:
         goal_xy=goal,
         start=start_state(sc, p, nd),
         actor_paths=actor_paths,
-        actor_routes=tuple(actor_routes(sc)),
+        actor_routes=tuple(actor_routes(sc, net)),
         obstacle_shapes={
             o.id: circle_shape(*lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)[:2], o.radius_m)
             for o in sc.obstacles
@@ -165,12 +166,20 @@ def start_state(sc: Scenario, p: VehicleParams, nd: NetworkData) -> State:
     return State(0.0, 0.0, x, y, psi)
 
 
-def actor_routes(sc: Scenario) -> list[ActorRoute]:
-    return [
-        ActorRoute(a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m,
-                   a.accel_mps2, a.depart_speed_mps)
-        for a in sc.actors
-    ]  # fmt: skip
+def actor_routes(sc: Scenario, net: sumolib.net.Net) -> list[ActorRoute]:
+    """The road users as the run's route file has them. One faster than the speed limit of its departure
+    lane gets the speed factor that lets it depart and ride at its speed (SUMO refuses a departure above
+    the limit times the factor, and caps the speed there), as the ego's type does."""
+    routes = []
+    for a in sc.actors:
+        fastest = max(a.speed_mps, a.depart_speed_mps or 0.0)
+        limit = net.getEdge(a.route[0]).getLane(a.lane).getSpeed()
+        factor = 1.0 if fastest <= limit else 1.01 * fastest / limit
+        routes.append(
+            ActorRoute(a.id, a.vclass, a.route, a.lane, a.depart_pos_m, a.depart_s, a.speed_mps, a.depart_lat_m,
+                       a.accel_mps2, a.depart_speed_mps, factor)
+        )  # fmt: skip
+    return routes
 
 
 def circle_shape(x: float, y: float, r: float, n: int = OBSTACLE_VERTICES) -> list[tuple[float, float]]:

@@ -103,10 +103,11 @@ class ActorRoute(NamedTuple):
     lane: int
     depart_pos_m: float  # front bumper
     depart_s: float
-    speed_mps: float  # desired (and departure) speed; the type's speed factor is 1, deviation 0
+    speed_mps: float  # desired (and departure) speed; speed deviation 0
     depart_lat_m: float | None = None  # left of the lane centre; None: bicycles right, others centre
     accel_mps2: float | None = None  # vType accel; None: SUMO's default for the vClass
     depart_speed_mps: float | None = None  # None: speed_mps
+    speed_factor: float = 1.0  # the vType's: above 1 where the actor is faster than its lane's limit
 
 
 def write_routes(path: str, actors: list[ActorRoute]) -> None:
@@ -134,7 +135,7 @@ def write_routes(path: str, actors: list[ActorRoute]) -> None:
             id=f"cosim_{a.id}",
             vClass=a.vclass,
             maxSpeed=repr(a.speed_mps),
-            speedFactor="1",
+            speedFactor="1" if a.speed_factor == 1.0 else repr(a.speed_factor),
             speedDev="0",
             latAlignment=align,
             lcStrategic="-1",

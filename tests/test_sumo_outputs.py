@@ -107,6 +107,18 @@ def test_the_ego_keeps_its_speed_when_it_comes_back_onto_its_lanes(tmp_path):
     assert np.abs(ego.accel_mps2 - a).drop([0, 50, 100]).max() <= 0.006
 
 
+def test_a_road_user_faster_than_its_lanes_limit_rides_at_its_speed(tmp_path):
+    """passing_car's car at 15.4 m/s on Main Street (limit 13.89 m/s): SUMO would refuse its departure
+    (and cap its speed at the limit); its type's speed factor lets it ride at its speed, as the ego's does."""
+    out = tmp_path / "out"
+    args = ["run", str(SCENARIOS / "passing_car.toml"), "--controller", "hoclf", "--out", str(out),
+            "--no-figures", "--no-fcd", "--set", "actors.car.speed_mps=15.4"]  # fmt: skip
+    assert cli.main(args) == 0
+    assert pd.read_csv(out / "summary.csv").status.iloc[0] == "ok"
+    car = pd.read_csv(out / "passing_car" / "hoclf" / "actors.csv").query("actor == 'car'")
+    assert car.speed_mps.iloc[0] == pytest.approx(15.4) and car.speed_mps.max() == pytest.approx(15.4)
+
+
 def test_sumo_ssm_device_agrees_with_cosim_ttc_on_a_same_lane_case(workspace):
     """ncap_cbla: the ego closes on a bicyclist ahead in its lane. SUMO's lane-based TTC and cosim's
     footprint-based one measure the same thing there: within 10 % wherever both are defined."""
