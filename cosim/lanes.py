@@ -72,9 +72,17 @@ def junction_shapes(net: sumolib.net.Net) -> list[shapely.Geometry]:
     return [shapely.Polygon(n.getShape()).buffer(0) for n in net.getNodes() if len(n.getShape()) >= 3]
 
 
+SLIVER_M = 0.05  # gaps up to twice this between adjacent lane polygons are closed (numerical slivers)
+
+
+def close_slivers(area: shapely.Geometry) -> shapely.Geometry:
+    """``area`` buffered out and back by :data:`SLIVER_M`: the slivers between adjacent lanes closed (every
+    area cosim tests a footprint against or takes road edges from)."""
+    return area.buffer(SLIVER_M).buffer(-SLIVER_M)
+
+
 def _union(polys: list[shapely.Geometry]) -> shapely.Geometry:
-    # close slivers between adjacent lanes, as the drivable area does
-    return shapely.union_all(polys).buffer(0.05).buffer(-0.05) if polys else shapely.Polygon()
+    return close_slivers(shapely.union_all(polys)) if polys else shapely.Polygon()
 
 
 def oncoming_segments(areas: list[LaneArea], path_xy: np.ndarray, path_psi: np.ndarray) -> list[shapely.Geometry]:

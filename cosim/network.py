@@ -274,4 +274,4 @@ def drivable_area(net: sumolib.net.Net, vclass: str = "passenger") -> shapely.Ge
         shape = node.getShape()
         if len(shape) >= 3 and any(e.allows(vclass) for e in node.getIncoming()):
             polys.append(shapely.Polygon(shape).buffer(0))
-    return shapely.union_all(polys).buffer(0.05).buffer(-0.05)  # close slivers between adjacent lanes
+    return lanes.close_slivers(shapely.union_all(polys))

@@ -20,7 +20,7 @@ import sumolib
 from cosim import frames, scripts
 from cosim.config import VehicleParams
 from cosim.errors import InputError
-from cosim.lanes import LaneUse
+from cosim.lanes import LaneUse, close_slivers
 from cosim.network import NetworkData, lane_position, load_network, route_polyline
 from cosim.reference import ReferencePath, blend, lateral_bounds
 from cosim.scenario import Scenario
@@ -58,7 +58,7 @@ class PathAreas:
     def own_road_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Left and right edges [m] of the own-direction road (the drivable road less its oncoming car lanes,
         slivers closed) at each path vertex, (N,) each, read-only (the braking controller's lane-use rule)."""
-        own = self.network.drivable.difference(self.lane_use.areas["oncoming"]).buffer(0.05).buffer(-0.05)
+        own = close_slivers(self.network.drivable.difference(self.lane_use.areas["oncoming"]))
         left, right = lateral_bounds(self.path, own)
         left.setflags(write=False)
         right.setflags(write=False)
