@@ -467,12 +467,13 @@ class SumoBridge:
             ln, wd = v.getLength(vid), v.getWidth(vid)
             d = self._dims[vid] = (ln, wd, v.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
         ln, wd, vcl, rad = d
-        yaw = frames.yaw_from_sumo(angle_deg)
+        # frames.yaw_from_sumo and frames.center_from_front_axis written out (two calls a road user a tick)
+        yaw = math.radians(90.0 - angle_deg)
         c, s = math.cos(yaw), math.sin(yaw)
-        x, y = frames.center_from_front_axis(xf, yf, c, s, ln)
-        spd, acc = speed_mps, accel_mps2
+        back = -0.5 * ln  # front bumper to footprint centre, along the heading [m]
         # Actor's fields in order, through tuple.__new__ (_make): a third of the keyword constructor's cost
-        return Actor._make((vid, vcl, x, y, yaw, ln, wd, spd, spd * c, spd * s, acc * c, acc * s, rad))
+        return Actor._make((vid, vcl, xf + back * c, yf + back * s, yaw, ln, wd, speed_mps, speed_mps * c,
+                            speed_mps * s, accel_mps2 * c, accel_mps2 * s, rad))  # fmt: skip
 
     def present(self) -> set[str]:
         """Ids of the road users in the simulation now."""
