@@ -1,10 +1,12 @@
 """The engine on a real local Dask cluster: a run that hangs in code that never checks its deadline is
-stopped from outside and its worker replaced; a task that raises is its own row; --set validated."""
+stopped from outside and its worker replaced; a task that raises is its own row, and so is one whose
+worker the memory limit ends; --set validated."""
 
 from __future__ import annotations
 
 import time
 import tomllib
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -97,3 +99,35 @@ def test_the_toml_writer_round_trips_every_shipped_scenario(workspace):
         assert tomllib.loads(tomlfile.dumps(raw)) == raw, f.name
     odd = {"a b": 'quote " backslash \\ newline \n tab \t del \x7f é', "x": [1.5e-300, -0.0, 10**18], "t": {"u": True}}
     assert tomllib.loads(tomlfile.dumps(odd)) == odd
+
+
+class Hog(Hang):
+    """A run that allocates far beyond its worker's limit (a leak, or a scene far too large): 32 MiB every
+    10 ms, touched, up to 1.5 GiB (a bound, so that a limit not enforced fails the test, not the machine),
+    then held until its deadline. Each start appends a line to ``starts``."""
+
+    def __init__(self, starts: Path):
+        self.starts = starts
+
+    def run(self, deadline: float) -> dict:
+        with self.starts.open("a") as f:
+            f.write("started\n")
+        held = []
+        while time.monotonic() < deadline:
+            if len(held) < 48:
+                held.append(bytearray(b"\x01" * (32 * 2**20)))
+            time.sleep(0.01)
+        return {"status": "ok", "held_mib": 32 * len(held)}
+
+
+def test_a_run_over_the_memory_limit_is_its_own_row_and_the_runs_after_it_go_on(tmp_path):
+    # the nanny ends a worker at 95 % of its limit; the run is reported, not retried on the next worker
+    settings = engine.Settings(workers=1, time_budget_s=60.0, memory_limit="600MiB", progress=False)
+    starts = tmp_path / "starts"
+    out = engine.run([Hog(starts), Quick(), Quick()], settings)
+    assert not out.interrupted
+    assert out.rows[0]["status"] == (
+        "worker died: its process ended during the run (a crash; the 600MiB memory limit; a kill)"
+    )
+    assert [out.rows[i]["status"] for i in (1, 2)] == ["ok", "ok"]  # on the worker the nanny started anew
+    assert starts.read_text() == "started\n"  # once: a run that killed its worker is not run again
