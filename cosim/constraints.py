@@ -147,9 +147,12 @@ class RoadUserDiscs:
         """The smallest ``h`` over the road user's disc pairs [m^2], or [m] in the distance form (``h >= 0``:
         the footprints do not touch)."""
         cp, sp = math.cos(s.psi), math.sin(s.psi)
+        ch, sh = math.cos(a.heading), math.sin(a.heading)
+        # the disc centres of :meth:`points` (positions only: no MovingPoint per disc, the record's hot path)
+        theirs = [(a.x + o * ch, a.y + o * sh) for o in self.cover(a).offsets_m]
         d2 = min(
-            (s.x + ahead * cp - q.x) ** 2 + (s.y + ahead * sp - q.y) ** 2
-            for q in self.points(a)
+            (s.x + ahead * cp - qx) ** 2 + (s.y + ahead * sp - qy) ** 2
+            for qx, qy in theirs
             for ahead in self.ego.offsets_m
         )
         return math.sqrt(d2) - radius_m if self.distance else d2 - radius_m * radius_m
