@@ -155,6 +155,29 @@ def _car(x: float, y: float, vx: float) -> Actor:
     return Actor("car", "passenger", x, y, 0.0, 4.8, 1.8, abs(vx), vx, 0.0, 0.0, 0.0, 0.5 * math.hypot(4.8, 1.8))
 
 
+@pytest.mark.parametrize("form", ["squared", "distance"])
+def test_the_recorded_h_is_the_smallest_of_the_rows_pair_values(form):
+    # RoadUserDiscs.value (what actors.csv records) against the barrier rows it stands for: a road user
+    # close enough that every pair gets a row, random poses, headings and sizes
+    rng = random.Random(7)
+    gains = Gains(barrier_shape="discs", disc_barrier=form, overtakers_exempt=False)
+    for _ in range(200):
+        s = State(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-3.2, 3.2), rng.uniform(-0.1, 0.1), 0.0)
+        v = rng.uniform(2.0, 15.0)
+        c = coefficients(P, v)
+        cover = RoadUserDiscs(P, gains, False, False, lambda s, v, c=c: yaw_rates(s, c, False))
+        length, width = rng.choice([(1.8, 0.65), (4.8, 1.8), (2.0, 2.0)])
+        heading = rng.uniform(-3.2, 3.2)
+        speed = rng.uniform(0.0, 8.0)
+        a = Actor("u", "bicycle", s.x + rng.uniform(-6, 6), s.y + rng.uniform(-6, 6), heading, length, width,
+                  speed, speed * math.cos(heading), speed * math.sin(heading), 0.0, 0.0,
+                  0.5 * math.hypot(length, width))  # fmt: skip
+        (radius,) = cover.radii([a])
+        rows = cover(s, v, rates(s, c, v, P, False), [a], [radius])
+        assert len(rows) == len(cover.ego.offsets_m) * len(cover.cover(a).offsets_m)
+        assert cover.value(s, a, radius) == pytest.approx(min(t.value for t in rows), abs=1e-9)
+
+
 @pytest.mark.parametrize("exempt", [True, False])
 def test_a_car_catching_up_in_the_next_lane_gets_no_row_only_while_it_overtakes(exempt):
     # the ego at 8 m/s, a car 3.2 m to its left: 6 m behind at 13 m/s (overtaking), 6 m behind at 5 m/s
