@@ -162,7 +162,8 @@ def test_the_recorded_h_is_the_smallest_of_the_rows_pair_values(form):
     rng = random.Random(7)
     gains = Gains(barrier_shape="discs", disc_barrier=form, overtakers_exempt=False)
     for _ in range(200):
-        s = State(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-3.2, 3.2), rng.uniform(-0.1, 0.1), 0.0)
+        s = State(beta=rng.uniform(-0.1, 0.1), r=rng.uniform(-0.5, 0.5), x=rng.uniform(-5, 5), y=rng.uniform(-5, 5),
+                  psi=rng.uniform(-3.2, 3.2))  # fmt: skip
         v = rng.uniform(2.0, 15.0)
         c = coefficients(P, v)
         cover = RoadUserDiscs(P, gains, False, False, lambda s, v, c=c: yaw_rates(s, c, False))
