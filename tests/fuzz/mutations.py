@@ -82,8 +82,12 @@ def bad_value(rng) -> object:
 
 
 def edges(network: str) -> list[str]:
-    """The non-internal edge ids of a shipped network (read from its .net.xml)."""
-    text = (NETWORKS / network / f"{network}.net.xml").read_text(encoding="utf-8")
+    """The non-internal edge ids of a shipped network (read from its .net.xml); ``["E0"]`` for a name an
+    earlier mutation made up (no such network: the case tests the error for it anyway)."""
+    path = NETWORKS / network / f"{network}.net.xml"
+    if not network or not path.is_file():
+        return ["E0"]
+    text = path.read_text(encoding="utf-8")
     return [e for e in re.findall(r'<edge id="([^"]+)"', text) if not e.startswith(":")]
 
 
