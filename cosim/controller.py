@@ -25,7 +25,10 @@ large penalty ``relaxation_penalty`` (road edges 1000 times larger), the trackin
 nothing, and the braking controller brakes as hard as the limits allow (a linear cost on ``a`` drives
 it to its lower limit, friction permitting). The tick is counted (``relaxed``). If PIQP fails on that
 too, the last resort is full braking with the steer of the widest barrier margin within the rate and
-friction limits; it is counted as ``fallback``. Nothing raises.
+friction limits; it is counted as ``fallback``. A tick whose QP data (speed, heading-rate terms,
+tracking or barrier rows) holds a NaN or an infinity skips PIQP, which returns such a QP as solved:
+its status is ``nonfinite_data``, it keeps the last steer within the rate limit and brakes fully
+(a ``fallback`` tick). Nothing raises.
 """
 
 from __future__ import annotations
@@ -76,13 +79,22 @@ class Command(NamedTuple):
     steer_rad: float
     accel_mps2: float  # 0 for the constant-speed controllers
     slack: float  # tracking slack (NaN on a last-resort tick)
-    status: str  # "solved", "relaxed", or the status name of the failed solve of a last-resort tick
+    status: str  # "solved", "relaxed", the status name of the failed solve of a last-resort tick, or "nonfinite_data"
     solve_us: float  # PIQP setup + solve wall time [us], all solves of the tick
     relaxed: bool  # the hard QP was infeasible: the input is the relaxed QP's
     fallback: bool  # PIQP failed on the relaxed QP too: the input is the max-margin steer
 
 
 Interval = tuple[float, float]  # (lo, hi)
+
+
+def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
+    """Whether every number a tick's QP is built from is finite: one sum (a NaN or an infinity anywhere
+    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over)."""
+    total = v + v_des + rt.thf + rt.thd + rt.tha + track.gd + track.ga + track.b
+    for h in rows:
+        total += h.value + h.d1 + h.lf2 + h.lglf + h.lga
+    return math.isfinite(total)
 
 
 def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> float:
@@ -248,6 +260,8 @@ class Controller:
             self.trace.append([])
         rows = obstacles + road
         steer = self.steer_interval()
+        if not finite_data(v, v_des, rt, track, rows):
+            return self._hold(v, steer)
         if self.accel_input:
             friction, barriers = self._limit_blocks(v, rt, rows)
             blocks = self._blocks(v, v_des, track, steer, friction, barriers)
@@ -342,6 +356,15 @@ class Controller:
         d = min(max(d, lo), hi)
         self.steer_prev_rad = d
         return Command(d, accel, math.nan, status, solve_us, True, True)
+
+    def _hold(self, v: float, steer: Interval) -> Command:
+        """Non-finite QP data: the last steer within the rate limit and full braking, no solve."""
+        accel = -self.limits.decel_max_mps2 if self.accel_input else 0.0
+        if self.accel_input and math.isfinite(v):
+            accel = self.accel_interval(v)[0]
+        d = min(max(self.steer_prev_rad, steer[0]), steer[1])
+        self.steer_prev_rad = d
+        return Command(d, accel, math.nan, "nonfinite_data", 0.0, True, True)
 
     def _friction_interval(self, v: float, rt: Rates, accel: float, steer: Interval) -> Interval:
         """The part of the steer interval within the lateral-acceleration limit at ``accel``.

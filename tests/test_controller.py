@@ -109,6 +109,32 @@ def test_infeasible_hard_qp_uses_the_relaxed_one():
     assert math.isfinite(cmd.steer_rad)
 
 
+@pytest.mark.parametrize("kind", ["hoclf-hocbf", "hoclf-hocbf-brake"])
+@pytest.mark.parametrize("bad", ["barrier value", "barrier steer term", "heading-rate terms", "tracking row"])
+def test_nonfinite_qp_data_is_never_solved(kind, bad):
+    # PIQP returns a QP with a NaN bound as solved, and min/max pass a NaN over: the data is checked first
+    accel = kind.endswith("brake")
+    s = State(0.0, 0.0, 0.0, 0.0, 0.0)
+    rt = rates(s, C, V, P, False)
+    row = track(s, V, accel)
+    (h,) = terms(s, V, rt, [Circle(30.0, 8.0, 0, 0, 0, 0, 2.0)], accel)
+    assert controller(kind).step(V, rt, row, [h], [], V).status == "solved"  # the same tick, finite
+    if bad == "barrier value":
+        h = h._replace(value=math.nan)
+    elif bad == "barrier steer term":
+        h = h._replace(lglf=math.inf)
+    elif bad == "heading-rate terms":
+        rt = rt._replace(thf=math.nan)
+    else:
+        row = row._replace(b=math.nan)
+    ctl = controller(kind)
+    ctl.steer_prev_rad = 0.05
+    cmd = ctl.step(V, rt, row, [h], [], V)
+    assert cmd.status == "nonfinite_data" and cmd.fallback and cmd.relaxed and cmd.solve_us == 0.0
+    assert cmd.steer_rad == 0.05  # the last steer (within the rate limit of itself)
+    assert cmd.accel_mps2 == (-ctl.limits.decel_max_mps2 if accel else 0.0)  # full braking
+
+
 def test_braking_controller_brakes_hard_when_relaxed():
     lim = Limits()
     ctl = controller("hoclf-hocbf-brake", lim)
