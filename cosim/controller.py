@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import chain
 from typing import NamedTuple
 
 from cosim import qp
@@ -90,11 +91,9 @@ Interval = tuple[float, float]  # (lo, hi)
 
 def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
     """Whether every number a tick's QP is built from is finite: one sum (a NaN or an infinity anywhere
-    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over)."""
-    total = v + v_des + rt.thf + rt.thd + rt.tha + track.gd + track.ga + track.b
-    for h in rows:
-        total += h.value + h.d1 + h.lf2 + h.lglf + h.lga
-    return math.isfinite(total)
+    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over). Rates, ClfRow and Terms
+    are tuples of floats: summed whole, in C (about 65 ns a row)."""
+    return math.isfinite(sum(chain.from_iterable(rows), v + v_des + sum(rt) + sum(track)))
 
 
 def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> float:
