@@ -91,9 +91,10 @@ Interval = tuple[float, float]  # (lo, hi)
 
 def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
     """Whether every number a tick's QP is built from is finite: one sum (a NaN or an infinity anywhere
-    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over). Rates, ClfRow and Terms
-    are tuples of floats: summed whole, in C (about 65 ns a row)."""
-    return math.isfinite(sum(chain.from_iterable(rows), v + v_des + sum(rt) + sum(track)))
+    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over). The rows (tuples of floats)
+    are summed in C, about 0.1 us a row in the loop; the whole check is 0.6-0.8 us a tick."""
+    scalars = v + v_des + rt[0] + rt[1] + rt[2] + track[0] + track[1] + track[2]
+    return math.isfinite(sum(chain.from_iterable(rows), scalars))
 
 
 def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> float:
