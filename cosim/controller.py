@@ -359,9 +359,9 @@ class Controller:
 
     def _hold(self, v: float, steer: Interval) -> Command:
         """Non-finite QP data: the last steer within the rate limit and full braking, no solve."""
-        accel = -self.limits.decel_max_mps2 if self.accel_input else 0.0
-        if self.accel_input and math.isfinite(v):
-            accel = self.accel_interval(v)[0]
+        accel = 0.0
+        if self.accel_input:  # a NaN speed has no stopping limit: the largest deceleration
+            accel = self.accel_interval(v)[0] if math.isfinite(v) else -self.limits.decel_max_mps2
         d = min(max(self.steer_prev_rad, steer[0]), steer[1])
         self.steer_prev_rad = d
         return Command(d, accel, math.nan, "nonfinite_data", 0.0, True, True)
