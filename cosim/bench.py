@@ -120,18 +120,16 @@ def isolated_piqp(case: Case, bridge: SumoBridge) -> float:
     trace: list[list] = []
     simulate.run(case.scene, case.controller, bridge, _files(case.tmp, "trace", False), qp_trace=trace)
     for tick in trace:  # stop recording: the workspaces are solved again below
-        for ws, _, _ in tick:
-            ws.trace = None
+        for traced in tick:
+            traced.workspace.trace = None
     # cosim.controller.Controller.step's interval test answers an empty steer interval without PIQP: those
     # ticks have no QP, as in the loop (where piqp_us is then 0)
     per_tick = []
     for _ in range(case.repeat):
         for tick in trace:
             us = 0.0
-            for ws, g, h in tick:
-                ws.G[...] = g
-                ws.h_u[...] = h
-                us += ws.solve().solve_us
+            for traced in tick:
+                us += traced.solve_again().solve_us
             per_tick.append(us)
     return float(np.median(per_tick))
 

@@ -22,13 +22,15 @@ steer alone, so together they are one interval: an exact feasibility test, and P
 QP with the interval as two rows (3 rows instead of 6 or more). When the hard QP is infeasible (or
 PIQP does not solve it), the *relaxed* QP runs: each barrier row gets its own slack ``xi_i >= 0`` with the
 large penalty ``relaxation_penalty`` (road edges 1000 times larger), the tracking slacks weigh next to
-nothing, and the braking controller brakes as hard as the limits allow (a linear cost on ``a`` drives
-it to its lower limit, friction permitting). The tick is counted (``relaxed``). If PIQP fails on that
-too, the last resort is full braking with the steer of the widest barrier margin within the rate and
-friction limits; it is counted as ``fallback``. A tick whose QP data (speed, heading-rate terms,
-tracking or barrier rows) holds a NaN or an infinity skips PIQP, which returns such a QP as solved:
-its status is ``nonfinite_data``, it keeps the last steer within the rate limit and brakes fully
-(a ``fallback`` tick). Nothing raises.
+nothing, and the braking controller brakes as hard as the limits allow where no barrier slack is eased
+by accelerating (a linear cost on ``a`` drives it to its lower limit, friction permitting; the slacks
+weigh far more). The tick is counted (``relaxed``). If PIQP does not solve it, it solves it again with
+the cost divided by its largest weight (the same minimiser, better conditioned; counted as
+``relaxed_retry``). If PIQP fails on that too, the last resort is full braking with the steer of the
+widest barrier margin within the rate and friction limits; it is counted as ``fallback``. A tick whose
+QP data (speed, heading-rate terms, tracking or barrier rows) holds a NaN or an infinity skips PIQP,
+which returns such a QP as solved: its status is ``nonfinite_data``, it keeps the last steer within
+the rate limit and brakes fully (a ``fallback`` tick). Nothing raises.
 """
 
 from __future__ import annotations
@@ -74,13 +76,17 @@ RELAXED_TRACKING_WEIGHT = 1e-6  # relaxed: safety first, the tracking slacks wei
 # side in right-hand traffic, by LEFT_TIE_BREAK / 2 rad, instead of leaving it to the solver's rounding
 LEFT_TIE_BREAK = 2e-3
 RELAXED_BRAKE_COST = 10.0  # c of a in the relaxed braking QP: with w_a = 0.01 the optimum is a = -500 m/s^2
+# The relaxed QP's weights span up to 15 orders of magnitude (speed slack 2e-6 ... road-edge slack 2e9),
+# and PIQP can stop at max_iter on one that is feasible (46 of the 1023 relaxed QPs of the shipped runs).
+# Then it solves the QP again with the cost divided by its largest weight (the same minimiser): that
+# solved all 46. Such a tick has status "relaxed_retry".
 
 
 class Command(NamedTuple):
     steer_rad: float
     accel_mps2: float  # 0 for the constant-speed controllers
     slack: float  # tracking slack (NaN on a last-resort tick)
-    status: str  # "solved", "relaxed", the status name of the failed solve of a last-resort tick, or "nonfinite_data"
+    status: str  # "solved", "relaxed", "relaxed_retry", the failed relaxed solve's status name, or "nonfinite_data"
     solve_us: float  # PIQP setup + solve wall time [us], all solves of the tick
     relaxed: bool  # the hard QP was infeasible: the input is the relaxed QP's
     fallback: bool  # PIQP failed on the relaxed QP too: the input is the max-margin steer
@@ -205,7 +211,9 @@ class Controller:
             weights["speed_slack"] = 2.0 * w * g.speed_slack_weight
             if relaxed:
                 linear["accel"] = RELAXED_BRAKE_COST  # brake as hard as the limits allow
-        ws = Workspace(qp.controller_layout(self.accel_input, nb, nsoft), weights, linear)
+        layout = qp.controller_layout(self.accel_input, nb, nsoft)
+        largest = max(max(w, default=0.0) if isinstance(w, list) else w for w in weights.values())
+        ws = Workspace(layout, weights, linear, retry_scale=1.0 / largest if relaxed else None)
         ws.set_slack("tracking", "track_slack")
         ws.set_slack("speed_clf", "speed_slack")
         ws.set_slack("barriers", "relax")  # the first nsoft barrier rows
@@ -295,6 +303,10 @@ class Controller:
         solve_us += relaxed.solve_us
         if relaxed.status == qp.SOLVED and math.isfinite(sum(relaxed.x)):
             return self._command(relaxed.x, ws.layout, v, steer, "relaxed", solve_us, True)
+        retry = ws.solve_retry()
+        solve_us += retry.solve_us
+        if retry.status == qp.SOLVED and math.isfinite(sum(retry.x)):
+            return self._command(retry.x, ws.layout, v, steer, "relaxed_retry", solve_us, True)
         name = "nonfinite" if relaxed.status == qp.SOLVED else qp.status_name(relaxed.status)
         return self._last_resort(v, rt, steer, barriers, name, solve_us)
 

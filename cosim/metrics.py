@@ -106,7 +106,7 @@ def summarize(rec: Record, tab: RunTables) -> dict:
         "final_lateral_error_m": float(abs(e[-1])),
         "final_goal_distance_m": float(ts["goal_distance_m"].iloc[-1]),
         "qp_failed_ticks": int((~solved).sum()),
-        "relaxed_ticks": int((ts["qp_status"] == "relaxed").sum()),
+        "relaxed_ticks": int((ts["relaxed"] & ~ts["fallback"]).sum()),  # the relaxed QP's input applied
         "fallback_ticks": int(ts["fallback"].sum()),
         "qp_status_counts": status_counts(ts["qp_status"]),
         "min_h_solved": math.nan,

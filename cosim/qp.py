@@ -131,16 +131,27 @@ class Solution(NamedTuple):
 class Workspace:
     """A PIQP solver and its matrices for one layout; the fixed entries (slack columns, P, c) set once."""
 
-    def __init__(self, layout: Layout, weights: dict[str, float | list[float]], linear: dict[str, float] | None = None):
-        """``weights``: the diagonal of ``P`` per column block; ``linear``: ``c`` per single column."""
+    def __init__(
+        self, layout: Layout, weights: dict[str, float | list[float]], linear: dict[str, float] | None = None,
+        retry_scale: float | None = None,
+    ) -> None:  # fmt: skip
+        """``weights``: the diagonal of ``P`` per column block; ``linear``: ``c`` per single column.
+
+        ``retry_scale``: :meth:`solve_retry` solves the QP with ``P`` and ``c`` multiplied by it (the same
+        minimiser, another conditioning for PIQP where the weights span many orders of magnitude); None:
+        no retry."""
         self.layout = layout
         diag = np.zeros(layout.n_cols)
         for name, w in weights.items():
             diag[layout.col[name]] = w
-        self.P = np.asfortranarray(np.diag(diag))
-        self.c = np.zeros(layout.n_cols)
+        c = np.zeros(layout.n_cols)
         for name, value in (linear or {}).items():
-            self.c[layout.col[name]] = value
+            c[layout.col[name]] = value
+        self.P = np.asfortranarray(np.diag(diag))
+        self.c = c
+        self._retry_cost = None
+        if retry_scale is not None:
+            self._retry_cost = (np.asfortranarray(np.diag(diag * retry_scale)), c * retry_scale)
         self.G = np.zeros((layout.n_rows, layout.n_cols), order="F")
         self.h_u = np.zeros(layout.n_rows)
         self._filled = [name for name in layout.row_names if name != "relax_nonneg" and layout.rows(name)]
@@ -152,9 +163,9 @@ class Workspace:
         has_accel = "accel" in layout.col and layout.cols("accel") > 0
         self._accel_entries = self.G[:n, layout.col_index["accel"]] if has_accel else None
         self._bound_entries = self.h_u[:n]
-        # None, or a list of ticks, each a list of (workspace, G, h_u) copies of the QPs solved in it
-        # (``cosim bench`` solves them again in a tight loop: PIQP's isolated time)
-        self.trace: list[list[tuple[Workspace, np.ndarray, np.ndarray]]] | None = None
+        # None, or a list of ticks, each a list of the QPs solved in it (``cosim bench`` solves them again in
+        # a tight loop: PIQP's isolated time)
+        self.trace: list[list[TracedQP]] | None = None
         self.solver = BUILD.DenseSolver()
         self.solver.settings.verbose = False
         self.solver.settings.eps_abs = TOLERANCE
@@ -190,10 +201,35 @@ class Workspace:
         self._bound_entries[:] = bound
 
     def solve(self) -> Solution:
+        """PIQP's setup and solve of the QP as filled."""
+        return self._solve(self.P, self.c, False)
+
+    def solve_retry(self) -> Solution:
+        """The same QP with the cost at ``retry_scale`` (the same minimiser, another conditioning)."""
+        assert self._retry_cost is not None, "a workspace without retry_scale has no retry"
+        return self._solve(*self._retry_cost, True)
+
+    def _solve(self, P: np.ndarray, c: np.ndarray, retry: bool) -> Solution:
         if self.trace is not None:
-            self.trace[-1].append((self, self.G.copy(order="F"), self.h_u.copy()))
+            self.trace[-1].append(TracedQP(self, self.G.copy(order="F"), self.h_u.copy(), retry))
         t0 = time.perf_counter_ns()
         # positional (P, c, A, b, G, h_l, h_u): pybind11's keyword matching costs 0.7 us a call
-        self.solver.setup(self.P, self.c, None, None, self.G, None, self.h_u)
+        self.solver.setup(P, c, None, None, self.G, None, self.h_u)
         status = self.solver.solve()
         return Solution(status, self.solver.result.x.tolist(), (time.perf_counter_ns() - t0) * 1e-3)
+
+
+class TracedQP(NamedTuple):
+    """A copy of one QP a workspace solved (:attr:`Workspace.trace`)."""
+
+    workspace: Workspace
+    G: np.ndarray
+    h_u: np.ndarray
+    retry: bool  # solved with the retry's cost (:meth:`Workspace.solve_retry`)
+
+    def solve_again(self) -> Solution:
+        """The same QP in the same workspace (its matrices overwritten with the copies)."""
+        ws = self.workspace
+        ws.G[...] = self.G
+        ws.h_u[...] = self.h_u
+        return ws.solve_retry() if self.retry else ws.solve()

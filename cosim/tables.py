@@ -30,7 +30,7 @@ class TickRow(NamedTuple):
     slack: float  # tracking slack of the QP (NaN on a last-resort tick: no QP solution)
     lateral_error_m: float  # signed offset from the reference path, left positive
     goal_distance_m: float  # distance of the CG to the goal point (the path's end unless a goal is set)
-    qp_status: str  # "solved", "relaxed", or the status of the failed solve of a last-resort tick
+    qp_status: str  # "solved", "relaxed", "relaxed_retry", or the status of the failed solve of a last-resort tick
     fallback: bool  # the last-resort steer and braking ran
     solve_us: float  # PIQP setup + solve wall time [us], all solves of the tick
     controller_us: float  # tracking + barrier terms + QP assembly + PIQP [us]

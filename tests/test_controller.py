@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from cosim import barriers
+from cosim import barriers, qp
 from cosim.barriers import Circle
 from cosim.config import Gains, Limits, VehicleParams
 from cosim.controller import DESIGNS, Controller, max_margin_steer
 from cosim.reference import ReferencePath
 from cosim.tracking import ClfRow, Tracker
 from cosim.tyres import Tyres
-from cosim.vehicle import State, VariableSpeed, coefficients, lateral_accel, rates, rk4_step
+from cosim.vehicle import Rates, State, VariableSpeed, coefficients, lateral_accel, rates, rk4_step
 
 P = VehicleParams()
 V = 10.0
@@ -107,6 +107,28 @@ def test_infeasible_hard_qp_uses_the_relaxed_one():
     cmd = ctl.step(V, rt, track(s), hs, [])
     assert cmd.relaxed and cmd.status == "relaxed" and not cmd.fallback
     assert math.isfinite(cmd.steer_rad)
+
+
+def test_a_relaxed_qp_piqp_stops_on_is_solved_again_rescaled():
+    """A relaxed QP of dynamic_obstacle (t = 0.57 s, the paper's controller): steer interval [0.224, 0.240]
+    rad, one circle barrier whose violation shrinks as the steer grows. Its weights span 2e-2 ... 2e6 and
+    PIQP stops at max_iter on it; the retry with the cost divided by 2e6 solves it. The optimum is the
+    interval's upper end (each 1e-3 rad less costs 1e6 (2 xi 0.066) ~ 1e4 in the barrier slack)."""
+    ctl = controller()
+    v = 12.0
+    ctl.steer_prev_rad = 0.2320086278239927  # the steer interval is prev +- 0.008 rad
+    k, f = 24.126984126984127, -0.283463104910858  # v theta' = f + k delta; the friction rows' bounds
+    rt = Rates(f / v, k / v, 0.0)
+    track_row = ClfRow(34.43673114322904, 0.0, -1.5431823085437055)
+    bar = barriers.Terms(0.0, 0.0, -90.44447323033262, 65.9851608149773)  # -lglf delta <= lf2
+    cmd = ctl.step(v, rt, track_row, [bar], [])
+    assert not cmd.fallback and cmd.relaxed
+    assert cmd.steer_rad == pytest.approx(0.2400086278239927, abs=1e-6)
+    # the status says which solve it was: "relaxed_retry" exactly when PIQP failed on the unscaled QP
+    ws = ctl._workspace(1, 1, 0)
+    first = ws.solve()
+    assert cmd.status == ("relaxed" if first.status == qp.SOLVED else "relaxed_retry")
+    assert first.status == qp.BUILD.PIQP_MAX_ITER_REACHED  # PIQP 0.7's plain build: the case this guards
 
 
 @pytest.mark.parametrize("kind", ["hoclf-hocbf", "hoclf-hocbf-brake"])
@@ -237,10 +259,9 @@ def test_traced_qps_solve_again_to_the_same_input():
         assert [len(qps) for qps in trace] == [1, 2 if accel else 1]  # steer-only: the empty interval needs no QP
         ctl.trace_qps(None)
         for cmd, qps in zip(cmds, trace, strict=True):
-            ws, g, h = qps[-1]  # the QP whose solution the tick applied
-            ws.G[...], ws.h_u[...] = g, h
-            sol = ws.solve()
-            assert sol.x[ws.layout.steer_col] == pytest.approx(cmd.steer_rad, abs=1e-12)
+            traced = qps[-1]  # the QP whose solution the tick applied
+            sol = traced.solve_again()
+            assert sol.x[traced.workspace.layout.steer_col] == pytest.approx(cmd.steer_rad, abs=1e-12)
 
 
 def test_workspace_passes_piqp_the_matrices_in_their_places():
