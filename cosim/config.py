@@ -180,7 +180,8 @@ class Gains:
     barrier_model: str = "moving"  # moving: obstacle velocity and acceleration from SUMO; static: frozen
     barrier_shape: str = "circle"  # circle: one per road user about the ego's CG (eq. 20); discs: disc covers
     relaxation_penalty: float = 1.0e6  # weight of each barrier slack in the relaxed QP
-    # discs only: a disc pair whose road-user disc is behind the ego's and catches up with it gets no row
+    # a disc pair whose road-user disc is behind the ego's and catches up with it gets no row; for the circle,
+    # with the braking controller only: a road user whose centre is behind the ego's CG and catches up
     overtakers_exempt: bool = True
     disc_barrier: str = "squared"  # discs only: h = |d|^2 - R^2 (the paper's form) | distance: h = |d| - R | cone
     # hoclf-hocbf-brake only

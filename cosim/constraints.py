@@ -16,7 +16,10 @@ gets no row either: an overtaking road user keeps its own lateral distance (as t
 would otherwise object to a fast pass however clear: ``h' + p1 h >= 0`` asks a disc pair closing at ``c``
 [m/s] along their distance to be at least ``c / p1`` beyond the radius (more in the squared form), and a car
 passing at 5 m/s in the next lane is 0.4 m beyond it when level. The pair comes back into the QP when the
-discs are level, where ``h' = 0`` and ``h > 0``.
+discs are level, where ``h' = 0`` and ``h > 0``. The braking controller's circle takes the same rule for a
+road user whose centre is behind the ego's CG (the paper's controller keeps the paper's circle): a car
+overtaking in the next lane is inside the circle, wider than a lane, and its relaxed QP accelerated
+towards a bicyclist ahead to ease that car's barrier.
 
 Road edges (beyond the paper): ``h_l = left - e_y >= 0`` and ``h_r = e_y - right >= 0``, the lateral
 offsets from the reference path where the CG may go (the drivable road less half the ego's width and
@@ -72,7 +75,8 @@ RoadRows = Callable[[Projection, Lateral], list[Terms]]
 
 
 class RoadUserBarriers:
-    """One HOCBF per sensed road user; with ``behind_exempt``, none for those wholly behind the ego."""
+    """One HOCBF per sensed road user; with ``behind_exempt`` (the braking controller), none for those wholly
+    behind the ego, nor, with ``overtakers_exempt``, for those overtaking it (:func:`overtakers`)."""
 
     def __init__(self, params: VehicleParams, gains: Gains, accel_input: bool, behind_exempt: bool):
         self.accel_input = accel_input
@@ -80,11 +84,14 @@ class RoadUserBarriers:
         # a road user wholly behind is its own follower's business: with a barrier, the braking QP
         # accelerated towards the obstacle ahead to keep off a car approaching from behind
         self.behind_exempt = behind_exempt
+        self.overtakers_exempt = behind_exempt and gains.overtakers_exempt
         self.rear_m = params.cg_to_rear_m
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
         if self.behind_exempt:
             ahead = ahead_of_rear(s, self.rear_m, seen)
+            if self.overtakers_exempt:
+                ahead = [k and not o for k, o in zip(ahead, overtakers(s, v, seen), strict=True)]
             if not all(ahead):  # most ticks every road user is ahead: nothing to drop
                 seen = [a for a, keep in zip(seen, ahead, strict=True) if keep]
                 radii = [r for r, keep in zip(radii, ahead, strict=True) if keep]
@@ -219,6 +226,14 @@ def overtaking(ahead_m: float, closing_mps: float) -> bool:
     [m]) that catches up with it (``closing_mps`` < 0: the ego disc's speed less the road-user disc's along
     the heading [m/s]) is overtaking it (or running into it from behind): keeping clear is its business."""
     return ahead_m > 0.0 and closing_mps < 0.0
+
+
+def overtakers(s: State, v: float, actors: list[Actor]) -> list[bool]:
+    """For each road user, whether its centre is behind the ego's CG along the ego's heading and catches up
+    with it (:func:`overtaking` for the circle about its centre); ``v``: the ego's speed [m/s]."""
+    c, sn = math.cos(s.psi), math.sin(s.psi)
+    ev = v * math.cos(s.beta)  # the ego's velocity along its heading
+    return [overtaking((s.x - a.x) * c + (s.y - a.y) * sn, ev - a.vx * c - a.vy * sn) for a in actors]
 
 
 def circle_value(s: State, a: Actor, radius_m: float) -> float:

@@ -12,7 +12,7 @@ from test_barriers import P, check, check6, fd, fd6, random_state
 
 from cosim import discs
 from cosim.config import Gains
-from cosim.constraints import RoadUserDiscs
+from cosim.constraints import RoadUserBarriers, RoadUserDiscs
 from cosim.constraints import overtaking as overtaking_rule
 from cosim.sumo_bridge import Actor
 from cosim.vehicle import State, coefficients, rates, yaw_rates
@@ -153,6 +153,23 @@ def test_a_disc_run_keeps_footprints_apart_wherever_its_barriers_hold(workspace)
 
 def _car(x: float, y: float, vx: float) -> Actor:
     return Actor("car", "passenger", x, y, 0.0, 4.8, 1.8, abs(vx), vx, 0.0, 0.0, 0.0, 0.5 * math.hypot(4.8, 1.8))
+
+
+@pytest.mark.parametrize("exempt", [True, False])
+def test_the_braking_controllers_circle_exempts_a_car_overtaking_it(exempt):
+    # the circle, ego at 8 m/s, a car 3.2 m to its left with its centre 1.5 m behind the ego's CG (its
+    # footprint beside the ego, not wholly behind): at 13 m/s it overtakes; at 5 m/s the ego overtakes it
+    s, v = State(0.0, 0.0, 0.0, 0.0, 0.0), 8.0
+    rt = rates(s, coefficients(P, v), v, P, True)
+
+    def count(behind_exempt: bool, car: Actor) -> int:
+        rows = RoadUserBarriers(P, Gains(overtakers_exempt=exempt), True, behind_exempt)
+        return len(rows(s, v, rt, [car], [4.0]))
+
+    assert count(True, _car(-1.5, 3.2, 13.0)) == (0 if exempt else 1)
+    assert count(True, _car(-1.5, 3.2, 5.0)) == 1  # falling back: the ego's to keep clear of
+    assert count(True, _car(1.5, 3.2, 13.0)) == 1  # ahead of the CG, pulling away: back in the QP
+    assert count(False, _car(-1.5, 3.2, 13.0)) == 1  # the paper's controller keeps the paper's circle
 
 
 @pytest.mark.parametrize("form", ["squared", "distance"])
