@@ -89,12 +89,10 @@ class RoadUserBarriers:
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
         if self.behind_exempt:
-            ahead = ahead_of_rear(s, self.rear_m, seen)
-            if self.overtakers_exempt:
-                ahead = [k and not o for k, o in zip(ahead, overtakers(s, v, seen), strict=True)]
-            if not all(ahead):  # most ticks every road user is ahead: nothing to drop
-                seen = [a for a, keep in zip(seen, ahead, strict=True) if keep]
-                radii = [r for r, keep in zip(radii, ahead, strict=True) if keep]
+            keep = circle_kept(s, v, self.rear_m, seen, self.overtakers_exempt)
+            if not all(keep):  # most ticks every road user keeps its barrier: nothing to drop
+                seen = [a for a, k in zip(seen, keep, strict=True) if k]
+                radii = [r for r, k in zip(radii, keep, strict=True) if k]
         circles = seen if self.moving else [frozen(a) for a in seen]
         return barriers.circles_rates(s, v, rt, self.accel_input, circles, radii)
 
@@ -228,12 +226,21 @@ def overtaking(ahead_m: float, closing_mps: float) -> bool:
     return ahead_m > 0.0 and closing_mps < 0.0
 
 
-def overtakers(s: State, v: float, actors: list[Actor]) -> list[bool]:
-    """For each road user, whether its centre is behind the ego's CG along the ego's heading and catches up
-    with it (:func:`overtaking` for the circle about its centre); ``v``: the ego's speed [m/s]."""
+def circle_kept(s: State, v: float, cg_to_rear_m: float, actors: list[Actor], exempt_overtakers: bool) -> list[bool]:
+    """For each road user, whether the braking controller's circle keeps its barrier: not when its footprint
+    is wholly behind the ego's rear bumper (:func:`ahead_of_rear`), nor, with ``exempt_overtakers``, when
+    its centre is behind the ego's CG along the ego's heading and catches up with it (:func:`overtaking`).
+    ``v``: the ego's speed [m/s]. One pass, the heading's cosine and sine computed once."""
     c, sn = math.cos(s.psi), math.sin(s.psi)
     ev = v * math.cos(s.beta)  # the ego's velocity along its heading
-    return [overtaking((s.x - a.x) * c + (s.y - a.y) * sn, ev - a.vx * c - a.vy * sn) for a in actors]
+    out = []
+    for a in actors:
+        lead = (s.x - a.x) * c + (s.y - a.y) * sn  # the ego's CG ahead of the road user's centre [m]
+        if lead >= cg_to_rear_m + 0.5 * a.length:
+            out.append(False)
+        else:
+            out.append(not (exempt_overtakers and overtaking(lead, ev - a.vx * c - a.vy * sn)))
+    return out
 
 
 def circle_value(s: State, a: Actor, radius_m: float) -> float:
