@@ -142,5 +142,9 @@ def test_a_car_passing_in_the_next_lane_is_no_conflict_for_the_disc_barriers(sum
         discs, circle = row("passing_car", c), row("passing_car_circle", c)
         assert discs.relaxed_ticks == 0 and discs.max_lateral_error_m <= 0.1, c
         assert discs.min_h_solved >= 0 and discs.min_speed_mps >= 8.0 - 1e-6, c
-        assert circle.relaxed_ticks > 20, c  # the circle, wider than a lane, reads the car as a threat
-    assert row("passing_car_circle", "hoclf-hocbf").max_lateral_error_m > 3.0  # and the paper's controller swerves
+    # the paper's circle, wider than a lane, reads the car as a threat, and the paper's controller swerves
+    paper = row("passing_car_circle", "hoclf-hocbf")
+    assert paper.relaxed_ticks > 20 and paper.max_lateral_error_m > 3.0
+    # the braking controller's circle exempts the overtaking car (overtakers_exempt): it drives on
+    brake = row("passing_car_circle", "hoclf-hocbf-brake")
+    assert brake.relaxed_ticks == 0 and brake.max_lateral_error_m <= 0.1 and brake.min_speed_mps >= 8.0 - 1e-6
