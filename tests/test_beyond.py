@@ -17,6 +17,7 @@ from cosim.simulate import SensorModel
 from cosim.sumo_bridge import Actor
 
 STATIC_DEMO = "fars310_fast_static"  # shows where frozen-obstacle barriers fail: excluded below
+RIGHT_HOOK = "right_hook"  # a known gap of the braking controller (README, Known gaps): tested on its own
 
 
 @pytest.fixture(scope="module")
@@ -29,11 +30,26 @@ def summary(tmp_path_factory) -> pd.DataFrame:
 
 
 def test_braking_controller_never_collides_nor_leaves_the_road(summary):
-    brake = summary[(summary.controller == "hoclf-hocbf-brake") & (summary.scenario != STATIC_DEMO)]
+    brake = summary[(summary.controller == "hoclf-hocbf-brake") & ~summary.scenario.isin([STATIC_DEMO, RIGHT_HOOK])]
     assert len(brake) >= 12
     for r in brake.itertuples():
         assert not r.collided, r.scenario
         assert r.offroad_ticks == 0, r.scenario
+
+
+def test_the_paper_controller_swerves_past_the_right_hook(summary):
+    r = summary[(summary.scenario == RIGHT_HOOK) & (summary.controller == "hoclf-hocbf")].iloc[0]
+    assert not r.collided and r.min_gap_m > 0.5 and r.max_lateral_error_m > 5.0  # by leaving its path
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known gap: the braking controller exempts a bicyclist behind it, "
+    "and a right turn across one that overtakes it on the right needs a yield rule",
+)
+def test_the_braking_controller_yields_to_a_bicyclist_it_turns_across(summary):
+    r = summary[(summary.scenario == RIGHT_HOOK) & (summary.controller == "hoclf-hocbf-brake")].iloc[0]
+    assert not r.collided
 
 
 def test_limits_hold_for_every_controller(summary):
@@ -45,7 +61,7 @@ def test_limits_hold_for_every_controller(summary):
 
 
 def test_baseline_collides_in_every_crash_case(summary):
-    for name in ("fars210", "fars220", "fars310", "fars310_late", "ncap_cbna", "ncap_cbfa", "ncap_cbla"):
+    for name in ("fars210", "fars220", "fars310", "fars310_late", "ncap_cbna", "ncap_cbfa", "ncap_cbla", RIGHT_HOOK):
         r = summary[(summary.scenario == name) & (summary.controller == "hoclf")].iloc[0]
         assert r.collided, name
 
@@ -139,7 +155,7 @@ def test_a_car_passing_in_the_next_lane_is_no_conflict_for_the_disc_barriers(sum
         return summary[(summary.scenario == scenario) & (summary.controller == controller)].iloc[0]
 
     for c in ("hoclf-hocbf", "hoclf-hocbf-brake"):
-        discs, circle = row("passing_car", c), row("passing_car_circle", c)
+        discs = row("passing_car", c)
         assert discs.relaxed_ticks == 0 and discs.max_lateral_error_m <= 0.1, c
         assert discs.min_h_solved >= 0 and discs.min_speed_mps >= 8.0 - 1e-6, c
     # the paper's circle, wider than a lane, reads the car as a threat, and the paper's controller swerves
