@@ -76,7 +76,7 @@ RoadRows = Callable[[Projection, Lateral], list[Terms]]
 
 class RoadUserBarriers:
     """One HOCBF per sensed road user; with ``behind_exempt`` (the braking controller), none for those wholly
-    behind the ego, nor, with ``overtakers_exempt``, for those overtaking it (:func:`overtakers`)."""
+    behind the ego, nor, with ``overtakers_exempt``, for those overtaking it (:func:`circle_kept`)."""
 
     def __init__(self, params: VehicleParams, gains: Gains, accel_input: bool, behind_exempt: bool):
         self.accel_input = accel_input

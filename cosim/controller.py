@@ -25,9 +25,10 @@ large penalty ``relaxation_penalty`` (road edges 1000 times larger), the trackin
 nothing, and the braking controller brakes as hard as the limits allow where no barrier slack is eased
 by accelerating (a linear cost on ``a`` drives it to its lower limit, friction permitting; the slacks
 weigh far more). The tick is counted (``relaxed``). If PIQP does not solve it, it solves it again with
-the cost divided by its largest weight (the same minimiser, better conditioned; counted as
-``relaxed_retry``). If PIQP fails on that too, the last resort is full braking with the steer of the
-widest barrier margin within the rate and friction limits; it is counted as ``fallback``. A tick whose
+the cost divided by its largest weight (the same minimiser, to within PIQP's tolerance at that scale;
+another conditioning for its scaling and regularisation; counted as ``relaxed_retry``). If PIQP fails
+on that too, or the QP has no barrier row to relax, the last resort is full braking with the steer of
+the widest barrier margin within the rate and friction limits; it is counted as ``fallback``. A tick whose
 QP data (speed, heading-rate terms, tracking or barrier rows) holds a NaN or an infinity skips PIQP,
 which returns such a QP as solved: its status is ``nonfinite_data``, it keeps the last steer within
 the rate limit and brakes fully (a ``fallback`` tick). Nothing raises.
@@ -89,7 +90,7 @@ class Command(NamedTuple):
     status: str  # "solved", "relaxed", "relaxed_retry", the failed relaxed solve's status name, or "nonfinite_data"
     solve_us: float  # PIQP setup + solve wall time [us], all solves of the tick
     relaxed: bool  # the hard QP was infeasible: the input is the relaxed QP's
-    fallback: bool  # PIQP failed on the relaxed QP too: the input is the max-margin steer
+    fallback: bool  # PIQP failed on the relaxed QP and its retry too: the input is the max-margin steer
 
 
 Interval = tuple[float, float]  # (lo, hi)
@@ -303,10 +304,12 @@ class Controller:
         solve_us += relaxed.solve_us
         if relaxed.status == qp.SOLVED and math.isfinite(sum(relaxed.x)):
             return self._command(relaxed.x, ws.layout, v, steer, "relaxed", solve_us, True)
-        retry = ws.solve_retry()
-        solve_us += retry.solve_us
-        if retry.status == qp.SOLVED and math.isfinite(sum(retry.x)):
-            return self._command(retry.x, ws.layout, v, steer, "relaxed_retry", solve_us, True)
+        if ws.has_retry:  # a QP without barrier rows has no slacks and no retry
+            retry = ws.solve_retry()
+            solve_us += retry.solve_us
+            if retry.status == qp.SOLVED and math.isfinite(sum(retry.x)):
+                return self._command(retry.x, ws.layout, v, steer, "relaxed_retry", solve_us, True)
+        # the status of the first relaxed solve names a last-resort tick
         name = "nonfinite" if relaxed.status == qp.SOLVED else qp.status_name(relaxed.status)
         return self._last_resort(v, rt, steer, barriers, name, solve_us)
 

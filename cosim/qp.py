@@ -204,6 +204,11 @@ class Workspace:
         """PIQP's setup and solve of the QP as filled."""
         return self._solve(self.P, self.c, False)
 
+    @property
+    def has_retry(self) -> bool:
+        """Whether the workspace was built with a ``retry_scale``."""
+        return self._retry_cost is not None
+
     def solve_retry(self) -> Solution:
         """The same QP with the cost at ``retry_scale`` (the same minimiser, another conditioning)."""
         assert self._retry_cost is not None, "a workspace without retry_scale has no retry"

@@ -95,7 +95,7 @@ class SummaryRow:
     final_goal_distance_m: float
     qp_failed_ticks: int  # ticks whose hard QP was not solved: relaxed_ticks + fallback_ticks
     relaxed_ticks: int  # ticks that applied the relaxed QP's solution
-    fallback_ticks: int  # ticks that applied the last resort (PIQP failed on the relaxed QP too)
+    fallback_ticks: int  # ticks that applied the last resort (PIQP failed on the relaxed QP and its retry too)
     qp_status_counts: str  # every QP status of the run with its tick count, e.g. "solved=1013 relaxed=87"
     min_h_solved: float  # smallest h at a tick whose hard QP was solved (road users entered unsafe left out)
     min_speed_mps: float

@@ -131,6 +131,16 @@ def test_a_relaxed_qp_piqp_stops_on_is_solved_again_rescaled():
     assert first.status == qp.BUILD.PIQP_MAX_ITER_REACHED  # PIQP 0.7's plain build: the case this guards
 
 
+@pytest.mark.parametrize("kind", ["hoclf", "hoclf-hocbf", "hoclf-hocbf-brake"])
+def test_an_infeasible_qp_without_barrier_rows_takes_the_last_resort(kind):
+    # 20 m/s^2 of drift: no steer within one tick's rate limit keeps |v theta'| within friction, and
+    # there is no barrier row to relax (no slack, no retry): the last resort, and nothing raises
+    ctl = controller(kind)
+    cmd = ctl.step(10.0, Rates(2.0, 2.4, 0.0), ClfRow(1.0, 0.0, 0.0), [], [], 10.0)
+    assert cmd.fallback and cmd.relaxed and cmd.status != "relaxed_retry"
+    assert math.isfinite(cmd.steer_rad) and abs(cmd.steer_rad) <= ctl.limits.steer_rate_max_radps * DT + 1e-12
+
+
 @pytest.mark.parametrize("kind", ["hoclf-hocbf", "hoclf-hocbf-brake"])
 @pytest.mark.parametrize("bad", ["barrier value", "barrier steer term", "heading-rate terms", "tracking row"])
 def test_nonfinite_qp_data_is_never_solved(kind, bad):
