@@ -79,8 +79,8 @@ LEFT_TIE_BREAK = 2e-3
 RELAXED_BRAKE_COST = 10.0  # c of a in the relaxed braking QP: with w_a = 0.01 the optimum is a = -500 m/s^2
 # The relaxed QP's weights span up to 15 orders of magnitude (speed slack 2e-6 ... road-edge slack 2e9),
 # and PIQP can stop at max_iter on one that is feasible (46 of the 1023 relaxed QPs of the shipped runs).
-# Then it solves the QP again with the cost divided by its largest weight (the same minimiser): that
-# solved all 46. Such a tick has status "relaxed_retry".
+# Then it solves the QP again with the cost divided by its largest weight (the same minimiser, to within
+# PIQP's tolerance at that scale): that solved all 46. Such a tick has status "relaxed_retry".
 
 
 class Command(NamedTuple):
