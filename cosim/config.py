@@ -193,6 +193,7 @@ class Gains:
     # lane use and passing (cosim.passing; "auto": when_free and on with discs, always and off with the circle)
     oncoming_lane: str = "auto"  # always | when_free (no road user in the oncoming lanes ahead) | never | auto
     pass_stopped: str = "auto"  # on: shift the reference sideways past a stopped obstacle on the path | off | auto
+    yield_on_turns: bool = True  # stop before a turn of the path for a road user on its inside (cosim.passing)
 
     # documented ranges of the lengths (README: Writing a scenario); beyond them squares overflow
     RANGES = {"barrier_margin_m": (0.0, 10.0), "barrier_radius_m": (0.0, 100.0), "sensing_range_m": (1.0, 1000.0),

@@ -1,6 +1,7 @@
-"""Lane-use rules and passing for the braking controller: where its road edges lie, and where it aims.
+"""Lane-use rules, passing and yielding for the braking controller: where its road edges lie, where it
+aims, and when it waits.
 
-Two rules, decided once per tick from the road users sensed (:meth:`RoadPlan.observe`), before the rows:
+Three rules, decided once per tick from the road users sensed (:meth:`RoadPlan.observe`), before the rows:
 
 **Lane use** (``[gains] oncoming_lane``). The road-edge barriers (:class:`cosim.constraints.RoadEdgeBarriers`)
 keep the CG between lateral bounds along the reference path. The drivable road they come from is the
@@ -26,6 +27,19 @@ the overtaking side. A side once chosen is kept while it fits. When no side fits
 stops, as before. The offset moves towards its target at :data:`OFFSET_RATE_MPS` and returns to 0 once the
 obstacle is behind the ego's rear bumper.
 
+**Yielding at a turn** (``[gains] yield_on_turns``). The barrier rules assume the ego keeps its lane: a road
+user wholly behind it or overtaking it has no barrier row. A turn of the reference path breaks that: turning
+right across a bike lane while a faster bicyclist in it overtakes (the right hook), the bicyclist is inside
+the circle by the time it draws level. So where the path turns within the look-ahead (its heading turns by
+more than :data:`YIELD_TURN_RAD` within ``YIELD_AHEAD_S`` at the current speed, at least
+``YIELD_AHEAD_MIN_M``; the turn starts where it has turned by :data:`YIELD_ONSET_RAD`), a moving road user
+riding along the ego's road (heading within :data:`YIELD_PARALLEL_RAD` of the path's) on the inside of the
+turn (beyond the ego's half width, on the turn's side) that has not reached the turn's start and reaches it
+before the ego is :data:`YIELD_CLEAR_S` past reaching it, is yielded to: the speed target is 0 until it has
+passed the turn's start. The ego does not start to yield where the speed CLF (``v' = -c_v v / 2``, a stop
+within ``2 v / c_v``) cannot stop it before the turn: there it is committed and the barriers alone act.
+Road users crossing or coming the other way are left to the barriers.
+
 Limits: one obstacle at a time (the nearest); the bounds are checked at the obstacle, not along the way
 to it; the tracking kinds that follow the path's lateral error (``sliding``, ``cross_track``) take the
 offset, the point-goal kinds (``lookahead``, ``goal``) do not. The barriers still hold the ego, so an
@@ -44,6 +58,7 @@ import shapely
 from cosim import barriers
 from cosim.barriers import Lateral, Terms, road_edges
 from cosim.config import Gains, VehicleParams
+from cosim.frames import wrap_angle
 from cosim.reference import Projection, ReferencePath
 from cosim.scene import Scene
 from cosim.sumo_bridge import Actor
@@ -55,6 +70,13 @@ PASS_CLEARANCE_M = 0.3  # beyond the pair radius, laterally, at which the offset
 OFFSET_RATE_MPS = 1.0  # how fast the reference's lateral offset moves [m/s]
 PASS_AHEAD_S = 3.0  # an obstacle is passed from this far ahead (in time at the current speed) [s]
 PASS_AHEAD_MIN_M = 10.0  # ... and at least this far [m]
+YIELD_AHEAD_S = 5.0  # a turn of the path this far ahead (in time at the current speed) is one to yield at [s]
+YIELD_AHEAD_MIN_M = 20.0  # ... and at least this far [m]
+YIELD_TURN_RAD = 0.5  # a turn: the path's heading turns by more than this within the look-ahead [rad]
+YIELD_ONSET_RAD = 0.1  # the turn starts where the path's heading has turned by this much [rad]
+YIELD_PARALLEL_RAD = 0.5  # a road user riding along the ego's road: its heading within this of the path's [rad]
+YIELD_CLEAR_S = 2.0  # the ego turns first only if it reaches the turn's start this much before the road user [s]
+YIELD_STOP_MARGIN_M = 2.0  # the ego starts to yield only if it can stop this far before the turn's start [m]
 
 
 def resolve(gains: Gains) -> tuple[str, bool]:
@@ -71,7 +93,8 @@ class RoadPlan:
 
     State across ticks: ``offset_m`` (the reference's offset now) and ``offset_rate_mps`` (how far it
     moved this tick, over dt), ``target`` (the obstacle being passed and the side, +1 left, -1 right),
-    ``narrowed`` (this tick's bounds leave the oncoming lanes out), and projection hints.
+    ``narrowed`` (this tick's bounds leave the oncoming lanes out), ``yielding_to`` (the road user the ego
+    yields to at a turn, or None), and projection hints.
     """
 
     def __init__(self, scene: Scene, radii: Callable[[list[Actor]], list[float]], dt_s: float):
@@ -88,6 +111,12 @@ class RoadPlan:
         self.offset_m = 0.0
         self.offset_rate_mps = 0.0  # how fast the offset moved in this tick's step [m/s]
         self.target: tuple[str, int] | None = None
+        self.yield_on_turns = g.yield_on_turns
+        self.yielding_to: str | None = None
+        self.half_width_m = 0.5 * p.width_m
+        self.speed_clf_gain = g.speed_clf_gain
+        self._psi = np.unwrap(scene.path.headings).tolist()  # vertex headings without jumps [rad]
+        self._s = scene.path.s.tolist()  # vertex arc lengths [m]
         self._hint = -1
         self._hints: dict[str, int] = {}
 
@@ -101,12 +130,60 @@ class RoadPlan:
         self._hint = pr.index
         if self.oncoming_rule == "when_free":
             self.narrowed = self.oncoming_occupied(s, seen)
+        if self.yield_on_turns:
+            self.yielding_to = self._yield_target(v, pr, seen)
         if self.passing:
             goal = self._offset_target(s, v, pr, seen)
             step = OFFSET_RATE_MPS * self.dt_s
             move = min(max(goal - self.offset_m, -step), step)
             self.offset_m += move
             self.offset_rate_mps = move / self.dt_s
+
+    def speed_target(self, v_des_mps: float) -> float:
+        """The speed target of this tick [m/s]: 0 while yielding at a turn, else ``v_des_mps``."""
+        return 0.0 if self.yielding_to is not None else v_des_mps
+
+    def turn_ahead(self, pr: Projection, v: float) -> tuple[float, int] | None:
+        """The first turn of the path within the look-ahead from the foot point ``pr``: the arc length [m]
+        where it starts and its side (+1 left, -1 right), or None."""
+        reach = pr.s_m + max(YIELD_AHEAD_S * v, YIELD_AHEAD_MIN_M)
+        psi, arc = self._psi, self._s
+        psi0 = psi[pr.index]
+        onset = None
+        for j in range(pr.index + 1, len(arc)):
+            if arc[j] > reach:
+                break
+            d = psi[j] - psi0
+            if onset is None and abs(d) > YIELD_ONSET_RAD:
+                onset = j
+            if abs(d) > YIELD_TURN_RAD:
+                return arc[onset], (1 if d > 0.0 else -1)
+        return None
+
+    def _yield_target(self, v: float, pr: Projection, seen: list[Actor]) -> str | None:
+        """The road user to yield to at the turn ahead (the module docstring's rule), or None."""
+        movers = [
+            a for a in seen
+            if a.kind != "static" and a.speed >= STOPPED_MPS
+            and abs(wrap_angle(a.heading - pr.psi_rad)) < YIELD_PARALLEL_RAD
+        ]  # fmt: skip
+        if not movers:
+            return None
+        turn = self.turn_ahead(pr, v)
+        if turn is None:
+            return None
+        s_turn, side = turn
+        to_turn = s_turn - pr.s_m
+        if self.yielding_to is None and to_turn < 2.0 * v / self.speed_clf_gain + YIELD_STOP_MARGIN_M:
+            return None  # too late to stop before the turn: committed
+        t_ego = to_turn / max(v, STOPPED_MPS)
+        for a in movers:
+            po = self._project(a)
+            if po.e_y_m * side <= self.half_width_m or po.s_m >= s_turn:
+                continue  # not on the inside of the turn, or past its start
+            if (s_turn - po.s_m) / a.speed < t_ego + YIELD_CLEAR_S:
+                return a.id
+        return None
 
     def oncoming_occupied(self, s: State, seen: list[Actor]) -> bool:
         """A road user's footprint centre lies in an oncoming car lane, ahead of the ego's rear bumper."""

@@ -193,7 +193,7 @@ class Loop:
     goal_tolerance_m: float | None  # tracking = "goal": the run ends this close to the goal; else None
     end_s_m: float  # path tracking: the run ends when the ego's projection passes this arc length
     radii: Callable[[list[Actor]], list[float]]  # each sensed road user's barrier radius [m]
-    plan: passing.RoadPlan | None = None  # lane-use rules and passing (braking controller), else None
+    plan: passing.RoadPlan | None = None  # lane-use rules, passing and yielding (braking controller), else None
 
 
 class Sources(NamedTuple):
@@ -301,9 +301,11 @@ def _setup(scene: Scene, design: Design, bridge: SumoBridge) -> Loop:
     tracker = Tracker(scene.path, ref.tracking, ref.lookahead_m, scene.goal_xy, sc.gains)
     sources = row_sources(design, scene, plant)
     plan, road_rows = None, sources.road
-    if design.road_edges and passing.resolve(sc.gains) != ("always", False):
+    lane_rules = passing.resolve(sc.gains) != ("always", False)  # else the road edges are the full road's
+    if design.road_edges and (lane_rules or sc.gains.yield_on_turns):
         plan = passing.RoadPlan(scene, sources.radii, sc.dt_s)
-        road_rows = passing.RuledRoadEdges(plan, p, sc.gains)
+        if lane_rules:
+            road_rows = passing.RuledRoadEdges(plan, p, sc.gains)
         if plan.passing:
             tracker = passing.OffsetTracker(tracker, plan)
     return Loop(
@@ -354,8 +356,8 @@ def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]
     sensed = sense(lp)
     c0 = perf()
     rows = constrain(lp, ego, sensed)
-    cmd = lp.controller.step(ego.speed_mps, rows.rates, rows.tracking.row, rows.obstacles, rows.road,
-                             lp.v_des_mps)  # fmt: skip
+    v_des = lp.v_des_mps if lp.plan is None else lp.plan.speed_target(lp.v_des_mps)  # 0 while yielding
+    cmd = lp.controller.step(ego.speed_mps, rows.rates, rows.tracking.row, rows.obstacles, rows.road, v_des)
     c1 = perf()
     steer, accel = act(lp, t_s, ego, sensed, rows, cmd)
     nxt = lp.plant.step(ego.state, ego.speed_mps, steer, accel, lp.dt_s)

@@ -17,7 +17,7 @@ from cosim.simulate import SensorModel
 from cosim.sumo_bridge import Actor
 
 STATIC_DEMO = "fars310_fast_static"  # shows where frozen-obstacle barriers fail: excluded below
-RIGHT_HOOK = "right_hook"  # a known gap of the braking controller (README, Known gaps): tested on its own
+RIGHT_HOOK = "right_hook"  # the braking controller waits at the turn (yield_on_turns): tested on its own
 
 
 @pytest.fixture(scope="module")
@@ -42,14 +42,10 @@ def test_the_paper_controller_swerves_past_the_right_hook(summary):
     assert not r.collided and r.min_gap_m > 0.5 and r.max_lateral_error_m > 5.0  # by leaving its path
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known gap: the braking controller exempts a bicyclist behind it, "
-    "and a right turn across one that overtakes it on the right needs a yield rule",
-)
 def test_the_braking_controller_yields_to_a_bicyclist_it_turns_across(summary):
+    # yield_on_turns: it stops before the turn and lets the bicyclist pass (without the rule it hits it)
     r = summary[(summary.scenario == RIGHT_HOOK) & (summary.controller == "hoclf-hocbf-brake")].iloc[0]
-    assert not r.collided
+    assert not r.collided and r.min_gap_m > 1.0 and r.min_speed_mps < 1.0 and r.relaxed_ticks == 0
 
 
 def test_limits_hold_for_every_controller(summary):

@@ -3,6 +3,7 @@ shifted reference's tracker on its own."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pandas as pd
@@ -12,7 +13,10 @@ from conftest import NETWORKS, SCENARIOS
 from cosim import cli, scenario
 from cosim.config import Gains
 from cosim.errors import InputError
+from cosim.overrides import parse_assignment
 from cosim.passing import resolve
+from cosim.sumo_bridge import Actor
+from cosim.vehicle import State
 
 BRAKE = "hoclf-hocbf-brake"
 
@@ -136,3 +140,43 @@ def test_the_plan_ramps_the_offset_at_its_rate():
     assert offsets == pytest.approx([k * plan.offset_rate_mps * dt for k in (1, 2, 3)])
     plan.observe(st, v, [])  # the obstacle gone: the offset ramps back at the same rate
     assert plan.offset_rate_mps == pytest.approx(-offsets[-1] / (3 * dt))
+
+
+def _yield_plan(**gains):
+    from cosim import passing
+    from cosim import scene as scenes
+
+    sets = [parse_assignment(f"gains.{k}={str(v).lower()}") for k, v in gains.items()]
+    sc = scenario.load(SCENARIOS / "right_hook.toml", sets)
+    sn = scenes.build(sc)
+    return sn, passing.RoadPlan(sn, lambda actors: [4.0] * len(actors), sc.dt_s)
+
+
+def _bike(x: float, y: float, speed: float, heading: float = 0.0) -> Actor:
+    return Actor("bike", "bicycle", x, y, heading, 1.6, 0.65, speed, speed * math.cos(heading),
+                 speed * math.sin(heading), 0.0, 0.0, 0.87)  # fmt: skip
+
+
+def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
+    # right_hook's path: east along y = 148.4, the right turn starts at x = 143.4; the bike lane is 2.4 m
+    # to the right of the ego's lane centre
+    sn, plan = _yield_plan()
+    y0, lane = 148.4, 148.4 - 2.4
+    ego = State(0.0, 0.0, 128.0, y0, 0.0)  # 15 m before the turn at 5 m/s: 3 s to it
+
+    def target(*seen: Actor, v: float = 5.0, s: State = ego) -> float:
+        plan.yielding_to = None
+        plan.observe(s, v, list(seen))
+        return plan.speed_target(5.0)
+
+    assert target() == 5.0
+    assert target(_bike(120.0, lane, 6.5)) == 0.0  # behind on the right, at the turn before the ego is clear
+    assert target(_bike(120.0, y0 + 2.4, 6.5)) == 5.0  # on the left: not on the inside of a right turn
+    assert target(_bike(144.0, lane, 6.5)) == 5.0  # past the turn's start
+    assert target(_bike(90.0, lane, 5.0)) == 5.0  # 10.7 s from the turn: the ego is through by then
+    assert target(_bike(120.0, lane, 6.5, math.pi / 2)) == 5.0  # crossing, not riding along: the barriers' case
+    assert target(_bike(120.0, lane, 6.5), s=State(0.0, 0.0, 100.0, y0, 0.0)) == 5.0  # no turn within 25 m
+    assert target(_bike(136.0, lane, 6.5), s=State(0.0, 0.0, 136.0, y0, 0.0)) == 5.0  # too late to stop: committed
+    _, off = _yield_plan(yield_on_turns=False)
+    off.observe(ego, 5.0, [_bike(120.0, lane, 6.5)])
+    assert off.speed_target(5.0) == 5.0
