@@ -1,7 +1,8 @@
 """Lane-use rules, passing and yielding for the braking controller: where its road edges lie, where it
 aims, and when it waits.
 
-Three rules, decided once per tick from the road users sensed (:meth:`RoadPlan.observe`), before the rows:
+Three rules, decided once per tick from the road users sensed (:meth:`RoadPlan.observe`, and
+:meth:`RoadPlan.observe_turn` on the tracker's projection), before the rows:
 
 **Lane use** (``[gains] oncoming_lane``). The road-edge barriers (:class:`cosim.constraints.RoadEdgeBarriers`)
 keep the CG between lateral bounds along the reference path. The drivable road they come from is the
@@ -115,8 +116,7 @@ class RoadPlan:
         self.yielding_to: str | None = None
         self.half_width_m = 0.5 * p.width_m
         self.speed_clf_gain = g.speed_clf_gain
-        self._psi = np.unwrap(scene.path.headings).tolist()  # vertex headings without jumps [rad]
-        self._s = scene.path.s.tolist()  # vertex arc lengths [m]
+        self._turns = turns_ahead(scene.path) if self.yield_on_turns else []
         self._hint = -1
         self._hints: dict[str, int] = {}
 
@@ -126,18 +126,22 @@ class RoadPlan:
 
     def observe(self, s: State, v: float, seen: list[Actor]) -> None:
         """Decide this tick's bounds and offset from the ego's state, speed [m/s] and the road users sensed."""
-        pr = self.path.project(s.x, s.y, self._hint)
-        self._hint = pr.index
         if self.oncoming_rule == "when_free":
             self.narrowed = self.oncoming_occupied(s, seen)
-        if self.yield_on_turns:
-            self.yielding_to = self._yield_target(v, pr, seen)
         if self.passing:
+            pr = self.path.project(s.x, s.y, self._hint)
+            self._hint = pr.index
             goal = self._offset_target(s, v, pr, seen)
             step = OFFSET_RATE_MPS * self.dt_s
             move = min(max(goal - self.offset_m, -step), step)
             self.offset_m += move
             self.offset_rate_mps = move / self.dt_s
+
+    def observe_turn(self, v: float, pr: Projection, seen: list[Actor]) -> None:
+        """Decide this tick's yielding at a turn from the ego's speed [m/s], its foot point on the path ``pr``
+        (the tracker's, after :meth:`observe`) and the road users sensed."""
+        if self.yield_on_turns:
+            self.yielding_to = self._yield_target(v, pr, seen)
 
     def speed_target(self, v_des_mps: float) -> float:
         """The speed target of this tick [m/s]: 0 while yielding at a turn, else ``v_des_mps``."""
@@ -146,33 +150,22 @@ class RoadPlan:
     def turn_ahead(self, pr: Projection, v: float) -> tuple[float, int] | None:
         """The first turn of the path within the look-ahead from the foot point ``pr``: the arc length [m]
         where it starts and its side (+1 left, -1 right), or None."""
-        reach = pr.s_m + max(YIELD_AHEAD_S * v, YIELD_AHEAD_MIN_M)
-        psi, arc = self._psi, self._s
-        psi0 = psi[pr.index]
-        onset = None
-        for j in range(pr.index + 1, len(arc)):
-            if arc[j] > reach:
-                break
-            d = psi[j] - psi0
-            if onset is None and abs(d) > YIELD_ONSET_RAD:
-                onset = j
-            if abs(d) > YIELD_TURN_RAD:
-                return arc[onset], (1 if d > 0.0 else -1)
-        return None
+        turn = self._turns[pr.index]
+        if turn is None or turn[1] > pr.s_m + max(YIELD_AHEAD_S * v, YIELD_AHEAD_MIN_M):
+            return None
+        return turn[0], turn[2]
 
     def _yield_target(self, v: float, pr: Projection, seen: list[Actor]) -> str | None:
         """The road user to yield to at the turn ahead (the module docstring's rule), or None."""
+        turn = self.turn_ahead(pr, v)  # most ticks there is none: nothing else to look at
+        if turn is None:
+            return None
+        s_turn, side = turn
         movers = [
             a for a in seen
             if a.kind != "static" and a.speed >= STOPPED_MPS
             and abs(wrap_angle(a.heading - pr.psi_rad)) < YIELD_PARALLEL_RAD
         ]  # fmt: skip
-        if not movers:
-            return None
-        turn = self.turn_ahead(pr, v)
-        if turn is None:
-            return None
-        s_turn, side = turn
         to_turn = s_turn - pr.s_m
         if self.yielding_to is None and to_turn < 2.0 * v / self.speed_clf_gain + YIELD_STOP_MARGIN_M:
             return None  # too late to stop before the turn: committed
@@ -230,6 +223,32 @@ class RoadPlan:
         side = min(fits, key=lambda k: (not own[k], abs(fits[k]), -k))
         self.target = (a.id, side)
         return fits[side]
+
+
+YIELD_LOOK_MAX_M = 150.0  # the longest look-ahead :func:`turns_ahead` covers (5 s at 30 m/s) [m]
+
+
+def turns_ahead(path: ReferencePath) -> list[tuple[float, float, int] | None]:
+    """For each path vertex ``i``, the first turn ahead of it within :data:`YIELD_LOOK_MAX_M`: the arc
+    lengths [m] where the heading has turned from vertex ``i``'s by :data:`YIELD_ONSET_RAD` (the turn's
+    start) and by :data:`YIELD_TURN_RAD`, and the side (+1 left, -1 right); None where it does not turn
+    that much. Computed once (an (N, K) array of heading changes), so a tick only looks it up."""
+    psi, arc = np.unwrap(path.headings), path.s
+    n = len(arc)
+    k = max(1, min(n - 1, int(np.searchsorted(arc, YIELD_LOOK_MAX_M))))
+    ahead = np.minimum(np.arange(n)[:, None] + np.arange(1, k + 1)[None, :], n - 1)  # (N, K) vertex indices
+    turned = psi[ahead] - psi[:, None]
+    turned[arc[ahead] - arc[:, None] > YIELD_LOOK_MAX_M] = 0.0
+    big, onset = np.abs(turned) > YIELD_TURN_RAD, np.abs(turned) > YIELD_ONSET_RAD
+    first, start = big.argmax(axis=1), onset.argmax(axis=1)
+    out: list[tuple[float, float, int] | None] = []
+    for i in range(n):
+        if not big[i, first[i]]:
+            out.append(None)
+            continue
+        j = ahead[i, first[i]]
+        out.append((float(arc[ahead[i, start[i]]]), float(arc[j]), 1 if turned[i, first[i]] > 0.0 else -1))
+    return out
 
 
 class OffsetTracker(Tracker):
