@@ -5,7 +5,7 @@ outputs such as fcd.xml use the same label; ``libsumo.simulation.getTime()`` is 
 ``t_k + dt``). SUMO's first step, at t = 0, inserts the vehicles and places the ego at s_0. Each tick:
 
     sensed   = sense(...)          # SUMO's road users at t_k near the ego, and as the sensor model sees them
-    rows     = constrain(...)      # tracking row, one HOCBF per road user, road edges (what the design plugs in)
+    rows     = constrain(...)      # road plan (braking), tracking row, one HOCBF per road user, road edges
     cmd      = controller.step()   # the QP in PIQP: hard, relaxed, last resort
     applied  = act(...)            # actuation delay; crash scripts send their SUMO commands
     nxt      = plant.step(...)     # s_{k+1}: the single-track model
@@ -15,7 +15,8 @@ outputs such as fcd.xml use the same label; ``libsumo.simulation.getTime()`` is 
 The loop ends after the scenario's ticks, when a goal is reached, or when the ego runs off the end of
 its reference path. State carried across ticks lives in the :class:`Loop`'s objects, each documented:
 the plant's state (:class:`cosim.vehicle.PlantState`), the tracker's segment hint, the controller's previous steer, the
-sensor's random generator, the commands in flight, the scripts still pending.
+road plan's offset and yielding (:class:`cosim.passing.RoadPlan`), the sensor's random generator, the commands in
+flight, the scripts still pending.
 """
 
 from __future__ import annotations
