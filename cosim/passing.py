@@ -35,11 +35,15 @@ the circle by the time it draws level. So where the path turns within the look-a
 more than :data:`YIELD_TURN_RAD` within ``YIELD_AHEAD_S`` at the current speed, at least
 ``YIELD_AHEAD_MIN_M``; the turn starts where it has turned by :data:`YIELD_ONSET_RAD`), a moving road user
 riding along the ego's road (heading within :data:`YIELD_PARALLEL_RAD` of the path's) on the inside of the
-turn (beyond the ego's half width, on the turn's side) that has not reached the turn's start and reaches it
-before the ego is :data:`YIELD_CLEAR_S` past reaching it, is yielded to: the speed target is 0 until it has
-passed the turn's start. The ego does not start to yield where the speed CLF (``v' = -c_v v / 2``, a stop
-within ``2 v / c_v``) cannot stop it before the turn: there it is committed and the barriers alone act.
-Road users crossing or coming the other way are left to the barriers.
+turn (beyond the ego's half width and within :data:`YIELD_LATERAL_M` of the path, on the turn's side) that
+has not reached the turn's start and reaches it before the ego is :data:`YIELD_CLEAR_S` past reaching it,
+is yielded to: the speed target is 0. The ego's time to the turn is taken at its speed, or at half its
+desired speed when slower (the speed it sets off with: a waiting ego does not wait for road users far
+off). It is decided anew every tick, so the yield ends when the road user is past the turn's start, no
+longer arrives in time, or stops. The ego does not start to yield where the speed CLF (``v' = -c_v v /
+2``, a stop within ``2 v / c_v``) cannot stop it before the turn: there it is committed and the barriers
+alone act. Road users crossing or coming the other way are left to the barriers. The look-ahead is at
+most :data:`YIELD_LOOK_MAX_M` (5 s up to 30 m/s).
 
 Limits: one obstacle at a time (the nearest); the bounds are checked at the obstacle, not along the way
 to it; the tracking kinds that follow the path's lateral error (``sliding``, ``cross_track``) take the
@@ -78,6 +82,7 @@ YIELD_ONSET_RAD = 0.1  # the turn starts where the path's heading has turned by 
 YIELD_PARALLEL_RAD = 0.5  # a road user riding along the ego's road: its heading within this of the path's [rad]
 YIELD_CLEAR_S = 2.0  # the ego turns first only if it reaches the turn's start this much before the road user [s]
 YIELD_STOP_MARGIN_M = 2.0  # the ego starts to yield only if it can stop this far before the turn's start [m]
+YIELD_LATERAL_M = 6.0  # a road user on the inside of the turn: at most this far from the path [m]
 
 
 def resolve(gains: Gains) -> tuple[str, bool]:
@@ -137,11 +142,11 @@ class RoadPlan:
             self.offset_m += move
             self.offset_rate_mps = move / self.dt_s
 
-    def observe_turn(self, v: float, pr: Projection, seen: list[Actor]) -> None:
-        """Decide this tick's yielding at a turn from the ego's speed [m/s], its foot point on the path ``pr``
-        (the tracker's, after :meth:`observe`) and the road users sensed."""
+    def observe_turn(self, v: float, v_des: float, pr: Projection, seen: list[Actor]) -> None:
+        """Decide this tick's yielding at a turn from the ego's speed and desired speed [m/s], its foot point
+        on the path ``pr`` (the tracker's, after :meth:`observe`) and the road users sensed."""
         if self.yield_on_turns:
-            self.yielding_to = self._yield_target(v, pr, seen)
+            self.yielding_to = self._yield_target(v, v_des, pr, seen)
 
     def speed_target(self, v_des_mps: float) -> float:
         """The speed target of this tick [m/s]: 0 while yielding at a turn, else ``v_des_mps``."""
@@ -155,7 +160,7 @@ class RoadPlan:
             return None
         return turn[0], turn[2]
 
-    def _yield_target(self, v: float, pr: Projection, seen: list[Actor]) -> str | None:
+    def _yield_target(self, v: float, v_des: float, pr: Projection, seen: list[Actor]) -> str | None:
         """The road user to yield to at the turn ahead (the module docstring's rule), or None."""
         turn = self.turn_ahead(pr, v)  # most ticks there is none: nothing else to look at
         if turn is None:
@@ -169,10 +174,10 @@ class RoadPlan:
         to_turn = s_turn - pr.s_m
         if self.yielding_to is None and to_turn < 2.0 * v / self.speed_clf_gain + YIELD_STOP_MARGIN_M:
             return None  # too late to stop before the turn: committed
-        t_ego = to_turn / max(v, STOPPED_MPS)
+        t_ego = to_turn / max(v, 0.5 * v_des, STOPPED_MPS)
         for a in movers:
             po = self._project(a)
-            if po.e_y_m * side <= self.half_width_m or po.s_m >= s_turn:
+            if not self.half_width_m < po.e_y_m * side <= YIELD_LATERAL_M or po.s_m >= s_turn:
                 continue  # not on the inside of the turn, or past its start
             if (s_turn - po.s_m) / a.speed < t_ego + YIELD_CLEAR_S:
                 return a.id

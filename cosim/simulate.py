@@ -383,7 +383,7 @@ def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
     rt = lp.plant.rates(s, v)
     tr = lp.tracker(s, v, rt, lp.design.accel_input)
     if lp.plan is not None:  # yielding at a turn, on the tracker's projection
-        lp.plan.observe_turn(v, tr.proj, sensed.seen)
+        lp.plan.observe_turn(v, lp.v_des_mps, tr.proj, sensed.seen)
     radii = lp.radii(sensed.seen)
     return Rows(rt, tr, lp.obstacle_rows(s, v, rt, sensed.seen, radii), lp.road_rows(tr.proj, tr.lat), radii)
 

@@ -166,7 +166,7 @@ def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
 
     def target(*seen: Actor, v: float = 5.0, s: State = ego) -> float:
         plan.yielding_to = None
-        plan.observe_turn(v, sn.path.project(s.x, s.y), list(seen))
+        plan.observe_turn(v, 5.0, sn.path.project(s.x, s.y), list(seen))
         return plan.speed_target(5.0)
 
     assert target() == 5.0
@@ -177,6 +177,11 @@ def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
     assert target(_bike(120.0, lane, 6.5, math.pi / 2)) == 5.0  # crossing, not riding along: the barriers' case
     assert target(_bike(120.0, lane, 6.5), s=State(0.0, 0.0, 100.0, y0, 0.0)) == 5.0  # no turn within 25 m
     assert target(_bike(136.0, lane, 6.5), s=State(0.0, 0.0, 136.0, y0, 0.0)) == 5.0  # too late to stop: committed
+    assert target(_bike(120.0, y0 - 30.0, 6.5)) == 5.0  # 30 m to the side: another road, not the turn's inside
+    # waiting 15 m before the turn: it sets off at half its desired speed (6 s to the turn), so a bicyclist
+    # 21.7 s away is not waited for, one 2.3 s away is
+    assert target(_bike(100.0, lane, 2.0), v=0.1) == 5.0
+    assert target(_bike(136.0, lane, 3.0), v=0.1) == 0.0
     sn_off, off = _yield_plan(yield_on_turns=False)
-    off.observe_turn(5.0, sn_off.path.project(ego.x, ego.y), [_bike(120.0, lane, 6.5)])
+    off.observe_turn(5.0, 5.0, sn_off.path.project(ego.x, ego.y), [_bike(120.0, lane, 6.5)])
     assert off.speed_target(5.0) == 5.0
