@@ -83,6 +83,7 @@ YIELD_PARALLEL_RAD = 0.5  # a road user riding along the ego's road: its heading
 YIELD_CLEAR_S = 2.0  # the ego turns first only if it reaches the turn's start this much before the road user [s]
 YIELD_STOP_MARGIN_M = 2.0  # the ego starts to yield only if it can stop this far before the turn's start [m]
 YIELD_LATERAL_M = 6.0  # a road user on the inside of the turn: at most this far from the path [m]
+YIELD_LOOK_MAX_M = 150.0  # the longest look-ahead :func:`turns_ahead` covers (5 s at 30 m/s) [m]
 
 
 def resolve(gains: Gains) -> tuple[str, bool]:
@@ -166,16 +167,17 @@ class RoadPlan:
         if turn is None:
             return None
         s_turn, side = turn
-        movers = [
-            a for a in seen
-            if a.kind != "static" and a.speed >= STOPPED_MPS
-            and abs(wrap_angle(a.heading - pr.psi_rad)) < YIELD_PARALLEL_RAD
-        ]  # fmt: skip
         to_turn = s_turn - pr.s_m
         if self.yielding_to is None and to_turn < 2.0 * v / self.speed_clf_gain + YIELD_STOP_MARGIN_M:
             return None  # too late to stop before the turn: committed
         t_ego = to_turn / max(v, 0.5 * v_des, STOPPED_MPS)
-        for a in movers:
+        for a in seen:
+            if (
+                a.kind == "static"
+                or a.speed < STOPPED_MPS
+                or abs(wrap_angle(a.heading - pr.psi_rad)) >= YIELD_PARALLEL_RAD
+            ):
+                continue  # not a road user riding along the ego's road
             po = self._project(a)
             if not self.half_width_m < po.e_y_m * side <= YIELD_LATERAL_M or po.s_m >= s_turn:
                 continue  # not on the inside of the turn, or past its start
@@ -228,9 +230,6 @@ class RoadPlan:
         side = min(fits, key=lambda k: (not own[k], abs(fits[k]), -k))
         self.target = (a.id, side)
         return fits[side]
-
-
-YIELD_LOOK_MAX_M = 150.0  # the longest look-ahead :func:`turns_ahead` covers (5 s at 30 m/s) [m]
 
 
 def turns_ahead(path: ReferencePath) -> list[tuple[float, float, int] | None]:
