@@ -125,6 +125,7 @@ def summarize(rec: Record, tab: RunTables) -> dict:
         "bike_lane_ticks": int(ts["bike_lane"].sum()),
         "sidewalk_ticks": int(ts["sidewalk"].sum()),
         "off_pavement_ticks": int(ts["off_pavement"].sum()),
+        "yield_ticks": int((ts["yield_to"] != "").sum()),
         "median_solve_us": float(ts["solve_us"].median()),
         "median_controller_us": float(ts["controller_us"].median()),
         "ticks": len(ts),

@@ -32,7 +32,8 @@ obstacle is behind the ego's rear bumper.
 user wholly behind it or overtaking it has no barrier row. A turn of the reference path breaks that: turning
 right across a bike lane while a faster bicyclist in it overtakes (the right hook), the bicyclist is inside
 the circle by the time it draws level. So where the path turns within the look-ahead (its heading turns by
-more than :data:`YIELD_TURN_RAD` within ``YIELD_AHEAD_S`` at the current speed, at least
+more than :data:`YIELD_TURN_RAD` within ``YIELD_AHEAD_S`` at the current speed or the desired one, whichever
+is larger, at least
 ``YIELD_AHEAD_MIN_M``; the turn starts where it has turned by :data:`YIELD_ONSET_RAD`), a moving road user
 riding along the ego's road (heading within :data:`YIELD_PARALLEL_RAD` of the path's) on the inside of the
 turn (beyond the ego's half width and within :data:`YIELD_LATERAL_M` of the path, on the turn's side) that
@@ -163,7 +164,9 @@ class RoadPlan:
 
     def _yield_target(self, v: float, v_des: float, pr: Projection, seen: list[Actor]) -> str | None:
         """The road user to yield to at the turn ahead (the module docstring's rule), or None."""
-        turn = self.turn_ahead(pr, v)  # most ticks there is none: nothing else to look at
+        # the look-ahead at the desired speed when slower: an ego slowing for the turn keeps it in sight
+        # (at its own speed the turn left the look-ahead as it slowed, and the yield flickered tick by tick)
+        turn = self.turn_ahead(pr, max(v, v_des))  # most ticks there is none: nothing else to look at
         if turn is None:
             return None
         s_turn, side = turn

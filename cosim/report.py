@@ -78,6 +78,8 @@ OFF_PAVEMENT_COLOUR = "#eef3e6"  # the axes' background: outside every lane and 
 ONCOMING_HATCH = "////"
 # per-tick flags of timeseries.csv -> (colour, label): QP trouble, then the ego's lane use
 QP_FLAGS = {"relaxed": ("tab:orange", "QP relaxed"), "fallback": ("red", "fallback")}
+# the yield rule's waiting (cosim.passing): the ticks whose timeseries names a road user in yield_to
+YIELD_FLAGS = {"yielding": ("#8c6bb1", "yielding at a turn")}
 USE_FLAGS = {
     "oncoming": ("#5b7fb5", "oncoming lane"),
     "bike_lane": ("#d9826c", "bike lane"),
@@ -883,14 +885,18 @@ def _panel_barrier(ax: plt.Axes, ac: pd.DataFrame, colours: dict[str, str]) -> N
 
 
 def _panel_flags(ax: plt.Axes, rec: Record, t: np.ndarray, ts: pd.DataFrame) -> None:
-    """One row per flag: the ticks where the QP was relaxed / fell back and the ego's lane use."""
+    """One row per flag: the ticks where the QP was relaxed / fell back, the ego yielded at a turn, and
+    its lane use."""
     ax.set_label("flags")
     dt = rec.scene.scenario.dt_s
-    flags = {**QP_FLAGS, **USE_FLAGS}
+    flags = {**QP_FLAGS, **YIELD_FLAGS, **USE_FLAGS}
+    values = {n: ts[n].to_numpy(dtype=bool) for n in flags if n in ts}
+    if "yield_to" in ts:
+        values["yielding"] = ts["yield_to"].to_numpy() != ""
     for i, (name, (colour, _)) in enumerate(flags.items()):
-        if name in ts:
-            ax.broken_barh(flag_runs(t, ts[name].to_numpy(), dt), (i - 0.4, 0.8), facecolors=colour)
-    labels = [f"{label} ({int(ts[n].sum())} ticks)" if n in ts else label for n, (_, label) in flags.items()]
+        if name in values:
+            ax.broken_barh(flag_runs(t, values[name], dt), (i - 0.4, 0.8), facecolors=colour)
+    labels = [f"{label} ({int(values[n].sum())} ticks)" if n in values else label for n, (_, label) in flags.items()]
     ax.set_yticks(range(len(flags)), labels, fontsize=7)
     ax.set_ylim(len(flags) - 0.5, -0.5)
     ax.grid(axis="x", alpha=0.3)
@@ -956,8 +962,9 @@ def _event_lines(axes: list[plt.Axes], rec: Record, ev: Events) -> None:
 def controls_figure(rec: Record, ts: pd.DataFrame, ac: pd.DataFrame, row: dict) -> plt.Figure:
     """Stacked over one time axis t [s]: steer, steer rate, lateral acceleration (each with its limits), speed
     and acceleration, friction use per axle (when the timeseries has it), barrier values h per road user,
-    and a strip of flagged ticks (QP relaxed, fallback, lane use). Relaxed / fallback ticks are shaded in
-    every panel; the first contact is a red line, the crash-script steps dotted grey lines."""
+    and a strip of flagged ticks (QP relaxed, fallback, yielding at a turn, lane use). Relaxed / fallback
+    ticks are shaded in every panel; the first contact is a red line, the crash-script steps dotted grey
+    lines."""
     t = ts["t_s"].to_numpy()
     panels: list[Callable[[plt.Axes], None]] = [
         lambda ax: _panel_steer(ax, rec, t, ts),

@@ -75,7 +75,7 @@ class Record:
         """One TickRow of the ego per tick, one ActorRow per road user and tick (``h`` at the true
         positions); empties ``raw``."""
         actors, ticks = self.actors, self.ticks
-        for (t_s, ego, truth, rows, out), tick_us in zip(self.raw, self.tick_us, strict=True):
+        for (t_s, ego, truth, rows, out, yield_to), tick_us in zip(self.raw, self.tick_us, strict=True):
             s, v = ego.state, ego.speed_mps
             for a, rad in zip(truth, rows.radii, strict=True):
                 h = self.barrier_value(s, a, rad)
@@ -92,7 +92,7 @@ class Record:
                     solve_us=cmd.solve_us, controller_us=out.controller_us, step_us=tick_us,
                     sumo_step_us=out.sumo_step_us, accel_mps2=accel,
                     lat_accel_mps2=lateral_accel(rows.rates, v, steer, accel), relaxed=cmd.relaxed,
-                    kinematic=out.next.kinematic,
+                    kinematic=out.next.kinematic, yield_to=yield_to or "",
                 )
             )  # fmt: skip
         self.raw = []
@@ -132,6 +132,7 @@ class TickRaw(NamedTuple):
     truth: list[Actor]  # road users and static obstacles as SUMO has them
     rows: Rows
     out: Outcome
+    yield_to: str | None  # the road user the road plan yields to at a turn this tick, or None
 
 
 class SensorModel:
@@ -414,7 +415,8 @@ def advance(lp: Loop, nxt: PlantState, accel_mps2: float) -> int:
 
 def record(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, out: Outcome) -> None:
     """Keep what the rows of tick ``t_s`` are made of; :meth:`Record.build_rows` builds them after the loop."""
-    lp.record.raw.append(TickRaw(t_s, ego, sensed.truth, rows, out))
+    yield_to = lp.plan.yielding_to if lp.plan is not None else None
+    lp.record.raw.append(TickRaw(t_s, ego, sensed.truth, rows, out, yield_to))
 
 
 def end_reason(lp: Loop, tr: Tracking) -> str | None:

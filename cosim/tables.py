@@ -40,6 +40,7 @@ class TickRow(NamedTuple):
     lat_accel_mps2: float  # v theta' at the applied inputs
     relaxed: bool  # the relaxed QP ran (the hard one was infeasible or unsolved)
     kinematic: bool  # the plant integrated the kinematic single-track model this tick
+    yield_to: str  # the road user the ego waits for at a turn this tick (cosim.passing yield rule), else ""
 
 
 TIMESERIES_DERIVED = ("ego_cx_m", "ego_cy_m")  # footprint centre [m], from the CG and the yaw
@@ -110,6 +111,7 @@ class SummaryRow:
     bike_lane_ticks: int  # ... in a bike lane
     sidewalk_ticks: int  # ... on a sidewalk
     off_pavement_ticks: int  # ... beyond every lane and junction
+    yield_ticks: int  # ticks the ego waited at a turn for a road user on its inside (timeseries yield_to)
     median_solve_us: float
     median_controller_us: float
     ticks: int

@@ -7,6 +7,7 @@ import math
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from conftest import SCENARIOS
@@ -21,11 +22,17 @@ RIGHT_HOOK = "right_hook"  # the braking controller waits at the turn (yield_on_
 
 
 @pytest.fixture(scope="module")
-def summary(tmp_path_factory) -> pd.DataFrame:
+def batch_out(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("all")
     code = cli.main(["batch", str(SCENARIOS), "--out", str(out), "--jobs", "2", "--quiet"])
-    df = pd.read_csv(out / "summary.csv")
-    assert code == 0 and (df.status == "ok").all()
+    assert code == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def summary(batch_out) -> pd.DataFrame:
+    df = pd.read_csv(batch_out / "summary.csv")
+    assert (df.status == "ok").all()
     return df
 
 
@@ -46,6 +53,22 @@ def test_the_braking_controller_yields_to_a_bicyclist_it_turns_across(summary):
     # yield_on_turns: it stops before the turn and lets the bicyclist pass (without the rule it hits it)
     r = summary[(summary.scenario == RIGHT_HOOK) & (summary.controller == "hoclf-hocbf-brake")].iloc[0]
     assert not r.collided and r.min_gap_m > 1.0 and r.min_speed_mps < 1.0 and r.relaxed_ticks == 0
+
+
+def test_each_yield_at_a_turn_is_one_wait_for_one_road_user_and_recorded(batch_out, summary):
+    # right_hook and fars210_same: the braking controller waits once, for the bike, named in yield_to of
+    # every waiting tick and counted in yield_ticks; it does not switch the wait on and off as it slows
+    # (the turn's look-ahead is taken at the desired speed); no other run yields
+    for name in (RIGHT_HOOK, "fars210_same"):
+        ts = pd.read_csv(batch_out / name / "hoclf-hocbf-brake" / "timeseries.csv", keep_default_na=False)
+        waiting = (ts.yield_to != "").to_numpy()
+        assert set(ts.yield_to[waiting]) == {"bike"}, name
+        assert int(np.count_nonzero(np.diff(waiting.astype(int)) == 1)) + int(waiting[0]) == 1, name
+        r = summary[(summary.scenario == name) & (summary.controller == "hoclf-hocbf-brake")].iloc[0]
+        assert r.yield_ticks == waiting.sum() > 100, name
+        assert ts.ego_v_mps[waiting].min() < 1.5, name  # it slowed for the bicyclist
+    others = summary[~summary.scenario.isin([RIGHT_HOOK, "fars210_same"]) | (summary.controller != "hoclf-hocbf-brake")]
+    assert (others.yield_ticks == 0).all()
 
 
 def test_limits_hold_for_every_controller(summary):

@@ -178,6 +178,9 @@ def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
     assert target(_bike(120.0, lane, 6.5), s=State(0.0, 0.0, 100.0, y0, 0.0)) == 5.0  # no turn within 25 m
     assert target(_bike(136.0, lane, 6.5), s=State(0.0, 0.0, 136.0, y0, 0.0)) == 5.0  # too late to stop: committed
     assert target(_bike(120.0, y0 - 30.0, 6.5)) == 5.0  # 30 m to the side: another road, not the turn's inside
+    # slowing for the turn 24.4 m before the point where it has turned by YIELD_TURN_RAD: within 5 s at the
+    # desired 5 m/s, not at 4.5 m/s; the look-ahead is the desired speed's, so the yield holds as it slows
+    assert target(_bike(110.0, lane, 6.5), v=4.5, s=State(0.0, 0.0, 121.5, y0, 0.0)) == 0.0
     # waiting 15 m before the turn: it sets off at half its desired speed (6 s to the turn), so a bicyclist
     # 21.7 s away is not waited for, one 2.3 s away is
     assert target(_bike(100.0, lane, 2.0), v=0.1) == 5.0

@@ -165,6 +165,7 @@ def test_controls_panels_limits_and_flags(runs):
         assert [n.split(" (")[0] for n in names] == [
             "QP relaxed",
             "fallback",
+            "yielding at a turn",
             "oncoming lane",
             "bike lane",
             "sidewalk",
@@ -179,13 +180,14 @@ def test_controls_shades_lane_use_and_relaxed_ticks(runs):
     ts2 = ts.copy()
     ts2.loc[100:149, "relaxed"] = True
     ts2.loc[300:399, "sidewalk"] = True
+    ts2.loc[200:229, "yield_to"] = "bike"  # yield_to names the road user waited for, else ""
     fig = report.controls_figure(rec, ts2, ac, row)
     try:
         strip = panel(fig, "flags")
         rows = [b for b in strip.collections if len(b.get_paths())]  # the flag rows with any ticks
-        assert len(rows) == 2 and len(rows[0].get_paths()) == 1
-        assert "QP relaxed (50 ticks)" in [t.get_text() for t in strip.get_yticklabels()]
-        assert "sidewalk (100 ticks)" in [t.get_text() for t in strip.get_yticklabels()]
+        assert len(rows) == 3 and all(len(r.get_paths()) == 1 for r in rows)
+        labels = [t.get_text() for t in strip.get_yticklabels()]
+        assert {"QP relaxed (50 ticks)", "yielding at a turn (30 ticks)", "sidewalk (100 ticks)"} <= set(labels)
     finally:
         report.plt.close(fig)
 

@@ -17,7 +17,7 @@ RUN_FILES = {
 }  # fmt: skip
 # columns README's Outputs allows to be empty (a failed run's summary row: every metric)
 EMPTY_OK = {
-    "timeseries.csv": {"slack"},
+    "timeseries.csv": {"slack", "yield_to"},
     "actors.csv": {"ttc_s"},
     "summary.csv": {
         "min_center_distance_m", "min_gap_m", "t_min_s", "closest_actor", "min_h_solved", "min_ttc_s", "pet_s",
