@@ -142,6 +142,27 @@ def test_the_plan_ramps_the_offset_at_its_rate():
     assert plan.offset_rate_mps == pytest.approx(-offsets[-1] / (3 * dt))
 
 
+def test_yield_to_names_exactly_the_ticks_whose_speed_target_is_0(monkeypatch, tmp_path):
+    """The recorded yield_to is the decision that set the tick's speed target (no tick of lag)."""
+    from cosim import batch, controller, scene, simulate
+    from cosim.sumo_bridge import RunFiles, SumoBridge
+
+    targets = []
+    step = controller.Controller.step
+
+    def spy(self, v, rt, track, obstacles, road, v_des=0.0):
+        targets.append(v_des)
+        return step(self, v, rt, track, obstacles, road, v_des)
+
+    monkeypatch.setattr(controller.Controller, "step", spy)
+    sn = scene.build(batch.prepare(SCENARIOS / "right_hook.toml"))
+    files = RunFiles(fcd=None, log=str(tmp_path / "sumo.log"), routes=str(tmp_path / "actors.rou.xml"))
+    rec = simulate.run(sn, "hoclf-hocbf-brake", SumoBridge(), files)
+    waiting = [t.yield_to != "" for t in rec.ticks]
+    assert sum(waiting) > 100
+    assert waiting == [v == 0.0 for v in targets]
+
+
 def _yield_plan(**gains):
     from cosim import passing
     from cosim import scene as scenes
