@@ -33,18 +33,20 @@ user wholly behind it or overtaking it has no barrier row. A turn of the referen
 right across a bike lane while a faster bicyclist in it overtakes (the right hook), the bicyclist is inside
 the circle by the time it draws level. So where the path turns within the look-ahead (its heading turns by
 more than :data:`YIELD_TURN_RAD` within ``YIELD_AHEAD_S`` at the current speed or the desired one, whichever
-is larger, at least
-``YIELD_AHEAD_MIN_M``; the turn starts where it has turned by :data:`YIELD_ONSET_RAD`), a moving road user
-riding along the ego's road (heading within :data:`YIELD_PARALLEL_RAD` of the path's) on the inside of the
-turn (beyond the ego's half width and within :data:`YIELD_LATERAL_M` of the path, on the turn's side) that
-has not reached the turn's start and reaches it before the ego is :data:`YIELD_CLEAR_S` past reaching it,
-is yielded to: the speed target is 0. The ego's time to the turn is taken at its speed, or at half its
+is larger, at least ``YIELD_AHEAD_MIN_M``; the turn starts where it has turned by :data:`YIELD_ONSET_RAD`),
+a moving road user riding along the ego's road (heading within :data:`YIELD_PARALLEL_RAD` of the path's) on
+the inside of the turn (beyond the ego's half width and within :data:`YIELD_LATERAL_M` of the path, on the
+turn's side) that has not reached the turn's start and reaches it before the ego is :data:`YIELD_CLEAR_S`
+past reaching it, is yielded to: the speed target is 0. The ego's time to the turn is taken at its speed, or at half its
 desired speed when slower (the speed it sets off with: a waiting ego does not wait for road users far
-off). It is decided anew every tick, so the yield ends when the road user is past the turn's start, no
-longer arrives in time, or stops. The ego does not start to yield where the speed CLF (``v' = -c_v v /
-2``, a stop within ``2 v / c_v``) cannot stop it before the turn: there it is committed and the barriers
-alone act. Road users crossing or coming the other way are left to the barriers. The look-ahead is at
-most :data:`YIELD_LOOK_MAX_M` (5 s up to 30 m/s).
+off). A yield starts only where the speed CLF (``v' = -c_v v / 2``, a stop within ``2 v / c_v``) stops the
+ego between :data:`YIELD_STOP_MARGIN_M` and that plus :data:`YIELD_APPROACH_M` before the turn's start:
+farther out it drives on and decides nearer the turn, nearer it is committed and the barriers alone act.
+Once yielding, the ego waits for that road user until it has cleared the crossing (:meth:`RoadPlan._cleared`:
+its rear past where its line of travel crosses the path, by the ego's half width) or stops or is no longer
+sensed; then it looks again for one to yield to (a stopped road user is the barriers' to keep clear of).
+Road users crossing or coming the other way are left to the barriers. The look-ahead is at most
+:data:`YIELD_LOOK_MAX_M` (5 s up to 30 m/s).
 
 Limits: one obstacle at a time (the nearest); the bounds are checked at the obstacle, not along the way
 to it; the tracking kinds that follow the path's lateral error (``sliding``, ``cross_track``) take the
@@ -83,6 +85,8 @@ YIELD_ONSET_RAD = 0.1  # the turn starts where the path's heading has turned by 
 YIELD_PARALLEL_RAD = 0.5  # a road user riding along the ego's road: its heading within this of the path's [rad]
 YIELD_CLEAR_S = 2.0  # the ego turns first only if it reaches the turn's start this much before the road user [s]
 YIELD_STOP_MARGIN_M = 2.0  # the ego starts to yield only if it can stop this far before the turn's start [m]
+YIELD_APPROACH_M = 3.0  # ... and only where it stops at most this much farther from it [m]
+YIELD_CROSS_LOOK_M = 30.0  # where a road user's line of travel crosses the path: looked for this far past the turn [m]
 YIELD_LATERAL_M = 6.0  # a road user on the inside of the turn: at most this far from the path [m]
 YIELD_LOOK_MAX_M = 150.0  # the longest look-ahead :func:`turns_ahead` covers (5 s at 30 m/s) [m]
 
@@ -171,8 +175,16 @@ class RoadPlan:
             return None
         s_turn, side = turn
         to_turn = s_turn - pr.s_m
-        if self.yielding_to is None and to_turn < 2.0 * v / self.speed_clf_gain + YIELD_STOP_MARGIN_M:
-            return None  # too late to stop before the turn: committed
+        if self.yielding_to is not None:  # waiting: for the same road user until it has cleared the crossing
+            for a in seen:
+                if a.id == self.yielding_to and a.speed >= STOPPED_MPS and not self._cleared(a, s_turn):
+                    return a.id
+        else:  # a yield begun now stops the ego 2 v / c_v on (the speed CLF)
+            stop_m = 2.0 * v / self.speed_clf_gain + YIELD_STOP_MARGIN_M
+            if to_turn < stop_m:
+                return None  # too late to stop before the turn: committed
+            if to_turn > stop_m + YIELD_APPROACH_M:
+                return None  # not yet: it drives on and decides where a yield stops it near the turn
         t_ego = to_turn / max(v, 0.5 * v_des, STOPPED_MPS)
         for a in seen:
             if (
@@ -187,6 +199,26 @@ class RoadPlan:
             if (s_turn - po.s_m) / a.speed < t_ego + YIELD_CLEAR_S:
                 return a.id
         return None
+
+    def _cleared(self, a: Actor, s_turn: float) -> bool:
+        """Road user ``a`` has cleared the ego's turn: its rear is past where its line of travel crosses the
+        path beyond the turn's start (by the ego's half width), or, where that line does not cross the path
+        within :data:`YIELD_CROSS_LOOK_M`, its centre is past the turn's start."""
+        ux, uy = math.cos(a.heading), math.sin(a.heading)
+        arc = self.path.s
+        i0, i1 = np.searchsorted(arc, (s_turn, s_turn + YIELD_CROSS_LOOK_M))
+        pts = self.path.points[max(i0 - 1, 0) : i1 + 1]
+        left = (pts[:, 1] - a.y) * ux - (pts[:, 0] - a.x) * uy > 0.0  # each vertex's side of the line
+        cross = np.flatnonzero(left[:-1] != left[1:])
+        if not len(cross):
+            return self._project(a).s_m >= s_turn
+        j = int(cross[0])
+        (x0, y0), (x1, y1) = pts[j], pts[j + 1]
+        d0 = (y0 - a.y) * ux - (x0 - a.x) * uy
+        d1 = (y1 - a.y) * ux - (x1 - a.x) * uy
+        f = d0 / (d0 - d1)
+        past = (a.x - (x0 + f * (x1 - x0))) * ux + (a.y - (y0 + f * (y1 - y0))) * uy
+        return past >= 0.5 * a.length + self.half_width_m
 
     def oncoming_occupied(self, s: State, seen: list[Actor]) -> bool:
         """A road user's footprint centre lies in an oncoming car lane, ahead of the ego's rear bumper."""

@@ -183,10 +183,11 @@ def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
     # to the right of the ego's lane centre
     sn, plan = _yield_plan()
     y0, lane = 148.4, 148.4 - 2.4
-    ego = State(0.0, 0.0, 128.0, y0, 0.0)  # 15 m before the turn at 5 m/s: 3 s to it
+    # 14 m before the turn at 5 m/s: a yield begun here stops it 12-15 m on (2 v / c_v + 2 m, + 3 m)
+    ego = State(0.0, 0.0, 129.4, y0, 0.0)
 
-    def target(*seen: Actor, v: float = 5.0, s: State = ego) -> float:
-        plan.yielding_to = None
+    def target(*seen: Actor, v: float = 5.0, s: State = ego, yielding: str | None = None) -> float:
+        plan.yielding_to = yielding  # None: not yielding before this tick
         plan.observe_turn(v, 5.0, sn.path.project(s.x, s.y), list(seen))
         return plan.speed_target(5.0)
 
@@ -199,13 +200,25 @@ def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
     assert target(_bike(120.0, lane, 6.5), s=State(0.0, 0.0, 100.0, y0, 0.0)) == 5.0  # no turn within 25 m
     assert target(_bike(136.0, lane, 6.5), s=State(0.0, 0.0, 136.0, y0, 0.0)) == 5.0  # too late to stop: committed
     assert target(_bike(120.0, y0 - 30.0, 6.5)) == 5.0  # 30 m to the side: another road, not the turn's inside
-    # slowing for the turn 24.4 m before the point where it has turned by YIELD_TURN_RAD: within 5 s at the
-    # desired 5 m/s, not at 4.5 m/s; the look-ahead is the desired speed's, so the yield holds as it slows
-    assert target(_bike(110.0, lane, 6.5), v=4.5, s=State(0.0, 0.0, 121.5, y0, 0.0)) == 0.0
-    # waiting 15 m before the turn: it sets off at half its desired speed (6 s to the turn), so a bicyclist
-    # 21.7 s away is not waited for, one 2.3 s away is
-    assert target(_bike(100.0, lane, 2.0), v=0.1) == 5.0
-    assert target(_bike(136.0, lane, 3.0), v=0.1) == 0.0
+    # 15.4 m before the turn a yield would stop it more than 5 m short of it: it drives on and decides
+    # nearer; once yielding it goes on yielding there
+    far = State(0.0, 0.0, 128.0, y0, 0.0)
+    assert target(_bike(118.6, lane, 6.5), s=far) == 5.0
+    assert target(_bike(118.6, lane, 6.5), s=far, yielding="bike") == 0.0
+    # yielding and slowing to 4.5 m/s, 24.4 m before the point where the turn has turned by YIELD_TURN_RAD:
+    # within 5 s at the desired 5 m/s, not at 4.5 m/s; the look-ahead is the desired speed's, so it goes on
+    assert target(_bike(110.0, lane, 6.5), v=4.5, s=State(0.0, 0.0, 121.5, y0, 0.0), yielding="bike") == 0.0
+    # waiting, it waits for the same bicyclist past the turn's start until its rear has cleared the crossing
+    # by the ego's half width (the path crosses the bike lane's line at x = 147.4: cleared from x = 149.0)
+    wait = State(0.0, 0.0, 139.0, y0, 0.0)
+    assert target(_bike(145.0, lane, 6.5), v=0.1, s=wait, yielding="bike") == 0.0
+    assert target(_bike(148.5, lane, 6.5), v=0.1, s=wait, yielding="bike") == 0.0
+    assert target(_bike(149.5, lane, 6.5), v=0.1, s=wait, yielding="bike") == 5.0
+    assert target(_bike(145.0, lane, 0.2), v=0.1, s=wait, yielding="bike") == 5.0  # it stopped: the barriers'
+    # waiting 14 m before the turn it sets off at half its desired speed (5.6 s to the turn), so a
+    # bicyclist 21.7 s away is not waited for, one 2.5 s away is
+    assert target(_bike(100.0, lane, 2.0), v=0.1, yielding="other") == 5.0
+    assert target(_bike(136.0, lane, 3.0), v=0.1, yielding="other") == 0.0
     sn_off, off = _yield_plan(yield_on_turns=False)
     off.observe_turn(5.0, 5.0, sn_off.path.project(ego.x, ego.y), [_bike(120.0, lane, 6.5)])
     assert off.speed_target(5.0) == 5.0
