@@ -42,9 +42,11 @@ desired speed when slower (the speed it sets off with: a waiting ego does not wa
 off). A yield starts only where the speed CLF (``v' = -c_v v / 2``, a stop within ``2 v / c_v``) stops the
 ego between :data:`YIELD_STOP_MARGIN_M` and that plus :data:`YIELD_APPROACH_M` before the turn's start:
 farther out it drives on and decides nearer the turn, nearer it is committed and the barriers alone act.
-Once yielding, the ego waits for that road user until it has cleared the crossing (:meth:`RoadPlan._cleared`:
-its rear past where its line of travel crosses the path, by the ego's half width) or stops or is no longer
-sensed; then it looks again for one to yield to (a stopped road user is the barriers' to keep clear of).
+A road user already past the turn's start is yielded to until it has cleared the crossing
+(:meth:`RoadPlan._in_crossing`: its rear out of the ego's swept band where its line of travel crosses the
+path), one not yet there while it still arrives in time; so a wait ends when the road user has cleared,
+no longer arrives in time (slowed down far before the turn), or stops (a stopped road user is the
+barriers' to keep clear of), and the ego then waits for the next one the same way.
 Road users crossing or coming the other way are left to the barriers. The look-ahead is at most
 :data:`YIELD_LOOK_MAX_M` (5 s up to 30 m/s).
 
@@ -87,6 +89,7 @@ YIELD_CLEAR_S = 2.0  # the ego turns first only if it reaches the turn's start t
 YIELD_STOP_MARGIN_M = 2.0  # the ego starts to yield only if it can stop this far before the turn's start [m]
 YIELD_APPROACH_M = 3.0  # ... and only where it stops at most this much farther from it [m]
 YIELD_CROSS_LOOK_M = 30.0  # where a road user's line of travel crosses the path: looked for this far past the turn [m]
+YIELD_MIN_SIN = 0.25  # crossing angles below asin(0.25) (14.5 degrees) count as that angle for the swept band [-]
 YIELD_LATERAL_M = 6.0  # a road user on the inside of the turn: at most this far from the path [m]
 YIELD_LOOK_MAX_M = 150.0  # the longest look-ahead :func:`turns_ahead` covers (5 s at 30 m/s) [m]
 
@@ -175,11 +178,7 @@ class RoadPlan:
             return None
         s_turn, side = turn
         to_turn = s_turn - pr.s_m
-        if self.yielding_to is not None:  # waiting: for the same road user until it has cleared the crossing
-            for a in seen:
-                if a.id == self.yielding_to and a.speed >= STOPPED_MPS and not self._cleared(a, s_turn):
-                    return a.id
-        else:  # a yield begun now stops the ego 2 v / c_v on (the speed CLF)
+        if self.yielding_to is None:  # a yield begun now stops the ego 2 v / c_v on (the speed CLF)
             stop_m = 2.0 * v / self.speed_clf_gain + YIELD_STOP_MARGIN_M
             if to_turn < stop_m:
                 return None  # too late to stop before the turn: committed
@@ -194,16 +193,21 @@ class RoadPlan:
             ):
                 continue  # not a road user riding along the ego's road
             po = self._project(a)
-            if not self.half_width_m < po.e_y_m * side <= YIELD_LATERAL_M or po.s_m >= s_turn:
-                continue  # not on the inside of the turn, or past its start
+            if po.s_m >= s_turn:  # past the turn's start: in the way until it has cleared the crossing
+                if self._in_crossing(a, s_turn):
+                    return a.id
+                continue
+            if not self.half_width_m < po.e_y_m * side <= YIELD_LATERAL_M:
+                continue  # not on the inside of the turn
             if (s_turn - po.s_m) / a.speed < t_ego + YIELD_CLEAR_S:
                 return a.id
         return None
 
-    def _cleared(self, a: Actor, s_turn: float) -> bool:
-        """Road user ``a`` has cleared the ego's turn: its rear is past where its line of travel crosses the
-        path beyond the turn's start (by the ego's half width), or, where that line does not cross the path
-        within :data:`YIELD_CROSS_LOOK_M`, its centre is past the turn's start."""
+    def _in_crossing(self, a: Actor, s_turn: float) -> bool:
+        """Road user ``a`` has not cleared the crossing: its line of travel crosses the path within
+        :data:`YIELD_CROSS_LOOK_M` beyond the turn's start ``s_turn`` [m], and its rear is not yet out of the
+        ego's swept band there (the ego's half width either side of the path, measured along ``a``'s line:
+        longer where the path crosses it at a shallow angle)."""
         ux, uy = math.cos(a.heading), math.sin(a.heading)
         arc = self.path.s
         i0, i1 = np.searchsorted(arc, (s_turn, s_turn + YIELD_CROSS_LOOK_M))
@@ -211,14 +215,15 @@ class RoadPlan:
         left = (pts[:, 1] - a.y) * ux - (pts[:, 0] - a.x) * uy > 0.0  # each vertex's side of the line
         cross = np.flatnonzero(left[:-1] != left[1:])
         if not len(cross):
-            return self._project(a).s_m >= s_turn
+            return False  # its line does not cross the ego's turn
         j = int(cross[0])
         (x0, y0), (x1, y1) = pts[j], pts[j + 1]
         d0 = (y0 - a.y) * ux - (x0 - a.x) * uy
         d1 = (y1 - a.y) * ux - (x1 - a.x) * uy
         f = d0 / (d0 - d1)
-        past = (a.x - (x0 + f * (x1 - x0))) * ux + (a.y - (y0 + f * (y1 - y0))) * uy
-        return past >= 0.5 * a.length + self.half_width_m
+        past = (a.x - (x0 + f * (x1 - x0))) * ux + (a.y - (y0 + f * (y1 - y0))) * uy  # its centre past it [m]
+        sin_cross = abs(ux * (y1 - y0) - uy * (x1 - x0)) / math.hypot(x1 - x0, y1 - y0)
+        return past < 0.5 * a.length + self.half_width_m / max(sin_cross, YIELD_MIN_SIN)
 
     def oncoming_occupied(self, s: State, seen: list[Actor]) -> bool:
         """A road user's footprint centre lies in an oncoming car lane, ahead of the ego's rear bumper."""

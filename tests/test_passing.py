@@ -178,6 +178,32 @@ def _bike(x: float, y: float, speed: float, heading: float = 0.0) -> Actor:
                  speed * math.sin(heading), 0.0, 0.0, 0.87)  # fmt: skip
 
 
+def test_a_left_turn_waits_until_the_road_user_is_out_of_the_swept_band():
+    """fars210_same's left turn across a bicyclist riding straight on at its left: where the bicyclist's line
+    crosses the path (found here with shapely) and how far past it the bicyclist's rear leaves the ego's
+    swept band (its half width over the sine of the crossing angle), against RoadPlan._in_crossing."""
+    import shapely
+
+    from cosim import batch, passing
+    from cosim import scene as scenes
+
+    sn = scenes.build(batch.prepare(SCENARIOS / "fars210_same.toml"))
+    plan = passing.RoadPlan(sn, lambda actors: [4.0] * len(actors), sn.scenario.dt_s)
+    s_turn = next(t for t in passing.turns_ahead(sn.path) if t is not None)[0]
+    path = shapely.LineString(sn.path.points)
+    for lateral in (1.2, 2.5):  # the bicyclist's line: east, this far left of the straight approach
+        y = 148.4 + lateral
+        cross = path.intersection(shapely.LineString([(100.0, y), (200.0, y)]))
+        s_c = path.project(cross)
+        (ax, ay), (bx, by) = path.interpolate(s_c - 0.1).coords[0], path.interpolate(s_c + 0.1).coords[0]
+        sin_a = abs(by - ay) / math.hypot(bx - ax, by - ay)
+        clear_x = cross.x + 0.8 + plan.half_width_m / max(sin_a, passing.YIELD_MIN_SIN)
+        assert sn.path.project(cross.x, y).s_m > s_turn  # the crossing lies beyond the turn's start
+        assert plan._in_crossing(_bike(clear_x - 0.05, y, 3.0), s_turn)
+        assert not plan._in_crossing(_bike(clear_x + 0.05, y, 3.0), s_turn)
+    assert not plan._in_crossing(_bike(150.0, 148.4 - 2.0, 3.0), s_turn)  # on its right: the line never crosses
+
+
 def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
     # right_hook's path: east along y = 148.4, the right turn starts at x = 143.4; the bike lane is 2.4 m
     # to the right of the ego's lane centre
@@ -194,7 +220,8 @@ def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
     assert target() == 5.0
     assert target(_bike(120.0, lane, 6.5)) == 0.0  # behind on the right, at the turn before the ego is clear
     assert target(_bike(120.0, y0 + 2.4, 6.5)) == 5.0  # on the left: not on the inside of a right turn
-    assert target(_bike(144.0, lane, 6.5)) == 5.0  # past the turn's start
+    assert target(_bike(150.0, lane, 6.5)) == 5.0  # past the turn's start and clear of the crossing
+    assert target(_bike(144.0, lane, 6.5)) == 0.0  # past the turn's start, short of the crossing: in the way
     assert target(_bike(90.0, lane, 5.0)) == 5.0  # 10.7 s from the turn: the ego is through by then
     assert target(_bike(120.0, lane, 6.5, math.pi / 2)) == 5.0  # crossing, not riding along: the barriers' case
     assert target(_bike(120.0, lane, 6.5), s=State(0.0, 0.0, 100.0, y0, 0.0)) == 5.0  # no turn within 25 m
@@ -208,13 +235,19 @@ def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
     # yielding and slowing to 4.5 m/s, 24.4 m before the point where the turn has turned by YIELD_TURN_RAD:
     # within 5 s at the desired 5 m/s, not at 4.5 m/s; the look-ahead is the desired speed's, so it goes on
     assert target(_bike(110.0, lane, 6.5), v=4.5, s=State(0.0, 0.0, 121.5, y0, 0.0), yielding="bike") == 0.0
-    # waiting, it waits for the same bicyclist past the turn's start until its rear has cleared the crossing
-    # by the ego's half width (the path crosses the bike lane's line at x = 147.4: cleared from x = 149.0)
+    # waiting, it waits for a bicyclist past the turn's start until its rear is out of the ego's swept band:
+    # the path crosses the bike lane's line at x = 147.4 at 57 degrees, so from x = 149.1 (its half length
+    # 0.8 m and the ego's half width 0.805 m over sin 57 degrees)
     wait = State(0.0, 0.0, 139.0, y0, 0.0)
     assert target(_bike(145.0, lane, 6.5), v=0.1, s=wait, yielding="bike") == 0.0
-    assert target(_bike(148.5, lane, 6.5), v=0.1, s=wait, yielding="bike") == 0.0
-    assert target(_bike(149.5, lane, 6.5), v=0.1, s=wait, yielding="bike") == 5.0
+    assert target(_bike(149.05, lane, 6.5), v=0.1, s=wait, yielding="bike") == 0.0
+    assert target(_bike(149.15, lane, 6.5), v=0.1, s=wait, yielding="bike") == 5.0
     assert target(_bike(145.0, lane, 0.2), v=0.1, s=wait, yielding="bike") == 5.0  # it stopped: the barriers'
+    # one that slowed to a crawl far before the turn no longer arrives in time: the wait ends (it held the
+    # ego for tens of seconds when a wait lasted until the road user had cleared, whatever its speed)
+    assert target(_bike(125.0, lane, 0.6), v=0.1, s=wait, yielding="bike") == 5.0
+    # a second bicyclist just past the turn's start when the first has cleared: waited for in turn
+    assert target(_bike(143.5, lane, 2.0), v=0.1, s=wait, yielding="first") == 0.0
     # waiting 14 m before the turn it sets off at half its desired speed (5.6 s to the turn), so a
     # bicyclist 21.7 s away is not waited for, one 2.5 s away is
     assert target(_bike(100.0, lane, 2.0), v=0.1, yielding="other") == 5.0
