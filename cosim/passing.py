@@ -37,18 +37,18 @@ is larger, at least ``YIELD_AHEAD_MIN_M``; the turn starts where it has turned b
 a moving road user riding along the ego's road (heading within :data:`YIELD_PARALLEL_RAD` of the path's) on
 the inside of the turn (beyond the ego's half width and within :data:`YIELD_LATERAL_M` of the path, on the
 turn's side) that has not reached the turn's start and reaches it before the ego is :data:`YIELD_CLEAR_S`
-past reaching it, is yielded to: the speed target is 0. The ego's time to the turn is taken at its speed, or at half its
-desired speed when slower (the speed it sets off with: a waiting ego does not wait for road users far
-off). A yield starts only where the speed CLF (``v' = -c_v v / 2``, a stop within ``2 v / c_v``) stops the
+past reaching it, is yielded to: the speed target is 0. The ego's time to the turn is taken at its speed,
+or at half its desired speed when slower (the speed it sets off with: a waiting ego does not wait for road
+users far off). A yield starts only where the speed CLF (``v' = -c_v v / 2``, a stop within ``2 v / c_v``) stops the
 ego between :data:`YIELD_STOP_MARGIN_M` and that plus :data:`YIELD_APPROACH_M` before the turn's start:
 farther out it drives on and decides nearer the turn, nearer it is committed and the barriers alone act.
 A road user already past the turn's start is yielded to until it has cleared the crossing
 (:meth:`RoadPlan._in_crossing`: its rear out of the ego's swept band where its line of travel crosses the
 path), one not yet there while it still arrives in time; so a wait ends when the road user has cleared,
 no longer arrives in time (slowed down far before the turn), or stops (a stopped road user is the
-barriers' to keep clear of), and the ego then waits for the next one the same way.
-Road users crossing or coming the other way are left to the barriers. The look-ahead is at most
-:data:`YIELD_LOOK_MAX_M` (5 s up to 30 m/s).
+barriers' to keep clear of), and the ego then waits for the next one the same way. Road users crossing
+or coming the other way are left to the barriers. The look-ahead is at most :data:`YIELD_LOOK_MAX_M` (5 s
+up to 30 m/s).
 
 Limits: one obstacle at a time (the nearest); the bounds are checked at the obstacle, not along the way
 to it; the tracking kinds that follow the path's lateral error (``sliding``, ``cross_track``) take the

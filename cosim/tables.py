@@ -111,7 +111,7 @@ class SummaryRow:
     bike_lane_ticks: int  # ... in a bike lane
     sidewalk_ticks: int  # ... on a sidewalk
     off_pavement_ticks: int  # ... beyond every lane and junction
-    yield_ticks: int  # ticks the ego waited at a turn for a road user on its inside (timeseries yield_to)
+    yield_ticks: int  # ticks the ego waited at a turn for a road user (timeseries yield_to, cosim.passing)
     median_solve_us: float
     median_controller_us: float
     ticks: int
