@@ -25,6 +25,8 @@ every one of them is in the QP (``relaxed_ticks`` per N shows the controller's d
 change). Per N the medians above and SUMO's isolated step, each the best of ``repeat`` interleaved
 rounds (every N once a round), and the least-squares slope of each over N (``slope_us_per_road_user``).
 
+``compiled``: the cosim modules that ran compiled (``setup.py``); [] when cosim runs as plain Python.
+
 A comparison that runs the same scenario another way adds its own top-level key: ``bench(...,
 comparisons={"name": fn})`` with ``fn(case: Case) -> dict``.
 """
@@ -41,6 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+import cosim
 from cosim import batch, scene, simulate
 from cosim.overrides import Override
 from cosim.scene import Scene
@@ -223,4 +226,5 @@ def bench(
             result[name] = fn(case)
     result["machine"] = {"python": platform.python_version(), "cpu": platform.processor() or platform.machine(),
                          "cores": os.cpu_count()}  # fmt: skip
+    result["compiled"] = cosim.compiled_modules()  # setup.py's Cython build, or [] for plain Python
     return result

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import json
+import tomllib
+from pathlib import Path
 
 import pandas as pd
 import pytest
+from conftest import ROOT
 
+import cosim
 from cosim import batch, cli, network
 
 TIMING = ["median_solve_us", "median_controller_us"]
@@ -74,6 +78,10 @@ def test_bench_prints_one_json_object(workspace, capsys):
     assert set(scaling["slope_us_per_road_user"]) >= {"step_us", "sumo_step_us", "controller_us"}
     # the added road users ride away from the ego: they do not change what the controller does
     assert abs(scaling["relaxed_ticks"][1] - scaling["relaxed_ticks"][0]) <= 10
+    # which modules ran compiled: exactly the tick's modules that have an extension module in the package
+    listed = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
+    built = {m for m in listed if list(Path(cosim.__file__).parent.glob(f"{m}.cpython-*"))}
+    assert set(data["compiled"]) == built
 
 
 def test_bench_rejects_bad_actor_counts():
