@@ -1,7 +1,10 @@
 """Compiles the modules of the tick loop with Cython. Their Python source is compiled as it is (annotations
 not used as C types): the same Python objects and the same float arithmetic, so every run is bit-identical
-to the plain-Python one; what goes is the interpreter's dispatch between the calls. Optional: where no C
-compiler is at hand, or with COSIM_PURE=1 set at install, cosim installs and runs as plain Python."""
+to the plain-Python one; what goes is the interpreter's dispatch between the calls. Where a kernel declares
+C doubles (``cython.locals``: the plant's RK4 and tyre forces), its arithmetic runs on them in the same
+order (no FMA: x86-64's baseline has none, and ``-ffp-contract=off`` keeps it so), again bit-identical.
+Optional: where no C compiler is at hand, or with COSIM_PURE=1 set at install, cosim installs and runs as
+plain Python."""
 
 import os
 import tomllib
@@ -18,7 +21,10 @@ def extensions() -> list[Extension]:
         return []
     from Cython.Build import cythonize
 
-    modules = [Extension(f"cosim.{m}", [f"cosim/{m}.py"], optional=True) for m in TICK_MODULES]
+    flags = ["-ffp-contract=off"]  # a*b+c stays two roundings, as in Python
+    modules = [
+        Extension(f"cosim.{m}", [f"cosim/{m}.py"], optional=True, extra_compile_args=flags) for m in TICK_MODULES
+    ]
     return cythonize(
         modules,
         language_level=3,

@@ -23,6 +23,7 @@ import math
 from collections.abc import Callable
 from typing import NamedTuple
 
+import cython
 import numpy as np
 
 from cosim.config import G_MPS2, VehicleParams
@@ -121,15 +122,25 @@ class Tyres:
         one = self.axles_of(*(np.array([x], float) for x in (beta, r, v, delta)))
         return AxleState(*(float(x[0]) for x in one))
 
+    # fmt: off
+    @cython.locals(lf=cython.double, lr=cython.double, m=cython.double, iz=cython.double, cf=cython.double,
+                   cr=cython.double, fs=cython.double, fk2=cython.double, fk3=cython.double, fmax=cython.double,
+                   rs=cython.double, rk2=cython.double, rk3=cython.double, rmax=cython.double)
+    # fmt: on
     def _lateral_dynamics(self) -> Callable[[float, float, float, float], tuple[float, float]]:
         """(beta, r, v, delta) -> (beta', r') of the lateral dynamics at constant speed [rad/s, rad/s^2]: the
         plant calls it four times a tick, so :meth:`slips`, :meth:`forces` and the Fiala curves are written
-        out and the constants are held in the closure (the same arithmetic as :class:`FialaAxle`)."""
+        out and the constants are held in the closure (the same arithmetic as :class:`FialaAxle`). The
+        ``cython.locals`` make them C doubles where setup.py compiles the module (the same IEEE arithmetic
+        in the same order: bit-identical; plain Python ignores them)."""
         p = self.params
         lf, lr, m, iz = p.lf_m, p.lr_m, p.mass_kg, p.yaw_inertia_kgm2
         cf, cr = p.cf_n_per_rad, p.cr_n_per_rad
         if not self.fiala:
 
+            # fmt: off
+            @cython.locals(beta=cython.double, r=cython.double, v=cython.double, delta=cython.double)
+            # fmt: on
             def linear(beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
                 if v < MIN_SLIP_SPEED_MPS:
                     af = ar = 0.0
@@ -143,6 +154,10 @@ class Tyres:
         rs, rk2, rk3, rmax = self.rear.slide_rad, self.rear.k2, self.rear.k3, self.rear.mu_fz
         tan, copysign = math.tan, math.copysign
 
+        # fmt: off
+        @cython.locals(beta=cython.double, r=cython.double, v=cython.double, delta=cython.double,
+                       ff=cython.double, fr=cython.double, z=cython.double)
+        # fmt: on
         def fiala(beta: float, r: float, v: float, delta: float) -> tuple[float, float]:
             if v < MIN_SLIP_SPEED_MPS:
                 af = ar = 0.0

@@ -24,6 +24,8 @@ import math
 from collections.abc import Callable
 from typing import NamedTuple
 
+import cython
+
 from cosim.config import VehicleParams
 from cosim.tyres import Tyres
 
@@ -81,6 +83,11 @@ class State(NamedTuple):
     psi: float  # yaw [rad]
 
 
+# fmt: off
+@cython.locals(delta=cython.double, v=cython.double, dt=cython.double, a11=cython.double, a12=cython.double,
+               a21=cython.double, a22=cython.double, b1=cython.double, b2=cython.double, beta=cython.double,
+               r=cython.double, x=cython.double, y=cython.double, psi=cython.double)
+# fmt: on
 def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> State:
     """One classical Runge-Kutta step of length ``dt`` [s] of eq. (4), steer held over the step.
 
@@ -124,6 +131,12 @@ def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> St
     )
 
 
+# fmt: off
+@cython.locals(delta=cython.double, v=cython.double, dt=cython.double, beta=cython.double, r=cython.double,
+               x=cython.double, y=cython.double, psi=cython.double, db1=cython.double, dr1=cython.double,
+               db2=cython.double, dr2=cython.double, db3=cython.double, dr3=cython.double, db4=cython.double,
+               dr4=cython.double)
+# fmt: on
 def tyre_rk4_step(tyres: Tyres, s: State, delta: float, v: float, dt: float) -> State:
     """:func:`rk4_step` with the tyre model's axle forces in place of eq. (4)'s linear lateral dynamics.
 
@@ -235,6 +248,11 @@ def linear_lateral(c: Coefficients) -> Lateral:
     return lambda b, r, v, delta: (c.a11 * b + c.a12 * r + c.b1 * delta, c.a21 * b + c.a22 * r + c.b2 * delta)
 
 
+# fmt: off
+@cython.locals(v=cython.double, delta=cython.double, accel=cython.double, dt=cython.double, b0=cython.double,
+               r0=cython.double, x0=cython.double, y0=cython.double, p0=cython.double, db=cython.double,
+               dr1=cython.double, dr2=cython.double, dr3=cython.double, dr4=cython.double)
+# fmt: on
 def dynamic_step(lateral: Lateral, s: State, v: float, delta: float, accel: float, dt: float) -> tuple[State, float]:
     """One RK4 step with speed a state: ``lateral`` gives (beta', r') at steer ``delta``, ``beta`` gains
     ``-beta a / v``. Written out by hand (it runs every tick); the speed is linear in time.
