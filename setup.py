@@ -3,34 +3,71 @@ not used as C types): the same Python objects and the same float arithmetic, so 
 to the plain-Python one; what goes is the interpreter's dispatch between the calls. Where a kernel declares
 C doubles (``cython.locals``: the plant's RK4 and tyre forces), its arithmetic runs on them in the same
 order (no FMA: x86-64's baseline has none, and ``-ffp-contract=off`` keeps it so), again bit-identical.
-Optional: where no C compiler is at hand, or with COSIM_PURE=1 set at install, cosim installs and runs as
-plain Python."""
 
+Beside each compiled module in the source tree goes ``<module file>.sha256``, the SHA-256 of the source it
+was compiled from (``cosim.stale_compiled`` compares it with the ``.py``). Optional: where no C compiler is
+at hand, or with COSIM_PURE=1 set at install (which also removes an earlier build's compiled modules),
+cosim installs and runs as plain Python."""
+
+import hashlib
+import importlib.machinery
 import os
 import tomllib
 from pathlib import Path
 
 from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
 
+ROOT = Path(__file__).resolve().parent
 # the modules a tick runs through: pyproject.toml's [tool.cosim] compiled
-TICK_MODULES = tomllib.loads((Path(__file__).parent / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
+TICK_MODULES = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
+
+
+def source_sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+class BuildExt(build_ext):
+    """build_ext that writes the source's SHA-256 beside each module it built (not where a build failed), in
+    the source tree: where an editable install puts the module (a wheel's modules are not checked)."""
+
+    def build_extension(self, ext: Extension) -> None:
+        super().build_extension(ext)
+        source = ROOT / (ext.name.replace(".", "/") + ".py")
+        record = source.with_name(Path(self.get_ext_fullpath(ext.name)).name + ".sha256")
+        record.write_text(source_sha256(source) + "\n")
+
+
+def remove_compiled() -> None:
+    """COSIM_PURE: no compiled module of an earlier build is left to shadow the source."""
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        for f in (ROOT / "cosim").glob(f"*{suffix}"):
+            f.unlink()
+            Path(f"{f}.sha256").unlink(missing_ok=True)
 
 
 def extensions() -> list[Extension]:
     if os.environ.get("COSIM_PURE"):
+        remove_compiled()
         return []
     from Cython.Build import cythonize
 
     flags = ["-ffp-contract=off"]  # a*b+c stays two roundings, as in Python
-    modules = [
-        Extension(f"cosim.{m}", [f"cosim/{m}.py"], optional=True, extra_compile_args=flags) for m in TICK_MODULES
-    ]
-    return cythonize(
+    modules = [Extension(f"cosim.{m}", [f"cosim/{m}.py"], extra_compile_args=flags) for m in TICK_MODULES]
+    compiled = cythonize(
         modules,
         language_level=3,
         quiet=True,
         compiler_directives={"annotation_typing": False, "binding": True},
     )
+    for ext in compiled:  # cythonize returns new Extensions, without the flag: a failed compile is not an error
+        ext.optional = True
+    return compiled
 
 
-setup(ext_modules=extensions(), options={"build_ext": {"parallel": os.cpu_count() or 1}})
+if __name__ == "__main__":  # setuptools runs it so; tests import extensions()
+    setup(
+        ext_modules=extensions(),
+        cmdclass={"build_ext": BuildExt},
+        options={"build_ext": {"parallel": os.cpu_count() or 1}},
+    )

@@ -1,5 +1,6 @@
 """cosim: SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle for bicyclist-safety research."""
 
+import hashlib
 import importlib.machinery
 import sys
 from pathlib import Path
@@ -9,14 +10,28 @@ __version__ = "0.1.0"
 _PACKAGE = Path(__file__).resolve().parent
 
 
+def _extension_stem(name: str) -> str | None:
+    """``vehicle`` for ``vehicle.cpython-311-x86_64-linux-gnu.so`` (the most specific suffix first), else None."""
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        if name.endswith(suffix):
+            return name[: -len(suffix)]
+    return None
+
+
 def stale_compiled(package: Path = _PACKAGE) -> list[str]:
-    """The modules of a source checkout whose ``.py`` changed after ``setup.py`` compiled them (their
-    extension module, which Python imports first, runs the old code)."""
+    """The compiled modules of ``package`` that do not run the source beside them: the ``.py`` is gone, or
+    its SHA-256 is not the one setup.py wrote next to the module when it compiled it (``<module>.sha256``;
+    none: not compiled by this setup.py). Python imports an extension before the ``.py`` of the same name."""
     out = []
-    for so in package.glob("*" + importlib.machinery.EXTENSION_SUFFIXES[0]):
-        py = so.with_name(so.name.split(".", 1)[0] + ".py")
-        if py.exists() and py.stat().st_mtime > so.stat().st_mtime:
-            out.append(py.stem)
+    for f in package.iterdir():
+        stem = _extension_stem(f.name)
+        if stem is None:
+            continue
+        py, record = package / f"{stem}.py", Path(f"{f}.sha256")
+        if not (py.exists() and record.exists()):
+            out.append(stem)
+        elif record.read_text().strip() != hashlib.sha256(py.read_bytes()).hexdigest():
+            out.append(stem)
     return sorted(out)
 
 
@@ -34,6 +49,6 @@ def compiled_modules() -> list[str]:
 # a source checkout (an editable install): its compiled modules must be of the source next to them
 if (_PACKAGE.parent / "setup.py").exists() and (_stale := stale_compiled()):
     raise ImportError(
-        f"{_PACKAGE}: {', '.join(f'{m}.py' for m in _stale)} changed since it was compiled; "
-        "run `pip install -e .` again to compile it, or delete cosim/*.so to run plain Python"
+        f"{_PACKAGE}: the compiled {', '.join(_stale)} not of the .py beside it (changed or removed since); "
+        "run `pip install -e .` again to compile, or delete cosim/*.so to run plain Python"
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import importlib
 import importlib.machinery
 import importlib.util
@@ -10,6 +11,7 @@ import os
 import subprocess
 import sys
 import tomllib
+from pathlib import Path
 
 from conftest import ROOT
 from hypothesis import given, settings
@@ -24,23 +26,34 @@ LISTED = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["
 
 
 def test_the_listed_modules_exist_and_those_built_are_the_ones_imported():
-    package = ROOT / "cosim"
-    assert LISTED and all((package / f"{m}.py").exists() for m in LISTED)
+    package = Path(cosim.__file__).parent
+    assert LISTED and all((ROOT / "cosim" / f"{m}.py").exists() for m in LISTED)
     for m in LISTED:
         importlib.import_module(f"cosim.{m}")
     built = {m for m in LISTED if (package / f"{m}{SUFFIX}").exists()}
     assert set(cosim.compiled_modules()) == built  # an extension next to the source is what runs
 
 
-def test_stale_compiled_names_the_modules_older_than_their_source(tmp_path):
-    for name, so_age_s in (("fresh", 0.0), ("edited", 100.0)):
-        py, so = tmp_path / f"{name}.py", tmp_path / f"{name}{SUFFIX}"
-        py.write_text("x = 1\n")
-        so.write_bytes(b"")
-        now = py.stat().st_mtime
-        os.utime(so, (now - so_age_s, now - so_age_s))
+def _module(folder: Path, stem: str, source: str | None, recorded: str | None, suffix: str = SUFFIX) -> None:
+    """A made-up compiled module ``stem`` in ``folder``: its ``.py`` (None: none), and the source
+    setup.py recorded for it (None: no record)."""
+    so = folder / f"{stem}{suffix}"
+    so.write_bytes(b"")
+    if source is not None:
+        (folder / f"{stem}.py").write_text(source)
+    if recorded is not None:
+        Path(f"{so}.sha256").write_text(hashlib.sha256(recorded.encode()).hexdigest() + "\n")
+
+
+def test_stale_compiled_names_the_modules_not_compiled_from_the_source_beside_them(tmp_path):
+    _module(tmp_path, "fresh", "x = 1\n", "x = 1\n")
+    _module(tmp_path, "edited", "x = 2\n", "x = 1\n")
+    _module(tmp_path, "unrecorded", "x = 1\n", None)  # not compiled by setup.py
+    _module(tmp_path, "orphan", None, "x = 1\n")  # its .py removed: the extension would still import
+    _module(tmp_path, "stable", "x = 2\n", "x = 1\n", suffix=".abi3.so")  # any suffix Python imports
     (tmp_path / "plain.py").write_text("x = 1\n")  # no extension: nothing to be stale
-    assert cosim.stale_compiled(tmp_path) == ["edited"]
+    os.utime(tmp_path / "fresh.py", (1e9, 1e9))  # times do not matter (a checkout rewrites them), content does
+    assert cosim.stale_compiled(tmp_path) == ["edited", "orphan", "stable", "unrecorded"]
 
 
 def test_a_checkout_with_a_stale_compiled_module_does_not_import(tmp_path):
@@ -48,14 +61,38 @@ def test_a_checkout_with_a_stale_compiled_module_does_not_import(tmp_path):
     pkg.mkdir()
     (tmp_path / "setup.py").write_text("")
     (pkg / "__init__.py").write_text((ROOT / "cosim" / "__init__.py").read_text())
-    (pkg / f"vehicle{SUFFIX}").write_bytes(b"")
-    (pkg / "vehicle.py").write_text("x = 1\n")
-    t = (pkg / "vehicle.py").stat().st_mtime - 10.0
-    os.utime(pkg / f"vehicle{SUFFIX}", (t, t))
+    _module(pkg, "vehicle", "x = 2\n", "x = 1\n")
     run = subprocess.run([sys.executable, "-c", "import cosim"], cwd=tmp_path, capture_output=True, text=True)
     assert run.returncode != 0
-    assert "vehicle.py changed since it was compiled" in run.stderr
+    assert "the compiled vehicle not of the .py beside it" in run.stderr
     assert "pip install -e ." in run.stderr.splitlines()[-1]
+
+
+def _setup_py():
+    """setup.py as a module (its setup() call runs only as __main__, as setuptools runs it)."""
+    spec = importlib.util.spec_from_file_location("_cosim_setup", ROOT / "setup.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_every_compiled_module_is_optional_so_that_no_compiler_means_plain_python(monkeypatch):
+    setup_py = _setup_py()
+    monkeypatch.setattr(setup_py, "TICK_MODULES", ["frames"])  # one small module: cythonize is quick
+    monkeypatch.delenv("COSIM_PURE", raising=False)
+    (ext,) = setup_py.extensions()
+    assert ext.name == "cosim.frames" and ext.optional  # cythonize returns new Extensions, without the flag
+    assert "-ffp-contract=off" in ext.extra_compile_args
+
+
+def test_cosim_pure_removes_an_earlier_build(monkeypatch, tmp_path):
+    setup_py = _setup_py()
+    (tmp_path / "cosim").mkdir()
+    _module(tmp_path / "cosim", "vehicle", "x = 1\n", "x = 1\n")
+    monkeypatch.setattr(setup_py, "ROOT", tmp_path)
+    monkeypatch.setenv("COSIM_PURE", "1")
+    assert setup_py.extensions() == []
+    assert sorted(p.name for p in (tmp_path / "cosim").iterdir()) == ["vehicle.py"]
 
 
 def _plain(name: str):
