@@ -7,7 +7,11 @@ order (no FMA: x86-64's baseline has none, and ``-ffp-contract=off`` keeps it so
 Beside each compiled module in the source tree goes ``<module file>.sha256``, the SHA-256 of the source it
 was compiled from (``cosim.stale_compiled`` compares it with the ``.py``). Optional: where no C compiler is
 at hand, or with COSIM_PURE=1 set at install (which also removes an earlier build's compiled modules),
-cosim installs and runs as plain Python."""
+cosim installs and runs as plain Python.
+
+``cosim/libsumo_cpp.pyx`` (C++) calls the libsumo functions of a tick directly; it needs SUMO's headers,
+from the eclipse-sumo package (a build requirement, pyproject.toml). Without it, or where it does not
+build, the SUMO bridge calls libsumo's Python module."""
 
 import hashlib
 import importlib.machinery
@@ -23,6 +27,12 @@ ROOT = Path(__file__).resolve().parent
 TICK_MODULES = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
 
 
+def module_source(base: Path) -> Path:
+    """A compiled module's source: ``<base>.py``, or ``<base>.pyx`` (Cython only)."""
+    py = base.with_suffix(".py")
+    return py if py.exists() else base.with_suffix(".pyx")
+
+
 def source_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -33,7 +43,7 @@ class BuildExt(build_ext):
 
     def build_extension(self, ext: Extension) -> None:
         super().build_extension(ext)
-        source = ROOT / (ext.name.replace(".", "/") + ".py")
+        source = module_source(ROOT / ext.name.replace(".", "/"))
         record = source.with_name(Path(self.get_ext_fullpath(ext.name)).name + ".sha256")
         record.write_text(source_sha256(source) + "\n")
 
@@ -54,6 +64,10 @@ def extensions() -> list[Extension]:
 
     flags = ["-ffp-contract=off"]  # a*b+c stays two roundings, as in Python
     modules = [Extension(f"cosim.{m}", [f"cosim/{m}.py"], extra_compile_args=flags) for m in TICK_MODULES]
+    sumo_headers = sumo_include()
+    if sumo_headers is not None:
+        modules.append(Extension("cosim.libsumo_cpp", ["cosim/libsumo_cpp.pyx"], include_dirs=[sumo_headers],
+                                 language="c++", extra_compile_args=flags))  # fmt: skip
     compiled = cythonize(
         modules,
         language_level=3,
@@ -63,6 +77,16 @@ def extensions() -> list[Extension]:
     for ext in compiled:  # cythonize returns new Extensions, without the flag: a failed compile is not an error
         ext.optional = True
     return compiled
+
+
+def sumo_include() -> str | None:
+    """SUMO's C++ headers (``sumo/include``, with ``libsumo/TraCIDefs.h``), or None where none is installed."""
+    try:
+        import sumo
+    except ImportError:
+        return None
+    include = Path(sumo.__file__).parent / "include"
+    return str(include) if (include / "libsumo" / "TraCIDefs.h").exists() else None
 
 
 if __name__ == "__main__":  # setuptools runs it so; tests import extensions()

@@ -19,15 +19,18 @@ def _extension_stem(name: str) -> str | None:
 
 
 def stale_compiled(package: Path = _PACKAGE) -> list[str]:
-    """The compiled modules of ``package`` that do not run the source beside them: the ``.py`` is gone, or
-    its SHA-256 is not the one setup.py wrote next to the module when it compiled it (``<module>.sha256``;
-    none: not compiled by this setup.py). Python imports an extension before the ``.py`` of the same name."""
+    """The compiled modules of ``package`` that do not run the source beside them: the source (``.py``, or
+    ``.pyx`` for a module written in Cython) is gone, or its SHA-256 is not the one setup.py wrote next to the
+    module when it compiled it (``<module>.sha256``; none: not compiled by this setup.py). Python imports an
+    extension before the ``.py`` of the same name."""
     out = []
     for f in package.iterdir():
         stem = _extension_stem(f.name)
         if stem is None:
             continue
         py, record = package / f"{stem}.py", Path(f"{f}.sha256")
+        if not py.exists():
+            py = package / f"{stem}.pyx"
         if not (py.exists() and record.exists()):
             out.append(stem)
         elif record.read_text().strip() != hashlib.sha256(py.read_bytes()).hexdigest():

@@ -24,6 +24,9 @@ Conventions at this boundary (everything else in cosim uses centre positions and
   in range: 144 against 107 us for step and read; 9.3 against 8.2 us with one). With TraCI, where each
   call is a round trip over the socket, by one context subscription around the ego. Both give the
   same road users in the same order (by id): the range test is SUMO's, front bumper to front bumper.
+- Where ``cosim.libsumo_cpp`` is compiled (``setup.py``), the libsumo getters and ``moveToXY`` / ``setSpeed``
+  of a tick call SUMO's C++ functions directly, not through libsumo's Python module: the same functions
+  and results, without the wrapper's conversions (a road user's four getters 0.1 against 0.7 us).
 
 A process starts libsumo once; each later run reloads it with ``libsumo.load`` (a few milliseconds).
 Each run ends with ``close()``, which flushes SUMO's output files.
@@ -42,6 +45,11 @@ from libsumo import constants as tc  # the same values as traci.constants
 
 from cosim import frames
 from cosim.network import sumo_binary
+
+try:  # libsumo's C++ functions called directly (setup.py compiles it); else through libsumo's Python module
+    from cosim import libsumo_cpp
+except ImportError:
+    libsumo_cpp = None
 
 EGO = "ego"
 # TraCI only: the context subscription's variables (one round trip a step instead of four per road user)
@@ -207,6 +215,7 @@ class SumoBridge:
         # libsumo: its simulation step itself (``simulationStep`` also walks TraCI's step listeners, of which
         # cosim has none); TraCI: the command that asks the SUMO process for a step
         self._step = libsumo.simulation.step if client == "libsumo" else self._s.simulationStep
+        self._cpp = libsumo_cpp if client == "libsumo" else None  # None: every call through the Python module
         self._version = ""
         self.running = False
         self.sensing_range_m = 40.0
@@ -401,16 +410,34 @@ class SumoBridge:
         acceleration, the speed's change over the step, is ``accel_mps2``. First the state SUMO reached
         in its last step is checked against the previous call, and restored if SUMO kept a stale speed.
         """
-        v = self._s.vehicle
         sent = self._ego_sent
         if sent is not None:
-            now = self._ego_speed_sumo if self._ego_speed_sumo is not None else v.getSpeed(EGO)
+            now = self._ego_speed_sumo if self._ego_speed_sumo is not None else self._ego_speed()
             if abs(now - sent[0]) > 1e-9:
-                v.setPreviousSpeed(EGO, *sent)
+                self._s.vehicle.setPreviousSpeed(EGO, *sent)
         self._ego_speed_sumo = None  # TraCI: read again by actors() after the next step
-        v.moveToXY(EGO, "", 0, xf, yf, frames.sumo_angle(yaw_rad), 3)
+        angle = frames.sumo_angle(yaw_rad)
+        cpp = self._cpp
+        if cpp is not None:
+            try:
+                cpp.place(EGO, xf, yf, angle, speed_mps)
+                self._ego_sent = (speed_mps, accel_mps2)
+                return
+            except RuntimeError:  # SUMO refused: the Python module's call below raises its own exception
+                pass
+        v = self._s.vehicle
+        v.moveToXY(EGO, "", 0, xf, yf, angle, 3)
         v.setSpeed(EGO, speed_mps)
         self._ego_sent = (speed_mps, accel_mps2)
+
+    def _ego_speed(self) -> float:
+        """The ego's speed as SUMO has it now [m/s]."""
+        if self._cpp is not None:
+            try:
+                return self._cpp.speed(EGO)
+            except RuntimeError:  # as in place_ego
+                pass
+        return self._s.vehicle.getSpeed(EGO)
 
     def step(self) -> None:
         self._step()
@@ -434,6 +461,12 @@ class SumoBridge:
 
     def _read_actors(self) -> list[Actor]:
         """libsumo: the road users in range, read with getters."""
+        if self._cpp is not None:
+            try:
+                actor = self._actor
+                return [actor(*r) for r in self._cpp.road_users(EGO, self.sensing_range_m)]
+            except RuntimeError:  # as in place_ego
+                pass
         v = self._s.vehicle
         position, angle, speed, accel, actor = v.getPosition, v.getAngle, v.getSpeed, v.getAcceleration, self._actor
         ex, ey = position(EGO)

@@ -23,15 +23,31 @@ from cosim.config import VehicleParams
 
 SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
 LISTED = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
+CYTHON_ONLY = ["libsumo_cpp"]  # written in Cython (.pyx): compiled where it builds, else absent
+
+
+def built_modules() -> set[str]:
+    """The modules that have an extension module in the package."""
+    return {stem for f in Path(cosim.__file__).parent.iterdir() if (stem := cosim._extension_stem(f.name))}
 
 
 def test_the_listed_modules_exist_and_those_built_are_the_ones_imported():
-    package = Path(cosim.__file__).parent
     assert LISTED and all((ROOT / "cosim" / f"{m}.py").exists() for m in LISTED)
+    assert all((ROOT / "cosim" / f"{m}.pyx").exists() for m in CYTHON_ONLY)
     for m in LISTED:
-        importlib.import_module(f"cosim.{m}")
-    built = {m for m in LISTED if (package / f"{m}{SUFFIX}").exists()}
-    assert set(cosim.compiled_modules()) == built  # an extension next to the source is what runs
+        importlib.import_module(f"cosim.{m}")  # sumo_bridge imports libsumo_cpp where it is built
+    assert built_modules() <= {*LISTED, *CYTHON_ONLY}
+    assert set(cosim.compiled_modules()) == built_modules()  # an extension next to the source is what runs
+
+
+def test_a_compiled_cython_module_is_stale_when_its_pyx_changed(tmp_path):
+    so = tmp_path / f"fast{SUFFIX}"
+    so.write_bytes(b"")
+    (tmp_path / "fast.pyx").write_text("x = 2\n")
+    Path(f"{so}.sha256").write_text(hashlib.sha256(b"x = 1\n").hexdigest() + "\n")
+    assert cosim.stale_compiled(tmp_path) == ["fast"]
+    Path(f"{so}.sha256").write_text(hashlib.sha256(b"x = 2\n").hexdigest() + "\n")
+    assert cosim.stale_compiled(tmp_path) == []
 
 
 def _module(folder: Path, stem: str, source: str | None, recorded: str | None, suffix: str = SUFFIX) -> None:
@@ -79,10 +95,22 @@ def _setup_py():
 def test_every_compiled_module_is_optional_so_that_no_compiler_means_plain_python(monkeypatch):
     setup_py = _setup_py()
     monkeypatch.setattr(setup_py, "TICK_MODULES", ["frames"])  # one small module: cythonize is quick
+    monkeypatch.setattr(setup_py, "sumo_include", lambda: None)  # and not cosim.libsumo_cpp (below)
     monkeypatch.delenv("COSIM_PURE", raising=False)
     (ext,) = setup_py.extensions()
     assert ext.name == "cosim.frames" and ext.optional  # cythonize returns new Extensions, without the flag
     assert "-ffp-contract=off" in ext.extra_compile_args
+
+
+def test_the_libsumo_module_is_built_as_cpp_against_sumos_headers_and_optional(monkeypatch):
+    setup_py = _setup_py()
+    monkeypatch.setattr(setup_py, "TICK_MODULES", [])
+    monkeypatch.delenv("COSIM_PURE", raising=False)
+    (ext,) = setup_py.extensions()
+    assert ext.name == "cosim.libsumo_cpp" and ext.optional and ext.language == "c++"
+    assert any((Path(d) / "libsumo" / "TraCIDefs.h").exists() for d in ext.include_dirs)
+    monkeypatch.setattr(setup_py, "sumo_include", lambda: None)  # no SUMO headers: not built, not an error
+    assert setup_py.extensions() == []
 
 
 def test_cosim_pure_removes_an_earlier_build(monkeypatch, tmp_path):
