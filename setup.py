@@ -1,8 +1,9 @@
 """Compiles the modules of the tick loop with Cython. Their Python source is compiled as it is (annotations
 not used as C types): the same Python objects and the same float arithmetic, so every run is bit-identical
 to the plain-Python one; what goes is the interpreter's dispatch between the calls. Where a kernel declares
-C doubles (``cython.locals``: the plant's RK4 and tyre forces), its arithmetic runs on them in the same
-order (no FMA: x86-64's baseline has none, and ``-ffp-contract=off`` keeps it so), again bit-identical.
+C doubles (``cython.locals``: the plant's RK4 and tyre forces, the barrier terms of ``cosim.barriers``),
+its arithmetic runs on them in the same order (no FMA: x86-64's baseline has none, and
+``-ffp-contract=off`` keeps it so), again bit-identical.
 
 Beside each compiled module in the source tree goes ``<module file>.sha256``, the SHA-256 of the source it
 was compiled from (``cosim.stale_compiled`` compares it with the ``.py``). Optional: where no C compiler is

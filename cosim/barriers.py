@@ -42,6 +42,8 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
+import cython
+
 from cosim.vehicle import Coefficients, Rates, State
 
 if TYPE_CHECKING:
@@ -129,6 +131,14 @@ def circle_rates(s: State, v: float, rt: Rates, accel_input: bool, o: Circle, ra
     return circles_rates(s, v, rt, accel_input, (o,), (radius,))[0]
 
 
+# fmt: off
+@cython.locals(v=cython.double, th=cython.double, ct=cython.double, st=cython.double, vx=cython.double,
+               vy=cython.double, lf2_turn=cython.double, lglf_per_cross=cython.double, lga_per_cross=cython.double,
+               along_gain=cython.double, x=cython.double, y=cython.double, radius=cython.double, ox=cython.double,
+               oy=cython.double, ovx=cython.double, ovy=cython.double, oax=cython.double, oay=cython.double,
+               dx=cython.double, dy=cython.double, ex=cython.double, ey=cython.double, cross=cython.double,
+               along=cython.double)
+# fmt: on
 def circles_rates(
     s: State, v: float, rt: Rates, accel_input: bool, obstacles: Sequence[Circle], radii: Sequence[float]
 ) -> list[Terms]:
@@ -145,15 +155,16 @@ def circles_rates(
     make = Terms._make  # tuple.__new__: the fields in order, cheaper than the keyword constructor
     out = []
     for o, radius in zip(obstacles, radii, strict=True):
-        dx, dy = x - o.x, y - o.y
-        ex, ey = vx - o.vx, vy - o.vy
+        ox, oy, ovx, ovy, oax, oay = o.x, o.y, o.vx, o.vy, o.ax, o.ay  # read once (C doubles where compiled)
+        dx, dy = x - ox, y - oy
+        ex, ey = vx - ovx, vy - ovy
         cross = -dx * st + dy * ct  # d . n
         along = dx * ct + dy * st  # d . t
         out.append(
             make((
                 dx * dx + dy * dy - radius * radius,  # value
                 2.0 * (dx * ex + dy * ey),  # d1
-                2.0 * (ex * ex + ey * ey) + 2.0 * (lf2_turn * cross - dx * o.ax - dy * o.ay),  # lf2
+                2.0 * (ex * ex + ey * ey) + 2.0 * (lf2_turn * cross - dx * oax - dy * oay),  # lf2
                 lglf_per_cross * cross,  # lglf
                 along_gain * along + lga_per_cross * cross,  # lga
             ))
@@ -166,15 +177,20 @@ def goal_point(s: State, c: Coefficients, v: float, gx: float, gy: float) -> Ter
     return circle(s, c, v, Circle(gx, gy))
 
 
+# fmt: off
+@cython.locals(v=cython.double, e_y=cython.double, kappa=cython.double, chi=cython.double, sc=cython.double,
+               cc=cython.double, psi_path_rate=cython.double)
+# fmt: on
 def lateral(s: State, v: float, rt: Rates, accel_input: bool, pr: Projection) -> Lateral:
     """Derivatives of the lateral offset ``pr.e_y_m`` [m] from a path (heading ``pr.psi_rad``, curvature
     ``pr.kappa_per_m``): ``e_y' = v sin chi``, ``e_y'' = a sin chi + v cos chi (theta' - psi_p')``, chi = theta - psi_p.
     """
+    e_y, kappa = pr.e_y_m, pr.kappa_per_m
     chi = s.beta + s.psi - pr.psi_rad
     sc, cc = math.sin(chi), math.cos(chi)
-    psi_path_rate = pr.kappa_per_m * v * cc / (1.0 - pr.kappa_per_m * pr.e_y_m)
+    psi_path_rate = kappa * v * cc / (1.0 - kappa * e_y)
     return Lateral(
-        pr.e_y_m,
+        e_y,
         v * sc,
         v * cc * (rt.thf - psi_path_rate),
         v * cc * rt.thd,
@@ -209,6 +225,10 @@ def road_edges(lat: Lateral, left_m: float, right_m: float) -> tuple[Terms, Term
     return Terms(left_m - e, -de, -ddf, -ddd, -dda), Terms(e - right_m, de, ddf, ddd, dda)
 
 
+# fmt: off
+@cython.locals(lam=cython.double, e_y=cython.double, rate=cython.double, drift=cython.double,
+               per_steer=cython.double, per_accel=cython.double, sig=cython.double)
+# fmt: on
 def sliding(lat: Lateral, lam: float) -> tuple[float, float, float, float, float]:
     """CLF ``V = sigma^2`` on the sliding variable ``sigma = e_y' + lam e_y`` (beyond the paper).
 
@@ -216,11 +236,12 @@ def sliding(lat: Lateral, lam: float) -> tuple[float, float, float, float, float
     wherever ``sigma != 0``; on ``sigma = 0`` the error decays as ``exp(-lam t)``. Returns
     ``(V, L_f V, L_g V for delta, L_g V for a, sigma)``.
     """
-    sig = lat.rate + lam * lat.e_y
+    e_y, rate, drift, per_steer, per_accel = lat
+    sig = rate + lam * e_y
     return (
         sig * sig,
-        2.0 * sig * (lat.drift + lam * lat.rate),
-        2.0 * sig * lat.per_steer,
-        2.0 * sig * lat.per_accel,
+        2.0 * sig * (drift + lam * rate),
+        2.0 * sig * per_steer,
+        2.0 * sig * per_accel,
         sig,
     )

@@ -8,6 +8,7 @@ import importlib
 import importlib.machinery
 import importlib.util
 import os
+import struct
 import subprocess
 import sys
 import tomllib
@@ -18,8 +19,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cosim
-from cosim import tyres, vehicle
+from cosim import barriers, tyres, vehicle
 from cosim.config import VehicleParams
+from cosim.reference import Projection
 
 SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
 LISTED = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
@@ -161,3 +163,42 @@ def test_the_compiled_plant_steps_as_its_python_source_to_the_last_bit(tyre, sta
         a = compiled.step(state_c(*state), v, steer, accel, 0.01)
         b = plain.step(state_p(*state), v, steer, accel, 0.01)
         assert (tuple(a.state), a.speed_mps, a.kinematic) == (tuple(b.state), b.speed_mps, b.kinematic)
+
+
+PLAIN_BARRIERS = _plain("barriers")
+COORD, RATE = st.floats(-500.0, 500.0, **FINITE), st.floats(-50.0, 50.0, **FINITE)
+
+
+def _bits(values) -> list[bytes]:
+    """Each float as its 8 bytes: equal only if equal to the last bit (0.0 and -0.0 differ)."""
+    return [struct.pack("<d", x) for x in values]
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=300)
+@given(
+    state=st.tuples(st.floats(-0.3, 0.3, **FINITE), st.floats(-1.5, 1.5, **FINITE), COORD, COORD,
+                    st.floats(-7.0, 7.0, **FINITE)),
+    v=st.floats(0.0, 40.0, **FINITE),
+    rates=st.tuples(RATE, RATE, RATE),
+    accel_input=st.booleans(),
+    circles=st.lists(st.tuples(COORD, COORD, RATE, RATE, RATE, RATE, st.floats(0.0, 10.0, **FINITE)), max_size=4),
+    projection=st.tuples(st.floats(0.0, 500.0, **FINITE), st.floats(-10.0, 10.0, **FINITE),
+                         st.floats(-7.0, 7.0, **FINITE), st.floats(-0.09, 0.09, **FINITE)),
+    lam=st.floats(0.0, 5.0, **FINITE),
+)  # fmt: skip
+def test_the_compiled_barrier_kernels_give_their_python_sources_floats_to_the_last_bit(
+    state, v, rates, accel_input, circles, projection, lam
+):
+    """circles_rates, lateral and sliding run on C doubles where compiled (cython.locals): the same
+    operations in the same order as the module run as plain Python (|kappa e_y| < 1: the path's
+    curvature centre is beyond the ego)."""
+    s, rt = vehicle.State(*state), vehicle.Rates(*rates)
+    obstacles = [barriers.Circle(*c) for c in circles]
+    radii = [c[-1] for c in circles]
+    pr = Projection(*projection, 0)
+    out = []
+    for mod in (barriers, PLAIN_BARRIERS):
+        terms = mod.circles_rates(s, v, rt, accel_input, obstacles, radii)
+        lat = mod.lateral(s, v, rt, accel_input, pr)
+        out.append(_bits([x for t in terms for x in t] + list(lat) + list(mod.sliding(lat, lam))))
+    assert out[0] == out[1]
