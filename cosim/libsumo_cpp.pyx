@@ -20,6 +20,7 @@ against the step itself.
 """
 
 from libc.math cimport sqrt
+from libcpp cimport bool as cbool
 from libcpp.string cimport string
 from libcpp.vector cimport vector
 
@@ -39,14 +40,15 @@ cdef extern from "libsumo/TraCIDefs.h" namespace "libsumo" nogil:
         double x
         double y
 
-# the signatures of libsumo::Vehicle's and libsumo::Simulation's static functions (sumo/include/libsumo)
-ctypedef TraCIPosition (*PositionFn)(const string& veh_id, bint include_z) except +
-ctypedef double (*DoubleFn)(const string& veh_id) except +
-ctypedef vector[string] (*IdListFn)() except +
-ctypedef void (*MoveToXYFn)(const string& veh_id, const string& edge_id, int lane_index, double x, double y,
-                            double angle, int keep_route, double match_threshold) except +
-ctypedef void (*SetDoubleFn)(const string& veh_id, double value) except +
-ctypedef void (*SetTwoDoublesFn)(const string& veh_id, double a, double b) except +
+# the signatures of libsumo::Vehicle's static functions (sumo/include/libsumo/Vehicle.h); any C++ exception
+# comes out as RuntimeError (SUMO's own derive from std::runtime_error; the bridge's fallback catches that)
+ctypedef TraCIPosition (*PositionFn)(const string& veh_id, const cbool include_z) except +RuntimeError
+ctypedef double (*DoubleFn)(const string& veh_id) except +RuntimeError
+ctypedef vector[string] (*IdListFn)() except +RuntimeError
+ctypedef void (*MoveToXYFn)(const string& veh_id, const string& edge_id, const int lane_index, const double x,
+                            const double y, double angle, const int keep_route,
+                            double match_threshold) except +RuntimeError
+ctypedef void (*SetDoubleFn)(const string& veh_id, double value) except +RuntimeError
 
 # their mangled names (the Itanium C++ ABI of g++'s std::string, as the wheel's library exports them)
 _STRING = b"RKNSt7__cxx1112basic_stringIcSt11char_traitsIcESaIcEEE"
@@ -58,7 +60,6 @@ SYMBOLS = {
     "getIDList": b"_ZN7libsumo7Vehicle9getIDListB5cxx11Ev",
     "moveToXY": b"_ZN7libsumo7Vehicle8moveToXYE" + _STRING + b"S8_idddid",
     "setSpeed": b"_ZN7libsumo7Vehicle8setSpeedE" + _STRING + b"d",
-    "setPreviousSpeed": b"_ZN7libsumo7Vehicle16setPreviousSpeedE" + _STRING + b"dd",
 }
 
 MATCH_THRESHOLD_M = 100.0  # moveToXY's default, as the Python module passes it
@@ -69,7 +70,6 @@ cdef DoubleFn _angle, _speed, _acceleration
 cdef IdListFn _id_list
 cdef MoveToXYFn _move_to_xy
 cdef SetDoubleFn _set_speed
-cdef SetTwoDoublesFn _set_previous_speed
 
 
 cdef void* _address(void* library, str name) except NULL:
@@ -81,7 +81,7 @@ cdef void* _address(void* library, str name) except NULL:
 
 def _resolve(str library_path):
     """Take the functions' addresses from the ``_libsumo`` library already loaded from ``library_path``."""
-    global _position, _angle, _speed, _acceleration, _id_list, _move_to_xy, _set_speed, _set_previous_speed
+    global _position, _angle, _speed, _acceleration, _id_list, _move_to_xy, _set_speed
     cdef void* library = dlopen(library_path.encode(), RTLD_NOW | RTLD_NOLOAD)
     if library == NULL:
         raise ImportError(f"{library_path} is not loaded")
@@ -92,7 +92,6 @@ def _resolve(str library_path):
     _id_list = <IdListFn>_address(library, "getIDList")
     _move_to_xy = <MoveToXYFn>_address(library, "moveToXY")
     _set_speed = <SetDoubleFn>_address(library, "setSpeed")
-    _set_previous_speed = <SetTwoDoublesFn>_address(library, "setPreviousSpeed")
 
 
 _resolve(libsumo._libsumo.__file__)
@@ -133,9 +132,3 @@ def place(str veh_id, double x_front_m, double y_front_m, double sumo_angle_deg,
     cdef string vid = veh_id.encode()
     _move_to_xy(vid, b"", 0, x_front_m, y_front_m, sumo_angle_deg, KEEP_ROUTE, MATCH_THRESHOLD_M)
     _set_speed(vid, speed_mps)
-
-
-def set_previous_speed(str veh_id, double speed_mps, double accel_mps2):
-    """``vehicle.setPreviousSpeed(veh_id, speed, accel)``."""
-    _set_previous_speed(veh_id.encode(), speed_mps, accel_mps2)
-

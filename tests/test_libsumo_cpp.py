@@ -3,6 +3,8 @@ through libsumo's Python module give, and SUMO refusing a call still raises SUMO
 
 from __future__ import annotations
 
+import math
+
 import libsumo
 import pytest
 from conftest import NETWORKS, SCENARIOS
@@ -17,23 +19,66 @@ def _timing_free(row) -> tuple:
     return tuple(v for k, v in row._asdict().items() if not k.endswith("_us"))
 
 
-def _run(sn, through_cpp: bool, tmp_path, tag: str) -> simulate.Record:
-    bridge = SumoBridge()
-    if not through_cpp:
-        bridge._cpp = None
+class _Watched:
+    """cosim.libsumo_cpp with its calls counted and any fallback (a RuntimeError) recorded."""
+
+    def __init__(self):
+        self.calls, self.failures = {}, []
+
+    def __getattr__(self, name):
+        fn = getattr(sumo_bridge.libsumo_cpp, name)
+
+        def call(*args):
+            self.calls[name] = self.calls.get(name, 0) + 1
+            try:
+                return fn(*args)
+            except RuntimeError as e:
+                self.failures.append((name, e))
+                raise
+
+        return call
+
+
+class _Recording(SumoBridge):
+    """A bridge that keeps the ego as SUMO has it after every step: position, angle, speed, acceleration,
+    lane and lateral offset in it."""
+
+    def __init__(self):
+        super().__init__()
+        self.ego_in_sumo = []
+
+    def step(self) -> None:
+        super().step()
+        v = libsumo.vehicle
+        self.ego_in_sumo.append((
+            *v.getPosition(EGO), v.getAngle(EGO), v.getSpeed(EGO), v.getAcceleration(EGO), v.getLaneID(EGO),
+            v.getLateralLanePosition(EGO),
+        ))  # fmt: skip
+
+
+def _run(sn, through_cpp: bool, tmp_path, tag: str) -> tuple[simulate.Record, _Recording]:
+    bridge = _Recording()
+    bridge._cpp = _Watched() if through_cpp else None
     files = RunFiles(None, str(tmp_path / f"log_{tag}"), str(tmp_path / f"rou_{tag}"))
-    return simulate.run(sn, "hoclf-hocbf-brake", bridge, files)
+    return simulate.run(sn, "hoclf-hocbf-brake", bridge, files), bridge
 
 
 def test_a_run_through_the_cpp_calls_is_the_run_through_the_python_module_to_the_last_bit(tmp_path):
     """dynamic_obstacle with nine more bicyclists in range, braking controller: every tick's row and every
-    road user's row equal (the ego's state, the road users as read, the commands), timings aside."""
+    road user's row equal (the ego's state, the road users as read, the commands), timings aside; the ego
+    as SUMO has it after every step equal (what moveToXY and setSpeed set); and every tick through C++,
+    none through the fallback."""
     sn = bench.with_road_users(scene.build(batch.prepare(SCENARIOS / "dynamic_obstacle.toml")), 9)
-    fast, plain = _run(sn, True, tmp_path, "cpp"), _run(sn, False, tmp_path, "py")
-    assert len(fast.ticks) == len(plain.ticks) == sn.scenario.ticks
+    (fast, fast_bridge), (plain, plain_bridge) = _run(sn, True, tmp_path, "cpp"), _run(sn, False, tmp_path, "py")
+    ticks = sn.scenario.ticks
+    assert len(fast.ticks) == len(plain.ticks) == ticks
     assert [_timing_free(r) for r in fast.ticks] == [_timing_free(r) for r in plain.ticks]
     assert [_timing_free(r) for r in fast.actors] == [_timing_free(r) for r in plain.actors]
     assert len({r.actor for r in fast.actors if r.kind != "static"}) == 10  # every road user was read
+    assert fast_bridge.ego_in_sumo == plain_bridge.ego_in_sumo and len(fast_bridge.ego_in_sumo) >= ticks
+    assert fast_bridge._cpp.failures == []
+    assert fast_bridge._cpp.calls["road_users"] == ticks
+    assert fast_bridge._cpp.calls["place"] == ticks + 1  # and once at the insertion
 
 
 def test_road_users_are_those_in_range_in_id_order(tmp_path):
@@ -44,18 +89,18 @@ def test_road_users_are_those_in_range_in_id_order(tmp_path):
         bridge.add_ego(["E0"], 2, 30.0, 4.5, 1.6, 10.0)
         bridge.insert(30.0, -4.8, 0.0, 10.0)
         v = libsumo.vehicle
-        ex, ey = v.getPosition(EGO)
         for vid, x in (("b", 60.0), ("a", 45.0), ("far", 200.0), ("Z", 31.0)):  # "Z" < "a" in byte order
             v.add(vid, "", typeID="DEFAULT_VEHTYPE")
             v.moveToXY(vid, "", 0, x, -1.6, 90.0, 2)
         bridge.step()
         ex, ey = v.getPosition(EGO)
         got = sumo_bridge.libsumo_cpp.road_users(EGO, 40.0)
-        want = [
-            (vid, *v.getPosition(vid), v.getAngle(vid), v.getSpeed(vid), v.getAcceleration(vid))
-            for vid in sorted(v.getIDList())
-            if vid != EGO and ((v.getPosition(vid)[0] - ex) ** 2 + (v.getPosition(vid)[1] - ey) ** 2) ** 0.5 <= 40.0
-        ]
+        want = []
+        for vid in sorted(v.getIDList()):
+            x, y = v.getPosition(vid)
+            dx, dy = x - ex, y - ey
+            if vid != EGO and math.sqrt(dx * dx + dy * dy) <= 40.0:  # the bridge's range test
+                want.append((vid, x, y, v.getAngle(vid), v.getSpeed(vid), v.getAcceleration(vid)))
         assert [r[0] for r in got] == ["Z", "a", "b"]
         assert got == want
     finally:
