@@ -1,7 +1,8 @@
 """Compiles the modules of the tick loop with Cython. Their Python source is compiled as it is (annotations
 not used as C types): the same Python objects and the same float arithmetic, so every run is bit-identical
 to the plain-Python one; what goes is the interpreter's dispatch between the calls. Where a kernel declares
-C doubles (``cython.locals``: the plant's RK4 and tyre forces, the barrier terms of ``cosim.barriers``),
+C doubles (``cython.locals``: the plant's RK4 and tyre forces, the barrier terms of ``cosim.barriers``,
+the reference path's projection),
 its arithmetic runs on them in the same order (no FMA: x86-64's baseline has none, and
 ``-ffp-contract=off`` keeps it so), again bit-identical.
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import cython
 import numpy as np
 
 
@@ -89,47 +90,52 @@ class ReferencePath:
         self._kappa = self.kappa.tolist()
         self._n = len(self._len)
 
-    def _d2(self, i: int, x: float, y: float) -> float:
-        """Squared distance from (x, y) to segment i (the end segments extend beyond the path's ends)."""
-        px, py = x - self._x0[i], y - self._y0[i]
-        t = px * self._ux[i] + py * self._uy[i]
-        if t < 0.0 and i > 0:
-            t = 0.0
-        elif t > self._len[i] and i < self._n - 1:
-            t = self._len[i]
-        qx, qy = px - t * self._ux[i], py - t * self._uy[i]
-        return qx * qx + qy * qy
-
+    # fmt: off
+    @cython.locals(x=cython.double, y=cython.double, hint=cython.Py_ssize_t, n=cython.Py_ssize_t,
+                   i=cython.Py_ssize_t, j=cython.Py_ssize_t, start=cython.Py_ssize_t, step=cython.Py_ssize_t,
+                   d2=cython.double, d2n=cython.double, ux=cython.double, uy=cython.double, px=cython.double,
+                   py=cython.double, t=cython.double, seg=cython.double, frac=cython.double)
+    # fmt: on
     def project(self, x: float, y: float, hint: int = -1) -> Projection:
         """Foot point of (x, y) [m] on the path.
 
         With ``hint`` < 0 every segment is searched; otherwise the search walks from segment ``hint`` to
         the neighbour that is closer until none is (the ego moves far less than a segment per tick).
+        Runs on C doubles where compiled (``setup.py``), in the same operations as plain Python.
         """
-        n, d2f = self._n, self._d2
-        if hint < 0:
-            i = min(range(n), key=lambda j: d2f(j, x, y))
+        n = self._n
+        if hint < 0:  # the first of the nearest segments
+            i, d2 = 0, _segment_d2(self, 0, x, y)
+            for j in range(1, n):
+                d2n = _segment_d2(self, j, x, y)
+                if d2n < d2:
+                    i, d2 = j, d2n
         else:
             i = min(hint, n - 1)
-            d2 = d2f(i, x, y)
+            d2 = _segment_d2(self, i, x, y)
             start = i
             for step in (1, -1):
                 if step < 0 and i != start:
                     break  # it moved forward: the segment behind is the one it left, farther
                 while 0 <= i + step < n:
-                    d2n = d2f(i + step, x, y)
+                    d2n = _segment_d2(self, i + step, x, y)
                     if d2n >= d2:
                         break
                     i, d2 = i + step, d2n
-        ux, uy = self._ux[i], self._uy[i]
+        ux, uy, seg = self._ux[i], self._uy[i], self._len[i]
         px, py = x - self._x0[i], y - self._y0[i]
         t = px * ux + py * uy
         if t < 0.0 and i > 0:
             t = 0.0
-        elif t > self._len[i] and i < n - 1:
-            t = self._len[i]
-        frac = min(max(t / self._len[i], 0.0), 1.0)
-        return Projection(self._s0[i] + t, ux * py - uy * px, self._vpsi[i] + frac * self._dpsi[i], self._kappa[i], i)
+        elif t > seg and i < n - 1:
+            t = seg
+        frac = t / seg  # clamped to [0, 1] as min(max(frac, 0.0), 1.0) does (a NaN stays)
+        if 0.0 > frac:
+            frac = 0.0
+        if 1.0 < frac:
+            frac = 1.0
+        return _new_tuple(Projection, (self._s0[i] + t, ux * py - uy * px, self._vpsi[i] + frac * self._dpsi[i],
+                                       self._kappa[i], i))  # fmt: skip
 
     def max_curvature(self, window_m: float) -> float:
         """The largest heading change per arc length [1/m] over any stretch of ``window_m`` [m] (a curvature
@@ -144,6 +150,30 @@ class ReferencePath:
         """Position [m] at arc length ``s_m``, clamped to the path."""
         s = min(max(s_m, 0.0), self.length_m)
         return float(np.interp(s, self.s, self.points[:, 0])), float(np.interp(s, self.s, self.points[:, 1]))
+
+
+_new_tuple = tuple.__new__  # a NamedTuple from its fields in order, without the keyword constructor
+
+
+# fmt: off
+@cython.cfunc
+@cython.returns(cython.double)
+@cython.locals(i=cython.Py_ssize_t, x=cython.double, y=cython.double, px=cython.double, py=cython.double,
+               ux=cython.double, uy=cython.double, seg=cython.double, t=cython.double, qx=cython.double,
+               qy=cython.double)
+# fmt: on
+def _segment_d2(path: ReferencePath, i: int, x: float, y: float) -> float:
+    """Squared distance [m^2] from (x, y) to segment i of ``path`` (the end segments extend beyond the
+    path's ends); a C function where compiled."""
+    px, py = x - path._x0[i], y - path._y0[i]
+    ux, uy, seg = path._ux[i], path._uy[i], path._len[i]
+    t = px * ux + py * uy
+    if t < 0.0 and i > 0:
+        t = 0.0
+    elif t > seg and i < path._n - 1:
+        t = seg
+    qx, qy = px - t * ux, py - t * uy
+    return qx * qx + qy * qy
 
 
 def lateral_bounds(path: ReferencePath, area, reach_m: float = 30.0) -> tuple[np.ndarray, np.ndarray]:

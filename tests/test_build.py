@@ -14,12 +14,13 @@ import sys
 import tomllib
 from pathlib import Path
 
+import numpy as np
 from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cosim
-from cosim import barriers, tyres, vehicle
+from cosim import barriers, reference, tyres, vehicle
 from cosim.config import VehicleParams
 from cosim.reference import Projection
 
@@ -202,3 +203,23 @@ def test_the_compiled_barrier_kernels_give_their_python_sources_floats_to_the_la
         lat = mod.lateral(s, v, rt, accel_input, pr)
         out.append(_bits([x for t in terms for x in t] + list(lat) + list(mod.sliding(lat, lam))))
     assert out[0] == out[1]
+
+
+PLAIN_REFERENCE = _plain("reference")
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=200)
+@given(
+    steps=st.lists(st.tuples(st.floats(0.5, 30.0, **FINITE), st.floats(-20.0, 20.0, **FINITE)), min_size=1,
+                   max_size=6),
+    queries=st.lists(st.tuples(st.floats(-50.0, 150.0, **FINITE), st.floats(-60.0, 60.0, **FINITE),
+                               st.integers(-1, 400)), min_size=1, max_size=8),
+)  # fmt: skip
+def test_the_compiled_projection_is_its_python_sources_to_the_last_bit(steps, queries):
+    """ReferencePath.project runs on C doubles where compiled: the same foot point (arc length, offset,
+    heading, curvature) and segment as the module run as plain Python, from any hint or none."""
+    points = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)])
+    compiled, plain = reference.ReferencePath(points), PLAIN_REFERENCE.ReferencePath(points)
+    for x, y, hint in queries:
+        a, b = compiled.project(x, y, hint), plain.project(x, y, hint)
+        assert _bits(a[:4]) == _bits(b[:4]) and a.index == b.index
