@@ -49,6 +49,8 @@ from cosim.vehicle import Coefficients, Rates, State
 if TYPE_CHECKING:
     from cosim.reference import Projection
 
+_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
+
 
 class Terms(NamedTuple):
     """Value and Lie derivatives of a relative-degree-two function of the ego state."""
@@ -152,7 +154,6 @@ def circles_rates(
     lga_per_cross = 2.0 * v * rt.tha
     along_gain = 2.0 if accel_input else 0.0  # v' = a: h'' gains 2 d.t a
     x, y = s.x, s.y
-    make = Terms._make  # tuple.__new__: the fields in order, cheaper than the keyword constructor
     out = []
     for o, radius in zip(obstacles, radii, strict=True):
         ox, oy, ovx, ovy, oax, oay = o.x, o.y, o.vx, o.vy, o.ax, o.ay  # read once (C doubles where compiled)
@@ -161,7 +162,7 @@ def circles_rates(
         cross = -dx * st + dy * ct  # d . n
         along = dx * ct + dy * st  # d . t
         out.append(
-            make((
+            _new_tuple(Terms, (
                 dx * dx + dy * dy - radius * radius,  # value
                 2.0 * (dx * ex + dy * ey),  # d1
                 2.0 * (ex * ex + ey * ey) + 2.0 * (lf2_turn * cross - dx * oax - dy * oay),  # lf2
@@ -189,13 +190,13 @@ def lateral(s: State, v: float, rt: Rates, accel_input: bool, pr: Projection) ->
     chi = s.beta + s.psi - pr.psi_rad
     sc, cc = math.sin(chi), math.cos(chi)
     psi_path_rate = kappa * v * cc / (1.0 - kappa * e_y)
-    return Lateral(
+    return _new_tuple(Lateral, (
         e_y,
         v * sc,
         v * cc * (rt.thf - psi_path_rate),
         v * cc * rt.thd,
         (sc if accel_input else 0.0) + v * cc * rt.tha,
-    )
+    ))
 
 
 def cross_track(s: State, c: Coefficients, v: float, pr: Projection) -> Terms:

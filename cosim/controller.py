@@ -94,6 +94,7 @@ class Command(NamedTuple):
 
 
 Interval = tuple[float, float]  # (lo, hi)
+_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 
 
 def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
@@ -409,4 +410,4 @@ class Controller:
             lo, hi = self.accel_interval(v)
             accel = min(max(x[layout.accel_col], lo), hi)
         self.steer_prev_rad = d
-        return Command(d, accel, x[layout.slack_col], status, solve_us, relaxed, False)
+        return _new_tuple(Command, (d, accel, x[layout.slack_col], status, solve_us, relaxed, False))

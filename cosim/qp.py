@@ -128,6 +128,9 @@ class Solution(NamedTuple):
     solve_us: float  # setup + solve wall time [us]
 
 
+_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
+
+
 class Workspace:
     """A PIQP solver and its matrices for one layout; the fixed entries (slack columns, P, c) set once."""
 
@@ -221,7 +224,7 @@ class Workspace:
         # positional (P, c, A, b, G, h_l, h_u): pybind11's keyword matching costs 0.7 us a call
         self.solver.setup(P, c, None, None, self.G, None, self.h_u)
         status = self.solver.solve()
-        return Solution(status, self.solver.result.x.tolist(), (time.perf_counter_ns() - t0) * 1e-3)
+        return _new_tuple(Solution, (status, self.solver.result.x.tolist(), (time.perf_counter_ns() - t0) * 1e-3))
 
 
 class TracedQP(NamedTuple):

@@ -56,6 +56,7 @@ EGO = "ego"
 _VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION)
 _POS, _ANG, _SPD, _ACC = _VARS
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
+_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 SSM_OPTIONS = {  # SUMO's SSM device on the ego, every step of every encounter
     "--device.ssm.explicit": EGO,
     "--device.ssm.measures": "TTC DRAC PET",
@@ -504,9 +505,8 @@ class SumoBridge:
         yaw = math.radians(90.0 - angle_deg)
         c, s = math.cos(yaw), math.sin(yaw)
         back = -0.5 * ln  # front bumper to footprint centre, along the heading [m]
-        # Actor's fields in order, through tuple.__new__ (_make): a third of the keyword constructor's cost
-        return Actor._make((vid, vcl, xf + back * c, yf + back * s, yaw, ln, wd, speed_mps, speed_mps * c,
-                            speed_mps * s, accel_mps2 * c, accel_mps2 * s, rad))  # fmt: skip
+        return _new_tuple(Actor, (vid, vcl, xf + back * c, yf + back * s, yaw, ln, wd, speed_mps, speed_mps * c,
+                                  speed_mps * s, accel_mps2 * c, accel_mps2 * s, rad))  # fmt: skip
 
     def present(self) -> set[str]:
         """Ids of the road users in the simulation now."""

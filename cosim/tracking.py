@@ -24,6 +24,8 @@ from cosim.config import TRACKING, Gains
 from cosim.reference import Projection, ReferencePath
 from cosim.vehicle import Rates, State
 
+_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
+
 
 class ClfRow(NamedTuple):
     """The tracking row of the QP: ``gd delta + ga a - slack <= b``."""
@@ -69,7 +71,7 @@ class Tracker:
         lat = barriers.lateral(s, v, rt, accel_input, pr)
         if self.kind == "sliding":
             val, lfv, lgd, lga, _ = barriers.sliding(lat, g.sliding_lambda)
-            row = ClfRow(lgd, lga, -(lfv + g.sliding_rate * val))  # V' + c V <= slack
+            row = _new_tuple(ClfRow, (lgd, lga, -(lfv + g.sliding_rate * val)))  # V' + c V <= slack
         else:
             if self.kind == "cross_track":
                 t = barriers.cross_track_rates(lat)
@@ -77,6 +79,6 @@ class Tracker:
                 tx, ty = self.path.point_at(pr.s_m + self.lookahead_m) if self.kind == "lookahead" else (gx, gy)
                 t = barriers.circle_rates(s, v, rt, accel_input, Circle(tx, ty), 0.0)
             val = t.value
-            row = ClfRow(t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value))  # eq. 19
+            row = _new_tuple(ClfRow, (t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value)))  # eq. 19
         goal_dist = math.hypot(s.x - gx, s.y - gy)
-        return Tracking(row, val, pr.e_y_m, goal_dist, pr.s_m, pr, lat)
+        return _new_tuple(Tracking, (row, val, pr.e_y_m, goal_dist, pr.s_m, pr, lat))

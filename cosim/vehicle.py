@@ -29,6 +29,8 @@ import cython
 from cosim.config import VehicleParams
 from cosim.tyres import Tyres
 
+_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
+
 
 class Coefficients(NamedTuple):
     """The A and B entries of eq. (4) at one speed."""
@@ -122,13 +124,13 @@ def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> St
     th = be + pe
     dx4, dy4, dp4 = v * math.cos(th), v * math.sin(th), re
     w = dt / 6.0
-    return State(
+    return _new_tuple(State, (
         beta + w * (db1 + 2.0 * db2 + 2.0 * db3 + db4),
         r + w * (dr1 + 2.0 * dr2 + 2.0 * dr3 + dr4),
         x + w * (dx1 + 2.0 * dx2 + 2.0 * dx3 + dx4),
         y + w * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4),
         psi + w * (dp1 + 2.0 * dp2 + 2.0 * dp3 + dp4),
-    )
+    ))
 
 
 # fmt: off
@@ -161,13 +163,13 @@ def tyre_rk4_step(tyres: Tyres, s: State, delta: float, v: float, dt: float) -> 
     th = be + pe
     dx4, dy4, dp4 = v * math.cos(th), v * math.sin(th), re
     w = dt / 6.0
-    return State(
+    return _new_tuple(State, (
         beta + w * (db1 + 2.0 * db2 + 2.0 * db3 + db4),
         r + w * (dr1 + 2.0 * dr2 + 2.0 * dr3 + dr4),
         x + w * (dx1 + 2.0 * dx2 + 2.0 * dx3 + dx4),
         y + w * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4),
         psi + w * (dp1 + 2.0 * dp2 + 2.0 * dp3 + dp4),
-    )
+    ))
 
 
 # --- beyond the paper: speed as a state, acceleration as an input ----------------------------------
@@ -189,7 +191,7 @@ def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool
     """
     if kinematic:
         return kinematic_rates(p, v)
-    return Rates(c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, -s.beta / v)
+    return _new_tuple(Rates, (c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, -s.beta / v))
 
 
 class YawRates(NamedTuple):
@@ -289,13 +291,13 @@ def dynamic_step(lateral: Lateral, s: State, v: float, delta: float, accel: floa
     th = be + pe
     dx4, dy4, dp4 = v_end * math.cos(th), v_end * math.sin(th), re
     w = dt_eff / 6.0
-    return State(
+    return _new_tuple(State, (
         b0 + w * (db1 + 2 * db2 + 2 * db3 + db4),
         r0 + w * (dr1 + 2 * dr2 + 2 * dr3 + dr4),
         x0 + w * (dx1 + 2 * dx2 + 2 * dx3 + dx4),
         y0 + w * (dy1 + 2 * dy2 + 2 * dy3 + dy4),
         p0 + w * (dp1 + 2 * dp2 + 2 * dp3 + dp4),
-    ), max(v + w * (accel + 2 * accel + 2 * accel + accel), 0.0)
+    )), max(v + w * (accel + 2 * accel + 2 * accel + accel), 0.0)
 
 
 def lateral_accel(rt: Rates, v: float, delta: float, accel: float) -> float:
@@ -331,8 +333,8 @@ class ConstantSpeed:
 
     def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
         if self.tyres.fiala:
-            return PlantState(tyre_rk4_step(self.tyres, s, steer, v, dt), v, False)
-        return PlantState(rk4_step(s, steer, self.coefficients, v, dt), v, False)
+            return _new_tuple(PlantState, (tyre_rk4_step(self.tyres, s, steer, v, dt), v, False))
+        return _new_tuple(PlantState, (rk4_step(s, steer, self.coefficients, v, dt), v, False))
 
 
 class VariableSpeed:
@@ -372,6 +374,6 @@ class VariableSpeed:
         """One step of ``dt`` [s]: the dynamic model (:func:`dynamic_step`) at or above ``v_kinematic``, the
         kinematic one (:func:`kinematic_step`) below it or when the step ends near standstill."""
         if integrates_kinematic(v, accel, dt, self.v_kinematic_mps):
-            return PlantState(*kinematic_step(self.params, s, v, steer, accel, dt), True)
+            return _new_tuple(PlantState, (*kinematic_step(self.params, s, v, steer, accel, dt), True))
         lateral = self.tyres.derivatives if self.tyres.fiala else linear_lateral(self._coefficients(v))
-        return PlantState(*dynamic_step(lateral, s, v, steer, accel, dt), False)
+        return _new_tuple(PlantState, (*dynamic_step(lateral, s, v, steer, accel, dt), False))
