@@ -14,12 +14,15 @@ Per tick (:meth:`LaneUse.classify`) the ego's footprint is tested against each a
 when more than :data:`MIN_OVERLAP_M2` of the footprint lies in it (``off_pavement``: outside every
 lane and junction; ``offroad``: outside the drivable road, i.e. the car lanes and junctions, oncoming
 ones included). The tests are prepared: a footprint wholly inside or wholly outside an area costs no
-polygon overlay; only footprints on an area's edge are intersected.
+polygon overlay, and neither does one on an area's edge that a point test settles (:func:`inner_points`:
+a disc in both the footprint and the area holds more than the threshold); only the rest are intersected.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -31,6 +34,15 @@ ONCOMING_COS = math.cos(math.radians(120.0))  # a car lane is oncoming beyond th
 ONCOMING_REACH_M = 30.0  # lane segments farther from the path are not classified as oncoming
 KINDS = ("car", "bike", "sidewalk", "junction")
 USES = ("oncoming", "bike_lane", "sidewalk", "junction", "off_pavement", "offroad")  # per-tick flags
+OVERLAP_USES = ("oncoming", "bike_lane", "sidewalk", "junction")  # a flag per area the footprint is in
+OUTSIDE_USES = {"off_pavement": "pavement", "offroad": "drivable"}  # a flag per area it leaves
+# Radius of the discs that settle an edge footprint without an overlay [m]: a point this far inside the
+# footprint and inside the area shrunk by it (outside the area grown by it) has a disc in both. GEOS's
+# buffer lies within 1.5 % of the distance of the exact one (chords of 8 segments a quadrant: 0.5 %; its
+# input simplified by 1 %), so the disc's radius is at least 0.985 of this.
+SURE_INSET_M = 0.1
+BUFFER_QUAD_SEGS = 8
+assert math.pi * (0.985 * SURE_INSET_M) ** 2 > 2.5 * MIN_OVERLAP_M2  # the disc settles it, with margin
 
 
 class LaneArea(NamedTuple):
@@ -125,36 +137,105 @@ class LaneUse:
             "pavement": _union([a.polygon for a in areas] + junctions),
             "drivable": drivable,
         }
-        for g in self.areas.values():
+        # the point tests' areas, keyed as ``areas``: those a footprint must be in shrunk, those it must leave grown
+        self.sure = {name: shrunk(self.areas[name]) for name in OVERLAP_USES}
+        self.sure.update({area: grown(self.areas[area]) for area in OUTSIDE_USES.values()})
+        for g in (*self.areas.values(), *self.sure.values()):
             shapely.prepare(g)
 
     def classify(self, footprints: np.ndarray) -> dict[str, np.ndarray]:
         """Per footprint polygon (N,), a bool (N,) for each of :data:`USES`."""
-        out = {
-            name: _overlaps(self.areas[name], footprints) for name in ("oncoming", "bike_lane", "sidewalk", "junction")
-        }
-        out["off_pavement"] = _outside(self.areas["pavement"], footprints)
-        out["offroad"] = _outside(self.areas["drivable"], footprints)
+        pts = functools.cache(lambda: inner_points(footprints))  # only if a footprint is on an area's edge
+        out = {name: _overlaps(self.areas[name], self.sure[name], footprints, pts) for name in OVERLAP_USES}
+        for name, area in OUTSIDE_USES.items():
+            out[name] = _outside(self.areas[area], self.sure[area], footprints, pts)
         return out
 
 
-def _overlaps(area: shapely.Geometry, fp: np.ndarray) -> np.ndarray:
-    """More than MIN_OVERLAP_M2 of each footprint lies in ``area``."""
-    hit = np.asarray(shapely.intersects(area, fp), dtype=bool)
-    inside = np.asarray(shapely.contains_properly(area, fp), dtype=bool)
-    edge = hit & ~inside
-    out = inside.copy()
-    if edge.any():
-        out[edge] = shapely.area(shapely.intersection(fp[edge], area)) > MIN_OVERLAP_M2
+def shrunk(area: shapely.Geometry) -> shapely.Geometry:
+    """``area`` less the band of :data:`SURE_INSET_M` along its edge (:func:`_overlaps`' point test)."""
+    return area.buffer(-SURE_INSET_M, quad_segs=BUFFER_QUAD_SEGS)
+
+
+def grown(area: shapely.Geometry) -> shapely.Geometry:
+    """``area`` with a band of :data:`SURE_INSET_M` around it (:func:`_outside`'s point test)."""
+    return area.buffer(SURE_INSET_M, quad_segs=BUFFER_QUAD_SEGS)
+
+
+class InnerPoints(NamedTuple):
+    """Points of each footprint at least :data:`SURE_INSET_M` inside it (:func:`inner_points`)."""
+
+    x_m: np.ndarray  # (N, 9)
+    y_m: np.ndarray  # (N, 9)
+    usable: np.ndarray  # (N,) bool: False where the footprint is not a convex quadrilateral that wide
+
+
+def inner_points(fp: np.ndarray) -> InnerPoints:
+    """Nine points of each footprint polygon (N,), each with a disc of radius :data:`SURE_INSET_M` about
+    it inside the footprint: the mean c of the corners, and the corners and edge midpoints of the
+    footprint scaled about c by ``1 - SURE_INSET_M / d``, d the least distance from c to an edge.
+
+    Why they are that far inside, for a convex polygon: the distance to an edge's line is affine along a
+    segment, so a point ``c + s (corner - c)`` is at least ``(1 - s) d`` from every edge; midpoints of two
+    such points too. Footprints that are not convex quadrilaterals, or closer than that to an edge, are
+    not ``usable``."""
+    n = len(fp)
+    counts = shapely.get_num_coordinates(fp)
+    if n == 0 or not np.all(counts == 5):  # 4 corners and the closing one
+        return InnerPoints(np.zeros((n, 9)), np.zeros((n, 9)), np.zeros(n, dtype=bool))
+    corners = shapely.get_coordinates(fp).reshape(n, 5, 2)[:, :4]
+    edges = np.roll(corners, -1, axis=1) - corners
+    turns = edges[..., 0] * np.roll(edges, -1, axis=1)[..., 1] - edges[..., 1] * np.roll(edges, -1, axis=1)[..., 0]
+    convex = np.all(turns > 0, axis=1) | np.all(turns < 0, axis=1)
+    c = corners.mean(axis=1, keepdims=True)
+    rel = c - corners
+    lengths = np.hypot(edges[..., 0], edges[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.min(np.abs(edges[..., 0] * rel[..., 1] - edges[..., 1] * rel[..., 0]) / lengths, axis=1)
+        usable = convex & (d > SURE_INSET_M)
+        scale = np.where(usable, 1.0 - SURE_INSET_M / d, 0.0)
+    inner = c + scale[:, None, None] * (corners - c)
+    pts = np.concatenate([c, inner, 0.5 * (inner + np.roll(inner, -1, axis=1))], axis=1)
+    return InnerPoints(pts[..., 0], pts[..., 1], usable)
+
+
+Points = Callable[[], InnerPoints]  # the footprints' inner points, computed on the first call
+
+
+def _settled(edge: np.ndarray, points: Points, holds: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+    """(N,) bool: the ``edge`` footprints with a usable inner point at which ``holds(x, y)`` (vectorised)."""
+    out = np.zeros(len(edge), dtype=bool)
+    pts = points()
+    idx = np.flatnonzero(edge & pts.usable)
+    if len(idx):
+        out[idx] = np.asarray(holds(pts.x_m[idx], pts.y_m[idx]), dtype=bool).any(axis=1)
     return out
 
 
-def _outside(area: shapely.Geometry, fp: np.ndarray) -> np.ndarray:
-    """More than MIN_OVERLAP_M2 of each footprint lies outside ``area``."""
+def _overlaps(area: shapely.Geometry, shrunk: shapely.Geometry, fp: np.ndarray, points: Points) -> np.ndarray:
+    """More than MIN_OVERLAP_M2 of each footprint lies in ``area``; ``shrunk``: the area shrunk by
+    :data:`SURE_INSET_M`."""
+    hit = np.asarray(shapely.intersects(area, fp), dtype=bool)
+    inside = np.asarray(shapely.contains_properly(area, fp), dtype=bool)
+    out = inside.copy()
+    edge = hit & ~inside
+    if edge.any():  # a point's disc in the shrunk area settles it; the rest are intersected
+        sure = _settled(edge, points, lambda x, y: shapely.contains_xy(shrunk, x, y))
+        out[sure] = True
+        rest = edge & ~sure
+        out[rest] = shapely.area(shapely.intersection(fp[rest], area)) > MIN_OVERLAP_M2
+    return out
+
+
+def _outside(area: shapely.Geometry, grown: shapely.Geometry, fp: np.ndarray, points: Points) -> np.ndarray:
+    """More than MIN_OVERLAP_M2 of each footprint lies outside ``area``; ``grown``: the area grown by
+    :data:`SURE_INSET_M`."""
     inside = np.asarray(shapely.contains_properly(area, fp), dtype=bool)
     hit = np.asarray(shapely.intersects(area, fp), dtype=bool)
     out = ~inside  # wholly outside (no contact) counts without an overlay
     edge = hit & ~inside
-    if edge.any():
-        out[edge] = shapely.area(shapely.difference(fp[edge], area)) > MIN_OVERLAP_M2
+    if edge.any():  # a point's disc outside the grown area settles it; the rest are differenced
+        sure = _settled(edge, points, lambda x, y: ~shapely.intersects_xy(grown, x, y))
+        rest = edge & ~sure
+        out[rest] = shapely.area(shapely.difference(fp[rest], area)) > MIN_OVERLAP_M2
     return out

@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
-from conftest import NETWORKS
+import shapely
+from conftest import NETWORKS, SCENARIOS
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from cosim.lanes import LaneUse
+from cosim import batch, lanes, scene
+from cosim.lanes import MIN_OVERLAP_M2, OUTSIDE_USES, SURE_INSET_M, USES, LaneUse, inner_points
 from cosim.network import load_network
 from cosim.reference import ReferencePath
 from cosim.ssm import footprints
@@ -64,3 +70,140 @@ def test_scenes_on_one_network_and_path_share_their_edges_and_lane_areas():
     other = scene.build(batch.prepare(SCENARIOS / "fars210.toml"))
     assert other.areas is not a.areas
     assert len(other.road_bounds[0]) == len(other.path.points)  # its own path's vertices
+
+
+# --- the point tests that settle a footprint on an area's edge without an overlay -------------------
+
+
+def exact_use(lu: LaneUse, fp: np.ndarray) -> dict[str, np.ndarray]:
+    """:meth:`LaneUse.classify` by overlays of every footprint (no shortcut): the reference."""
+    out = {}
+    for name in USES:
+        if name in OUTSIDE_USES:
+            out[name] = shapely.area(shapely.difference(fp, lu.areas[OUTSIDE_USES[name]])) > MIN_OVERLAP_M2
+        else:
+            out[name] = shapely.area(shapely.intersection(fp, lu.areas[name])) > MIN_OVERLAP_M2
+    return out
+
+
+@pytest.fixture(scope="module")
+def shipped_uses() -> dict[str, LaneUse]:
+    """The lane use of a shipped scenario on each network (its path's oncoming lanes)."""
+    return {f: scene.build(batch.prepare(SCENARIOS / f"{f}.toml")).lane_use for f in ("fars210", "fars220", "fars310")}
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=300)
+@given(
+    cx=st.floats(-50, 50),
+    cy=st.floats(-50, 50),
+    yaw=st.floats(-7, 7),
+    length=st.floats(0.05, 8),
+    width=st.floats(0.05, 3),
+)
+def test_inner_points_are_that_far_inside_their_footprint(cx, cy, yaw, length, width):
+    """Each point of a usable footprint has a disc of SURE_INSET_M about it inside the footprint (a
+    rectangle of any size and heading); footprints too thin for that are not usable."""
+    fp = footprints(np.array([cx]), np.array([cy]), np.array([yaw]), np.array([length]), np.array([width]))
+    pts = inner_points(fp)
+    half = min(length, width) / 2
+    if abs(half - SURE_INSET_M) > 1e-6:
+        assert pts.usable[0] == (half > SURE_INSET_M)
+    if pts.usable[0]:
+        points = shapely.points(pts.x_m[0], pts.y_m[0])
+        assert np.all(shapely.contains(fp[0], points))
+        assert np.all(shapely.distance(points, fp[0].exterior) >= SURE_INSET_M - 1e-9)
+
+
+def test_other_footprint_shapes_are_not_usable():
+    """A non-convex quadrilateral and polygons of other corner counts get no inner points."""
+    dart = shapely.Polygon([(0, 0), (4, 1), (0, 2), (1, 1)])
+    square = shapely.box(0, 0, 2, 2)
+    assert not inner_points(np.array([dart, square])).usable[0] and inner_points(np.array([square])).usable[0]
+    assert not inner_points(np.array([shapely.Polygon([(0, 0), (3, 0), (0, 3)])])).usable.any()
+    assert not inner_points(np.array([shapely.Point(0, 0).buffer(2)])).usable.any()
+
+
+def edge_segments(area: shapely.Geometry) -> np.ndarray:
+    """The edge of ``area`` as two-point line strings (M,): an STRtree of them answers nearest queries fast."""
+    out = []
+    for ring in shapely.get_parts(area.boundary):
+        xy = shapely.get_coordinates(ring)
+        out.append(shapely.linestrings(np.stack([xy[:-1], xy[1:]], axis=1)))
+    return np.concatenate(out)
+
+
+def test_shrunk_and_grown_areas_keep_their_distance_from_the_edge(shipped_uses):
+    """Every point of a shrunk area is at least 0.985 SURE_INSET_M inside the area, every point beyond
+    a grown one as far outside it (measured at eleven points of every segment of their edges: GEOS's
+    buffer is not exact, its arcs are chords), so a disc of more than twice MIN_OVERLAP_M2 settles a
+    footprint. (Of a point inside the shrunk area, the way to the area's edge crosses the shrunk one's.)"""
+    r = 0.985 * SURE_INSET_M
+    assert math.pi * r**2 > 2 * MIN_OVERLAP_M2
+    for lu in shipped_uses.values():
+        for name, sure in lu.sure.items():
+            area = lu.areas[name]
+            grown = name in OUTSIDE_USES.values()
+            assert area.within(sure) if grown else sure.within(area)
+            ends = shapely.get_coordinates(edge_segments(sure)).reshape(-1, 2, 2)  # (M, 2 ends, xy)
+            along = np.linspace(0.0, 1.0, 11)[None, :, None]
+            edge = (ends[:, :1] + along * (ends[:, 1:] - ends[:, :1])).reshape(-1, 2)  # 10 steps a segment
+            tree = shapely.STRtree(edge_segments(area))
+            _, dist = tree.query_nearest(shapely.points(edge), return_distance=True, all_matches=False)
+            assert dist.min() >= r, (name, dist.min())
+
+
+EDGES_Y = (-7.9, -6.4, 0.0, 6.4, 7.9)  # urban_straight: lane edges across the road [m]
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=150)
+@given(
+    x=st.lists(st.floats(5, 395), min_size=20, max_size=20),
+    edge=st.lists(st.sampled_from(EDGES_Y), min_size=20, max_size=20),
+    side=st.lists(st.floats(-1.2, 1.2), min_size=20, max_size=20),
+    yaw=st.floats(-0.4, 0.4),
+    width=st.floats(0.1, 2.0),
+)
+def test_classify_equals_the_overlay_of_every_footprint(use, x, edge, side, yaw, width):
+    """Footprints across the lane edges of urban_straight, from slivers of a centimetre to half their
+    width, and some too thin for a point test: every flag as the overlay of the whole footprint has it."""
+    y = np.array(edge) + np.array(side) * (0.5 * width + 0.2)
+    fp = footprints(np.array(x), y, np.full(20, yaw), np.full(20, 4.5), np.full(20, width))
+    got, want = use.classify(fp), exact_use(use, fp)
+    assert all(np.array_equal(got[k], want[k]) for k in USES)
+
+
+def test_classify_equals_the_overlay_along_the_shipped_paths(shipped_uses):
+    """Footprints along each shipped path (every metre, pushed sideways 0-4 m, turned up to 0.5 rad) on
+    the three networks: every flag as the overlay of the whole footprint has it."""
+    rng = np.random.default_rng(7)
+    for name, lu in shipped_uses.items():
+        path = scene.build(batch.prepare(SCENARIOS / f"{name}.toml")).path
+        s = np.arange(0.0, path.length_m, 1.0)
+        xy = np.array([path.point_at(v) for v in s])
+        n = len(xy)
+        off = rng.uniform(-4, 4, n)
+        yaw = rng.uniform(-0.5, 0.5, n)
+        fp = footprints(xy[:, 0] + off * rng.uniform(-1, 1, n), xy[:, 1] + off, yaw, np.full(n, 4.8), np.full(n, 1.9))
+        got, want = lu.classify(fp), exact_use(lu, fp)
+        assert all(np.array_equal(got[k], want[k]) for k in USES), name
+
+
+def _fp(width: float) -> np.ndarray:
+    return footprints(np.zeros(1), np.zeros(1), np.zeros(1), np.full(1, 4.5), np.full(1, width))
+
+
+def test_a_thin_area_across_a_footprint_is_not_settled_by_a_point():
+    """A 4 mm strip through the footprint's centre holds 0.0072 m^2 of it, a 4 mm slit cut through an area
+    leaves as much outside: neither counts, although the centre lies in the strip (in the slit); a needle
+    of a footprint, 2 mm wide, counts nowhere (0.009 m^2 in all), although its centre is deep inside."""
+    strip = shapely.box(-0.002, -5.0, 0.002, 5.0)
+    slit = shapely.box(-10, -10, 10, 10).difference(strip)
+    fp, points = _fp(1.8), lambda: inner_points(_fp(1.8))
+    assert shapely.contains_xy(strip, 0.0, 0.0) and not shapely.intersects_xy(slit, 0.0, 0.0)
+    assert not lanes._overlaps(strip, lanes.shrunk(strip), fp, points)[0]
+    assert not lanes._outside(slit, lanes.grown(slit), fp, points)[0]
+    needle = _fp(0.002)
+    half = shapely.box(-1.0, -10, 10, 10)  # the needle's centre 1 m inside, 1.25 m of it outside
+    assert not lanes._overlaps(half, lanes.shrunk(half), needle, lambda: inner_points(needle))[0]
+    outer = shapely.box(1.0, -10, 10, 10)  # the needle's centre 1 m outside
+    assert not lanes._outside(outer, lanes.grown(outer), needle, lambda: inner_points(needle))[0]
