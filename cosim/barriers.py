@@ -38,8 +38,8 @@ The constraint rows built from these terms (eq. 19 and 24) are
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
+from math import cos, sin, sqrt
 from typing import TYPE_CHECKING, NamedTuple
 
 import cython
@@ -83,7 +83,7 @@ def slower_root(a3: float, a4: float) -> float:
     """The slower root ``p`` of ``s^2 + a3 s + a4`` (the HOCBF gains ``a3 = p1 + p2``, ``a4 = p1 p2``) [1/s];
     the real part where the roots are complex."""
     disc = a3 * a3 - 4.0 * a4
-    return 0.5 * (a3 - math.sqrt(disc)) if disc >= 0 else 0.5 * a3
+    return 0.5 * (a3 - sqrt(disc)) if disc >= 0 else 0.5 * a3
 
 
 class Circle(NamedTuple):
@@ -147,7 +147,7 @@ def circles_rates(
     """:func:`circle_rates` of every circle ``obstacles[i]`` of radius ``radii[i]`` [m]; what depends on the
     ego alone (its velocity's heading, the heading-rate terms) is computed once for all of them."""
     th = s.beta + s.psi
-    ct, st = math.cos(th), math.sin(th)
+    ct, st = cos(th), sin(th)
     vx, vy = v * ct, v * st  # the ego's velocity
     lf2_turn = v * rt.thf  # d.n's coefficient in h''/2: the drift of the velocity's heading
     lglf_per_cross = 2.0 * v * rt.thd
@@ -188,7 +188,7 @@ def lateral(s: State, v: float, rt: Rates, accel_input: bool, pr: Projection) ->
     """
     e_y, kappa = pr.e_y_m, pr.kappa_per_m
     chi = s.beta + s.psi - pr.psi_rad
-    sc, cc = math.sin(chi), math.cos(chi)
+    sc, cc = sin(chi), cos(chi)
     psi_path_rate = kappa * v * cc / (1.0 - kappa * e_y)
     return _new_tuple(Lateral, (
         e_y,

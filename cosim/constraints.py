@@ -31,8 +31,8 @@ the tick calls both sources and stacks what they give.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
+from math import cos, hypot, sin, sqrt
 
 from cosim import barriers, discs
 from cosim.barriers import Circle, Lateral, Terms
@@ -66,7 +66,7 @@ def wholly_behind(s: State, cg_to_rear_m: float, actor: Actor) -> bool:
 def ahead_of_rear(s: State, cg_to_rear_m: float, actors: list[Actor]) -> list[bool]:
     """For each road user, whether any of its footprint lies ahead of the ego's rear bumper, along the ego's
     heading (not :func:`wholly_behind`); the heading's cosine and sine computed once for all."""
-    c, sn = math.cos(s.psi), math.sin(s.psi)
+    c, sn = cos(s.psi), sin(s.psi)
     return [(a.x - s.x) * c + (a.y - s.y) * sn > -(cg_to_rear_m + 0.5 * a.length) for a in actors]
 
 
@@ -151,8 +151,8 @@ class RoadUserDiscs:
     def value(self, s: State, a: Actor, radius_m: float) -> float:
         """The smallest ``h`` over the road user's disc pairs [m^2], or [m] in the distance form (``h >= 0``:
         the footprints do not touch)."""
-        cp, sp = math.cos(s.psi), math.sin(s.psi)
-        ch, sh = math.cos(a.heading), math.sin(a.heading)
+        cp, sp = cos(s.psi), sin(s.psi)
+        ch, sh = cos(a.heading), sin(a.heading)
         # the disc centres of :meth:`points` (positions only: no MovingPoint per disc, the record's hot path)
         theirs = [(a.x + o * ch, a.y + o * sh) for o in self.cover(a).offsets_m]
         d2 = min(
@@ -160,7 +160,7 @@ class RoadUserDiscs:
             for qx, qy in theirs
             for ahead in self.ego.offsets_m
         )
-        return math.sqrt(d2) - radius_m if self.distance else d2 - radius_m * radius_m
+        return sqrt(d2) - radius_m if self.distance else d2 - radius_m * radius_m
 
     def __call__(self, s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:
         if self.behind_exempt:
@@ -169,21 +169,21 @@ class RoadUserDiscs:
         else:
             pairs = list(zip(seen, radii, strict=True))
         ego = discs.EgoMotion(s, v, rt, self.yaw(s, v), self.accel_input)
-        cp, sp = math.cos(s.psi), math.sin(s.psi)
+        cp, sp = cos(s.psi), sin(s.psi)
         th = s.beta + s.psi
-        vx, vy = v * math.cos(th), v * math.sin(th)
+        vx, vy = v * cos(th), v * sin(th)
         reach = 0.5 * PAIR_ACCEL_MPS2 * PAIR_HORIZON_S**2
         ego_reach = self._ego_reach
         if self.cone:
-            ct, st = math.cos(th), math.sin(th)
+            ct, st = cos(th), sin(th)
             known = self.cone_for
             self.cone_for = {a.id: known[a.id] if a.id in known else takes_cone(a, ct, st) for a in seen}
         rows = []
         for a, radius in pairs:
             # one bound for all of a road user's pairs: most road users are too far for any to matter
             wx, wy = (a.vx, a.vy) if self.moving else (0.0, 0.0)
-            lead = math.hypot(s.x - a.x, s.y - a.y) - ego_reach - self._reach(a) - radius
-            if lead > (math.hypot(vx - wx, vy - wy) + abs(s.r) * ego_reach) * PAIR_HORIZON_S + reach:
+            lead = hypot(s.x - a.x, s.y - a.y) - ego_reach - self._reach(a) - radius
+            if lead > (hypot(vx - wx, vy - wy) + abs(s.r) * ego_reach) * PAIR_HORIZON_S + reach:
                 continue
             cone = self.cone and self.cone_for[a.id]
             for q in self.points(a):
@@ -192,7 +192,7 @@ class RoadUserDiscs:
                     ex, ey = vx - ahead * s.r * sp - q.vx, vy + ahead * s.r * cp - q.vy
                     if self.overtakers_exempt and overtaking(dx * cp + dy * sp, ex * cp + ey * sp):
                         continue
-                    if math.hypot(dx, dy) - radius <= math.hypot(ex, ey) * PAIR_HORIZON_S + reach:
+                    if hypot(dx, dy) - radius <= hypot(ex, ey) * PAIR_HORIZON_S + reach:
                         rows.append(self._pair(ego, ahead, q, radius, cone))
         return rows
 
@@ -231,8 +231,8 @@ def circle_kept(s: State, v: float, cg_to_rear_m: float, actors: list[Actor], ex
     is wholly behind the ego's rear bumper (:func:`ahead_of_rear`), nor, with ``exempt_overtakers``, when
     its centre is behind the ego's CG along the ego's heading and catches up with it (:func:`overtaking`).
     ``v``: the ego's speed [m/s]. One pass, the heading's cosine and sine computed once."""
-    c, sn = math.cos(s.psi), math.sin(s.psi)
-    ev = v * math.cos(s.beta)  # the ego's velocity along its heading
+    c, sn = cos(s.psi), sin(s.psi)
+    ev = v * cos(s.beta)  # the ego's velocity along its heading
     out = []
     for a in actors:
         lead = (s.x - a.x) * c + (s.y - a.y) * sn  # the ego's CG ahead of the road user's centre [m]

@@ -36,9 +36,9 @@ the rate limit and brakes fully (a ``fallback`` tick). Nothing raises.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from itertools import chain
+from math import isfinite, nan
 from typing import NamedTuple
 
 from cosim import qp
@@ -102,7 +102,7 @@ def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Ter
     makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over). The rows (tuples of floats)
     are summed in C, about 0.1 us a row in the loop; the whole check is 0.6-0.8 us a tick."""
     scalars = v + v_des + rt[0] + rt[1] + rt[2] + track[0] + track[1] + track[2]
-    return math.isfinite(sum(chain.from_iterable(rows), scalars))
+    return isfinite(sum(chain.from_iterable(rows), scalars))
 
 
 def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> float:
@@ -278,7 +278,7 @@ class Controller:
             ws = self._workspace(len(rows), 0, 0)
             ws.fill(blocks)
             sol = ws.solve()
-            if sol.status == qp.SOLVED and math.isfinite(sum(sol.x)):
+            if sol.status == qp.SOLVED and isfinite(sum(sol.x)):
                 return self._command(sol.x, ws.layout, v, steer, "solved", sol.solve_us, False)
             return self._recover(v, rt, steer, blocks, barriers, len(road), sol.solve_us)
         # steer only: the hard QP's interval first, the blocks of the relaxed QP only when it is needed
@@ -287,7 +287,7 @@ class Controller:
         if box is not None:
             sol, layout = self._solve_box(track, box)
             solve_us = sol.solve_us
-            if sol.status == qp.SOLVED and math.isfinite(sum(sol.x)):
+            if sol.status == qp.SOLVED and isfinite(sum(sol.x)):
                 return self._command(sol.x, layout, v, steer, "solved", solve_us, False)
         friction, barriers = self._limit_blocks(v, rt, rows)
         blocks = self._blocks(v, v_des, track, steer, friction, barriers)
@@ -303,12 +303,12 @@ class Controller:
         ws.fill(blocks)
         relaxed = ws.solve()
         solve_us += relaxed.solve_us
-        if relaxed.status == qp.SOLVED and math.isfinite(sum(relaxed.x)):
+        if relaxed.status == qp.SOLVED and isfinite(sum(relaxed.x)):
             return self._command(relaxed.x, ws.layout, v, steer, "relaxed", solve_us, True)
         if ws.has_retry:  # a QP without barrier rows has no slacks and no retry
             retry = ws.solve_retry()
             solve_us += retry.solve_us
-            if retry.status == qp.SOLVED and math.isfinite(sum(retry.x)):
+            if retry.status == qp.SOLVED and isfinite(sum(retry.x)):
                 return self._command(retry.x, ws.layout, v, steer, "relaxed_retry", solve_us, True)
         # the status of the first relaxed solve names a last-resort tick
         name = "nonfinite" if relaxed.status == qp.SOLVED else qp.status_name(relaxed.status)
@@ -371,16 +371,16 @@ class Controller:
             d = max_margin_steer(barriers.steer, bound, lo, hi)
         d = min(max(d, lo), hi)
         self.steer_prev_rad = d
-        return Command(d, accel, math.nan, status, solve_us, True, True)
+        return Command(d, accel, nan, status, solve_us, True, True)
 
     def _hold(self, v: float, steer: Interval) -> Command:
         """Non-finite QP data: the last steer within the rate limit and full braking, no solve."""
         accel = 0.0
         if self.accel_input:  # a NaN speed has no stopping limit: the largest deceleration
-            accel = self.accel_interval(v)[0] if math.isfinite(v) else -self.limits.decel_max_mps2
+            accel = self.accel_interval(v)[0] if isfinite(v) else -self.limits.decel_max_mps2
         d = min(max(self.steer_prev_rad, steer[0]), steer[1])
         self.steer_prev_rad = d
-        return Command(d, accel, math.nan, "nonfinite_data", 0.0, True, True)
+        return Command(d, accel, nan, "nonfinite_data", 0.0, True, True)
 
     def _friction_interval(self, v: float, rt: Rates, accel: float, steer: Interval) -> Interval:
         """The part of the steer interval within the lateral-acceleration limit at ``accel``.

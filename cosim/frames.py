@@ -11,7 +11,7 @@ vehicle differ by a distance along its heading:
 
 from __future__ import annotations
 
-import math
+from math import atan2, cos, degrees, radians, sin
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -20,12 +20,12 @@ if TYPE_CHECKING:
 
 def along(x: float, y: float, yaw_rad: float, distance_m: float) -> tuple[float, float]:
     """The point ``distance_m`` ahead of (x, y) [m] along heading ``yaw_rad`` (behind when negative)."""
-    return x + distance_m * math.cos(yaw_rad), y + distance_m * math.sin(yaw_rad)
+    return x + distance_m * cos(yaw_rad), y + distance_m * sin(yaw_rad)
 
 
 def center_from_front(xf: float, yf: float, yaw_rad: float, length_m: float) -> tuple[float, float]:
     """Footprint centre [m] of a vehicle of ``length_m`` whose front bumper is at (xf, yf)."""
-    return center_from_front_axis(xf, yf, math.cos(yaw_rad), math.sin(yaw_rad), length_m)
+    return center_from_front_axis(xf, yf, cos(yaw_rad), sin(yaw_rad), length_m)
 
 
 def center_from_front_axis(
@@ -40,7 +40,7 @@ def center_from_front_axis(
 def front_from_cg(p: VehicleParams, x: float, y: float, yaw_rad: float) -> tuple[float, float]:
     """Front-bumper centre [m] of the ego whose CG is at (x, y)."""
     d = p.cg_to_front_m  # written out, not through along(): every tick
-    return x + d * math.cos(yaw_rad), y + d * math.sin(yaw_rad)
+    return x + d * cos(yaw_rad), y + d * sin(yaw_rad)
 
 
 def cg_from_front(p: VehicleParams, xf: float, yf: float, yaw_rad: float) -> tuple[float, float]:
@@ -55,14 +55,14 @@ def center_from_cg(p: VehicleParams, x: float, y: float, yaw_rad: float) -> tupl
 
 def yaw_from_sumo(angle_deg: float) -> float:
     """Yaw [rad] of SUMO's navigational angle [deg]: ``radians(90 - angle)``, not wrapped (any branch of 2 pi)."""
-    return math.radians(90.0 - angle_deg)
+    return radians(90.0 - angle_deg)
 
 
 def sumo_angle(yaw_rad: float) -> float:
     """SUMO's navigational angle [deg] (0 = north, clockwise, in [0, 360)) of a yaw [rad]."""
-    return (90.0 - math.degrees(yaw_rad)) % 360.0
+    return (90.0 - degrees(yaw_rad)) % 360.0
 
 
 def wrap_angle(a_rad: float) -> float:
     """An angle [rad] wrapped into (-pi, pi]."""
-    return math.atan2(math.sin(a_rad), math.cos(a_rad))
+    return atan2(sin(a_rad), cos(a_rad))

@@ -26,8 +26,8 @@ setup + solve: the 3-row box QP 8.0 against 14.4 us, the 4-variable braking QP w
 from __future__ import annotations
 
 import importlib
-import time
 from collections.abc import Sequence
+from time import perf_counter_ns
 from types import ModuleType
 from typing import NamedTuple
 
@@ -220,11 +220,11 @@ class Workspace:
     def _solve(self, P: np.ndarray, c: np.ndarray, retry: bool) -> Solution:
         if self.trace is not None:
             self.trace[-1].append(TracedQP(self, self.G.copy(order="F"), self.h_u.copy(), retry))
-        t0 = time.perf_counter_ns()
+        t0 = perf_counter_ns()
         # positional (P, c, A, b, G, h_l, h_u): pybind11's keyword matching costs 0.7 us a call
         self.solver.setup(P, c, None, None, self.G, None, self.h_u)
         status = self.solver.solve()
-        return _new_tuple(Solution, (status, self.solver.result.x.tolist(), (time.perf_counter_ns() - t0) * 1e-3))
+        return _new_tuple(Solution, (status, self.solver.result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
 
 
 class TracedQP(NamedTuple):

@@ -28,6 +28,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from time import perf_counter_ns
 from typing import NamedTuple
 
 import numpy as np
@@ -279,7 +280,7 @@ def sumo_alone(scene: Scene, bridge: SumoBridge, files: RunFiles, ticks: int) ->
     write_routes(files.routes, list(scene.actor_routes))
     sc = scene.scenario
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files, sc.sumo.arguments())
-    perf = time.perf_counter_ns
+    perf = perf_counter_ns
     out = []
     try:
         _insert(lp)
@@ -354,7 +355,7 @@ def _insert(lp: Loop) -> PlantState:
 
 def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]:
     """One tick at time label ``t_s`` [s]: the ego's state at the next tick, and why the run ends (or None)."""
-    perf = time.perf_counter_ns
+    perf = perf_counter_ns
     t0 = perf()
     sensed = sense(lp)
     c0 = perf()
@@ -411,9 +412,9 @@ def advance(lp: Loop, nxt: PlantState, accel_mps2: float) -> int:
     took it there, and let SUMO take its step; the step's wall time [ns]."""
     s = nxt.state
     lp.bridge.place_ego(*frames.front_from_cg(lp.scene.params, s.x, s.y, s.psi), s.psi, nxt.speed_mps, accel_mps2)
-    t0 = time.perf_counter_ns()
+    t0 = perf_counter_ns()
     lp.bridge.step()
-    return time.perf_counter_ns() - t0
+    return perf_counter_ns() - t0
 
 
 def record(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, out: Outcome) -> None:

@@ -34,9 +34,9 @@ Each run ends with ``close()``, which flushes SUMO's output files.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from math import cos, hypot, radians, sin, sqrt
 from types import ModuleType
 from typing import NamedTuple
 
@@ -346,7 +346,7 @@ class SumoBridge:
             pts = shape[:-1] if len(shape) > 1 and shape[0] == shape[-1] else shape
             cx = sum(p[0] for p in pts) / len(pts)
             cy = sum(p[1] for p in pts) / len(pts)
-            rad = max(math.hypot(p[0] - cx, p[1] - cy) for p in pts)
+            rad = max(hypot(p[0] - cx, p[1] - cy) for p in pts)
             act = Actor(pid, "static", cx, cy, 0.0, 2 * rad, 2 * rad, 0.0, 0.0, 0.0, 0.0, 0.0, rad)
             self.static.append(StaticObstacle(act, shape))
 
@@ -478,7 +478,7 @@ class SumoBridge:
                 continue
             xf, yf = position(vid)
             dx, dy = xf - ex, yf - ey
-            if math.sqrt(dx * dx + dy * dy) > reach:
+            if sqrt(dx * dx + dy * dy) > reach:
                 continue
             out.append(actor(vid, xf, yf, angle(vid), speed(vid), accel(vid)))
         return out
@@ -499,11 +499,11 @@ class SumoBridge:
         if d is None:  # length, width and class do not change: read once per road user
             v = self._s.vehicle
             ln, wd = v.getLength(vid), v.getWidth(vid)
-            d = self._dims[vid] = (ln, wd, v.getVehicleClass(vid), 0.5 * math.hypot(ln, wd))
+            d = self._dims[vid] = (ln, wd, v.getVehicleClass(vid), 0.5 * hypot(ln, wd))
         ln, wd, vcl, rad = d
         # frames.yaw_from_sumo and frames.center_from_front_axis written out (two calls a road user a tick)
-        yaw = math.radians(90.0 - angle_deg)
-        c, s = math.cos(yaw), math.sin(yaw)
+        yaw = radians(90.0 - angle_deg)
+        c, s = cos(yaw), sin(yaw)
         back = -0.5 * ln  # front bumper to footprint centre, along the heading [m]
         return _new_tuple(Actor, (vid, vcl, xf + back * c, yf + back * s, yaw, ln, wd, speed_mps, speed_mps * c,
                                   speed_mps * s, accel_mps2 * c, accel_mps2 * s, rad))  # fmt: skip

@@ -15,7 +15,7 @@ Every row is written ``gd delta + ga a - slack <= b`` (:class:`ClfRow`).
 
 from __future__ import annotations
 
-import math
+from math import hypot
 from typing import NamedTuple
 
 from cosim import barriers
@@ -80,5 +80,5 @@ class Tracker:
                 t = barriers.circle_rates(s, v, rt, accel_input, Circle(tx, ty), 0.0)
             val = t.value
             row = _new_tuple(ClfRow, (t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value)))  # eq. 19
-        goal_dist = math.hypot(s.x - gx, s.y - gy)
+        goal_dist = hypot(s.x - gx, s.y - gy)
         return _new_tuple(Tracking, (row, val, pr.e_y_m, goal_dist, pr.s_m, pr, lat))

@@ -20,8 +20,8 @@ two plants a controller kind plugs into the tick loop.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
+from math import atan, cos, sin, tan
 from typing import NamedTuple
 
 import cython
@@ -104,25 +104,25 @@ def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> St
     db1 = a11 * beta + a12 * r + u1
     dr1 = a21 * beta + a22 * r + u2
     th = beta + psi
-    dx1, dy1, dp1 = v * math.cos(th), v * math.sin(th), r
+    dx1, dy1, dp1 = v * cos(th), v * sin(th), r
     # stage 2
     be, re, pe = beta + h * db1, r + h * dr1, psi + h * dp1
     db2 = a11 * be + a12 * re + u1
     dr2 = a21 * be + a22 * re + u2
     th = be + pe
-    dx2, dy2, dp2 = v * math.cos(th), v * math.sin(th), re
+    dx2, dy2, dp2 = v * cos(th), v * sin(th), re
     # stage 3
     be, re, pe = beta + h * db2, r + h * dr2, psi + h * dp2
     db3 = a11 * be + a12 * re + u1
     dr3 = a21 * be + a22 * re + u2
     th = be + pe
-    dx3, dy3, dp3 = v * math.cos(th), v * math.sin(th), re
+    dx3, dy3, dp3 = v * cos(th), v * sin(th), re
     # stage 4
     be, re, pe = beta + dt * db3, r + dt * dr3, psi + dt * dp3
     db4 = a11 * be + a12 * re + u1
     dr4 = a21 * be + a22 * re + u2
     th = be + pe
-    dx4, dy4, dp4 = v * math.cos(th), v * math.sin(th), re
+    dx4, dy4, dp4 = v * cos(th), v * sin(th), re
     w = dt / 6.0
     return _new_tuple(State, (
         beta + w * (db1 + 2.0 * db2 + 2.0 * db3 + db4),
@@ -149,19 +149,19 @@ def tyre_rk4_step(tyres: Tyres, s: State, delta: float, v: float, dt: float) -> 
     h = 0.5 * dt
     db1, dr1 = lat(beta, r, v, delta)
     th = beta + psi
-    dx1, dy1, dp1 = v * math.cos(th), v * math.sin(th), r
+    dx1, dy1, dp1 = v * cos(th), v * sin(th), r
     be, re, pe = beta + h * db1, r + h * dr1, psi + h * dp1
     db2, dr2 = lat(be, re, v, delta)
     th = be + pe
-    dx2, dy2, dp2 = v * math.cos(th), v * math.sin(th), re
+    dx2, dy2, dp2 = v * cos(th), v * sin(th), re
     be, re, pe = beta + h * db2, r + h * dr2, psi + h * dp2
     db3, dr3 = lat(be, re, v, delta)
     th = be + pe
-    dx3, dy3, dp3 = v * math.cos(th), v * math.sin(th), re
+    dx3, dy3, dp3 = v * cos(th), v * sin(th), re
     be, re, pe = beta + dt * db3, r + dt * dr3, psi + dt * dp3
     db4, dr4 = lat(be, re, v, delta)
     th = be + pe
-    dx4, dy4, dp4 = v * math.cos(th), v * math.sin(th), re
+    dx4, dy4, dp4 = v * cos(th), v * sin(th), re
     w = dt / 6.0
     return _new_tuple(State, (
         beta + w * (db1 + 2.0 * db2 + 2.0 * db3 + db4),
@@ -219,8 +219,8 @@ def kinematic_slip(p: VehicleParams, v: float, delta: float) -> tuple[float, flo
 
     ``beta = atan(lr tan(delta) / L)``, ``r = v cos(beta) tan(delta) / L`` with wheelbase ``L``.
     """
-    b = math.atan(p.lr_m * math.tan(delta) / p.wheelbase_m)
-    return b, v * math.cos(b) * math.tan(delta) / p.wheelbase_m
+    b = atan(p.lr_m * tan(delta) / p.wheelbase_m)
+    return b, v * cos(b) * tan(delta) / p.wheelbase_m
 
 
 def integrates_kinematic(v: float, accel: float, dt: float, v_kinematic: float) -> bool:
@@ -239,7 +239,7 @@ def kinematic_step(p: VehicleParams, s: State, v: float, delta: float, accel: fl
     psi = s.psi + r * dt
     th = s.psi + 0.5 * r * dt + b
     b_end, r_end = kinematic_slip(p, ve, delta)
-    return State(b_end, r_end, s.x + vm * dt * math.cos(th), s.y + vm * dt * math.sin(th), psi), ve
+    return State(b_end, r_end, s.x + vm * dt * cos(th), s.y + vm * dt * sin(th), psi), ve
 
 
 Lateral = Callable[[float, float, float, float], tuple[float, float]]  # (beta, r, v, delta) -> (beta', r'), constant v
@@ -270,26 +270,26 @@ def dynamic_step(lateral: Lateral, s: State, v: float, delta: float, accel: floa
     db, dr1 = lateral(b0, r0, v, delta)
     db1 = db - b0 * accel / v
     th = b0 + p0
-    dx1, dy1, dp1 = v * math.cos(th), v * math.sin(th), r0
+    dx1, dy1, dp1 = v * cos(th), v * sin(th), r0
     # stage 2
     be, re, pe = b0 + h * db1, r0 + h * dr1, p0 + h * dp1
     db, dr2 = lateral(be, re, v_mid, delta)
     db2 = db - be * accel / v_mid
     th = be + pe
-    dx2, dy2, dp2 = v_mid * math.cos(th), v_mid * math.sin(th), re
+    dx2, dy2, dp2 = v_mid * cos(th), v_mid * sin(th), re
     # stage 3
     be, re, pe = b0 + h * db2, r0 + h * dr2, p0 + h * dp2
     db, dr3 = lateral(be, re, v_mid, delta)
     db3 = db - be * accel / v_mid
     th = be + pe
-    dx3, dy3, dp3 = v_mid * math.cos(th), v_mid * math.sin(th), re
+    dx3, dy3, dp3 = v_mid * cos(th), v_mid * sin(th), re
     # stage 4
     be, re, pe = b0 + dt_eff * db3, r0 + dt_eff * dr3, p0 + dt_eff * dp3
     v_end = max(v + dt_eff * accel, 1e-9)
     db, dr4 = lateral(be, re, v_end, delta)
     db4 = db - be * accel / v_end
     th = be + pe
-    dx4, dy4, dp4 = v_end * math.cos(th), v_end * math.sin(th), re
+    dx4, dy4, dp4 = v_end * cos(th), v_end * sin(th), re
     w = dt_eff / 6.0
     return _new_tuple(State, (
         b0 + w * (db1 + 2 * db2 + 2 * db3 + db4),
