@@ -173,6 +173,9 @@ class Workspace:
         self.solver.settings.verbose = False
         self.solver.settings.eps_abs = TOLERANCE
         self.solver.settings.eps_rel = TOLERANCE
+        # its methods and its result looked up once: each lookup on a pybind11 object is 0.1-0.3 us (the
+        # result is the same object after every setup)
+        self._setup, self._run, self._result = self.solver.setup, self.solver.solve, self.solver.result
 
     def set_slack(self, row_block: str, col_block: str) -> None:
         """``-1`` on the diagonal of (row block, column block): the slack enters ``row - slack <= bound``."""
@@ -222,9 +225,9 @@ class Workspace:
             self.trace[-1].append(TracedQP(self, self.G.copy(order="F"), self.h_u.copy(), retry))
         t0 = perf_counter_ns()
         # positional (P, c, A, b, G, h_l, h_u): pybind11's keyword matching costs 0.7 us a call
-        self.solver.setup(P, c, None, None, self.G, None, self.h_u)
-        status = self.solver.solve()
-        return _new_tuple(Solution, (status, self.solver.result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
+        self._setup(P, c, None, None, self.G, None, self.h_u)
+        status = self._run()
+        return _new_tuple(Solution, (status, self._result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
 
 
 class TracedQP(NamedTuple):
