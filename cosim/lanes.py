@@ -38,8 +38,9 @@ OVERLAP_USES = ("oncoming", "bike_lane", "sidewalk", "junction")  # a flag per a
 OUTSIDE_USES = {"off_pavement": "pavement", "offroad": "drivable"}  # a flag per area it leaves
 # Radius of the discs that settle an edge footprint without an overlay [m]: a point this far inside the
 # footprint and inside the area shrunk by it (outside the area grown by it) has a disc in both. GEOS's
-# buffer lies within 1.5 % of the distance of the exact one (chords of 8 segments a quadrant: 0.5 %; its
-# input simplified by 1 %), so the disc's radius is at least 0.985 of this.
+# buffer is within about 1.5 % of the distance of the exact one (its arcs are chords of 8 segments a
+# quadrant: 0.5 %; it simplifies its input by about 1 %), so the disc's radius is at least 0.985 of this
+# (tests/test_lanes.py measures it on the shipped networks).
 SURE_INSET_M = 0.1
 BUFFER_QUAD_SEGS = 8
 assert math.pi * (0.985 * SURE_INSET_M) ** 2 > 2.5 * MIN_OVERLAP_M2  # the disc settles it, with margin
@@ -212,30 +213,28 @@ def _settled(edge: np.ndarray, points: Points, holds: Callable[[np.ndarray, np.n
     return out
 
 
-def _overlaps(area: shapely.Geometry, shrunk: shapely.Geometry, fp: np.ndarray, points: Points) -> np.ndarray:
-    """More than MIN_OVERLAP_M2 of each footprint lies in ``area``; ``shrunk``: the area shrunk by
-    :data:`SURE_INSET_M`."""
+def _overlaps(area: shapely.Geometry, area_shrunk: shapely.Geometry, fp: np.ndarray, points: Points) -> np.ndarray:
+    """More than MIN_OVERLAP_M2 of each footprint lies in ``area`` (``area_shrunk``: :func:`shrunk`)."""
     hit = np.asarray(shapely.intersects(area, fp), dtype=bool)
     inside = np.asarray(shapely.contains_properly(area, fp), dtype=bool)
     out = inside.copy()
     edge = hit & ~inside
     if edge.any():  # a point's disc in the shrunk area settles it; the rest are intersected
-        sure = _settled(edge, points, lambda x, y: shapely.contains_xy(shrunk, x, y))
+        sure = _settled(edge, points, lambda x, y: shapely.contains_xy(area_shrunk, x, y))
         out[sure] = True
         rest = edge & ~sure
         out[rest] = shapely.area(shapely.intersection(fp[rest], area)) > MIN_OVERLAP_M2
     return out
 
 
-def _outside(area: shapely.Geometry, grown: shapely.Geometry, fp: np.ndarray, points: Points) -> np.ndarray:
-    """More than MIN_OVERLAP_M2 of each footprint lies outside ``area``; ``grown``: the area grown by
-    :data:`SURE_INSET_M`."""
+def _outside(area: shapely.Geometry, area_grown: shapely.Geometry, fp: np.ndarray, points: Points) -> np.ndarray:
+    """More than MIN_OVERLAP_M2 of each footprint lies outside ``area`` (``area_grown``: :func:`grown`)."""
     inside = np.asarray(shapely.contains_properly(area, fp), dtype=bool)
     hit = np.asarray(shapely.intersects(area, fp), dtype=bool)
     out = ~inside  # wholly outside (no contact) counts without an overlay
     edge = hit & ~inside
     if edge.any():  # a point's disc outside the grown area settles it; the rest are differenced
-        sure = _settled(edge, points, lambda x, y: ~shapely.intersects_xy(grown, x, y))
+        sure = _settled(edge, points, lambda x, y: ~shapely.intersects_xy(area_grown, x, y))
         rest = edge & ~sure
         out[rest] = shapely.area(shapely.difference(fp[rest], area)) > MIN_OVERLAP_M2
     return out

@@ -164,8 +164,8 @@ EDGES_Y = (-7.9, -6.4, 0.0, 6.4, 7.9)  # urban_straight: lane edges across the r
     width=st.floats(0.1, 2.0),
 )
 def test_classify_equals_the_overlay_of_every_footprint(use, x, edge, side, yaw, width):
-    """Footprints across the lane edges of urban_straight, from slivers of a centimetre to half their
-    width, and some too thin for a point test: every flag as the overlay of the whole footprint has it."""
+    """Footprints across the lane edges of urban_straight, over an edge by anything from a sliver to their
+    whole width (some too thin for a point test): every flag as the overlay of the whole footprint has it."""
     y = np.array(edge) + np.array(side) * (0.5 * width + 0.2)
     fp = footprints(np.array(x), y, np.full(20, yaw), np.full(20, 4.5), np.full(20, width))
     got, want = use.classify(fp), exact_use(use, fp)
