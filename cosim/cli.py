@@ -259,11 +259,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise InputError(f"--actors: counts must be >= 0, got {args.actors!r}")
     if args.peer and args.set:
         raise InputError("--set: not with --peer (the peer runs the scenario file as it is)")
+    if args.peer and actors:
+        raise InputError("--actors: not with --peer (the peer runs the scenario file's road users)")
+    if args.peer and args.fcd and args.no_fcd:
+        raise InputError("--fcd and --no-fcd: --peer runs one of them (default: with FCD)")
     try:
         if args.peer:
             from cosim.peer import compare  # the optional extra (cvxpy): imported only here
 
-            result = compare(args.scenario, args.controller, args.peer_ticks, args.repeat, args.peer_solver)
+            fcd = not args.no_fcd
+            result = compare(args.scenario, args.controller, args.peer_ticks, args.repeat, args.peer_solver, fcd)
         else:
             result = bench(args.scenario, args.controller, args.repeat, modes, actors, overrides=_overrides(args))
     except ImportError as e:
@@ -414,7 +419,8 @@ def _bench_command(sub: argparse._SubParsersAction) -> None:
     m.add_argument(
         "--peer",
         action="store_true",
-        help="also run it through TraCI + cvxpy (rebuilt, parametrised): medians, ratios, deviations",
+        help="also run it through TraCI + cvxpy (rebuilt, parametrised): medians, ratios, deviations; with "
+        "SUMO's FCD output in every run unless --no-fcd",
     )
     m.add_argument("--peer-ticks", type=int, default=0, help="with --peer: measure the first N ticks (0: all)")
     m.add_argument("--peer-solver", default=None, help="with --peer: cvxpy's solver (default: PIQP if installed)")

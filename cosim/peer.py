@@ -329,22 +329,24 @@ def deviations(peer: list[PeerTick], ref: list) -> dict:
 
 
 def compare(scenario_path: str, kind: str = "hoclf-hocbf", ticks: int = 0, repeat: int = 3,
-            solver: str | None = None) -> dict:  # fmt: skip
+            solver: str | None = None, fcd: bool = True) -> dict:  # fmt: skip
     """Run the scenario the three ways and compare: per-tick medians, their ratios, the largest deviations.
 
     ``ticks``: how many ticks of each run are measured and compared (0: all of them); ``repeat``: cosim
-    runs (its medians are over the same ticks of every run; the first warms caches).
+    runs (its medians are over the same ticks of every run; the first warms caches); ``fcd``: SUMO writes
+    its FCD output in every run (False: in none).
     """
     if kind not in PEER_CONTROLLERS:
         raise ValueError(f"--peer compares the steer-only controllers {PEER_CONTROLLERS}, got {kind!r}")
     sc = batch.prepare(scenario_path)
     sn = scene.build(sc)
     solver = solver or pick_solver()
-    result: dict = {"scenario": sc.name, "controller": kind, "dt_s": sc.dt_s, "cvxpy_solver": solver}
+    result: dict = {"scenario": sc.name, "controller": kind, "dt_s": sc.dt_s, "cvxpy_solver": solver, "fcd": fcd}
     with tempfile.TemporaryDirectory(prefix="cosim-peer-") as tmp:
 
         def files(tag: str) -> RunFiles:
-            return RunFiles(*(str(Path(tmp) / f"{tag}.{n}") for n in ("fcd.xml", "log", "rou.xml")))
+            fcd_file, log, routes = (str(Path(tmp) / f"{tag}.{n}") for n in ("fcd.xml", "log", "rou.xml"))
+            return RunFiles(fcd_file if fcd else None, log, routes)
 
         cosim_ticks = []
         bridge = SumoBridge()

@@ -88,6 +88,16 @@ def test_bench_rejects_bad_actor_counts():
     assert cli.main(["bench", "--actors", "10,x"]) == 2
 
 
+def test_bench_peer_rejects_what_it_would_ignore(capsys):
+    """``--peer`` runs the scenario file as it is, in one FCD mode: added road users, an override or both
+    FCD modes are exit 2 with one line naming the option, before anything runs."""
+    for extra, option in ((["--actors", "10"], "--actors"), (["--set", "ego.speed_mps=9"], "--set"),
+                          (["--fcd", "--no-fcd"], "--fcd and --no-fcd")):  # fmt: skip
+        assert cli.main(["bench", "--peer", *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and option in err[0]
+
+
 def test_bench_set_applies_to_the_scenario_and_the_scaling_scene(workspace, capsys):
     """``--set`` changes what is timed: with disc barriers the controller relaxes its QP as often as a
     run with the same override does, in the scenario and in the scaling scene with no road user added."""

@@ -33,3 +33,20 @@ def test_peer_steers_as_cosim(compared: dict, variant: str) -> None:
 def test_peer_rejects_the_braking_controller() -> None:
     with pytest.raises(ValueError, match="steer-only"):
         peer.compare("scenarios/dynamic_obstacle.toml", "hoclf-hocbf-brake", ticks=5, repeat=1)
+
+
+def test_peer_without_fcd_runs_every_sumo_without_it(monkeypatch) -> None:
+    """``fcd=False`` (``cosim bench --peer --no-fcd``): neither cosim's SUMO nor the TraCI one writes FCD."""
+    from cosim.sumo_bridge import SumoBridge
+
+    started = []
+    start = SumoBridge.start
+
+    def spy(self, net_file, dt_s, seed, files, extra=()):
+        started.append((self.client, files.fcd))
+        return start(self, net_file, dt_s, seed, files, extra)
+
+    monkeypatch.setattr(SumoBridge, "start", spy)
+    r = peer.compare("scenarios/dynamic_obstacle.toml", "hoclf-hocbf", ticks=5, repeat=1, fcd=False)
+    assert r["fcd"] is False and r["traci_cvxpy_param"]["max_steer_deviation_rad"] < 1e-4
+    assert sorted(c for c, _ in started) == ["libsumo", "traci", "traci"] and all(f is None for _, f in started)
