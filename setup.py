@@ -4,7 +4,12 @@ to the plain-Python one; what goes is the interpreter's dispatch between the cal
 C doubles (``cython.locals``: the plant's RK4 and tyre forces, the barrier terms of ``cosim.barriers``,
 the reference path's projection),
 its arithmetic runs on them in the same order (no FMA: x86-64's baseline has none, and
-``-ffp-contract=off`` keeps it so), again bit-identical.
+``-ffp-contract=off`` keeps it so), again bit-identical. Their ``cos``, ``sin``, ``tan``, ``atan``,
+``atan2``, ``sqrt``, ``copysign`` and ``isfinite`` come from ``cython.cimports.libc.math``: compiled, a C call
+to libm, the same function Python's ``math`` module calls (the same floats; ``-fno-builtin-sin`` and
+``-fno-builtin-cos`` keep the compiler from merging a sine and a cosine into one ``sincos``); plain Python
+imports ``math``'s. One difference: where ``math`` raises ``ValueError`` (the cosine of an infinity, the
+square root of a negative number), C gives NaN, which the controller's data check then catches.
 
 Beside each compiled module in the source tree goes ``<module file>.sha256``, the SHA-256 of the source it
 was compiled from (``cosim.stale_compiled`` compares it with the ``.py``). Optional: where no C compiler is
@@ -64,7 +69,8 @@ def extensions() -> list[Extension]:
         return []
     from Cython.Build import cythonize
 
-    flags = ["-ffp-contract=off"]  # a*b+c stays two roundings, as in Python
+    # a*b+c stays two roundings, as in Python; sin and cos each as Python's math calls them
+    flags = ["-ffp-contract=off", "-fno-builtin-sin", "-fno-builtin-cos"]
     modules = [Extension(f"cosim.{m}", [f"cosim/{m}.py"], extra_compile_args=flags) for m in TICK_MODULES]
     sumo_headers = sumo_include()
     if sumo_headers is not None:

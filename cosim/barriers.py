@@ -39,10 +39,10 @@ The constraint rows built from these terms (eq. 19 and 24) are
 from __future__ import annotations
 
 from collections.abc import Sequence
-from math import cos, sin, sqrt
 from typing import TYPE_CHECKING, NamedTuple
 
 import cython
+from cython.cimports.libc.math import cos, sin, sqrt  # libm's, called from C where compiled (setup.py)
 
 from cosim.vehicle import Coefficients, Rates, State
 

@@ -32,7 +32,9 @@ the tick calls both sources and stacks what they give.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from math import cos, hypot, sin, sqrt
+from math import hypot
+
+from cython.cimports.libc.math import cos, sin, sqrt  # libm's, called from C where compiled (setup.py)
 
 from cosim import barriers, discs
 from cosim.barriers import Circle, Lateral, Terms

@@ -38,8 +38,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from itertools import chain
-from math import isfinite, nan
+from math import nan
 from typing import NamedTuple
+
+from cython.cimports.libc.math import isfinite  # libm's, called from C where compiled (setup.py)
 
 from cosim import qp
 from cosim.barriers import Terms

@@ -11,11 +11,17 @@ vehicle differ by a distance along its heading:
 
 from __future__ import annotations
 
-from math import atan2, cos, degrees, radians, sin
+from math import pi
 from typing import TYPE_CHECKING
+
+from cython.cimports.libc.math import atan2, cos, sin  # libm's, called from C where compiled (setup.py)
 
 if TYPE_CHECKING:
     from cosim.config import VehicleParams
+
+# the factors math.radians and math.degrees multiply by (the same doubles): a product, not a Python call
+RAD_PER_DEG = pi / 180.0
+DEG_PER_RAD = 180.0 / pi
 
 
 def along(x: float, y: float, yaw_rad: float, distance_m: float) -> tuple[float, float]:
@@ -55,12 +61,12 @@ def center_from_cg(p: VehicleParams, x: float, y: float, yaw_rad: float) -> tupl
 
 def yaw_from_sumo(angle_deg: float) -> float:
     """Yaw [rad] of SUMO's navigational angle [deg]: ``radians(90 - angle)``, not wrapped (any branch of 2 pi)."""
-    return radians(90.0 - angle_deg)
+    return (90.0 - angle_deg) * RAD_PER_DEG
 
 
 def sumo_angle(yaw_rad: float) -> float:
     """SUMO's navigational angle [deg] (0 = north, clockwise, in [0, 360)) of a yaw [rad]."""
-    return (90.0 - degrees(yaw_rad)) % 360.0
+    return (90.0 - yaw_rad * DEG_PER_RAD) % 360.0
 
 
 def wrap_angle(a_rad: float) -> float:

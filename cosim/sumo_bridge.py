@@ -36,14 +36,17 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from math import cos, hypot, radians, sin, sqrt
+from math import hypot
 from types import ModuleType
 from typing import NamedTuple
 
+import cython
 import libsumo
+from cython.cimports.libc.math import cos, sin, sqrt  # libm's, called from C where compiled (setup.py)
 from libsumo import constants as tc  # the same values as traci.constants
 
 from cosim import frames
+from cosim.frames import RAD_PER_DEG
 from cosim.network import sumo_binary
 
 try:  # libsumo's C++ functions called directly (setup.py compiles it); else through libsumo's Python module
@@ -493,16 +496,23 @@ class SumoBridge:
             out.append(self._actor(vid, *r[_POS], r[_ANG], r[_SPD], r[_ACC]))
         return out
 
+    # fmt: off
+    @cython.locals(xf=cython.double, yf=cython.double, angle_deg=cython.double, speed_mps=cython.double,
+                   accel_mps2=cython.double, ln=cython.double, yaw=cython.double, c=cython.double, s=cython.double,
+                   back=cython.double)
+    # fmt: on
     def _actor(self, vid: str, xf: float, yf: float, angle_deg: float, speed_mps: float, accel_mps2: float) -> Actor:
-        """Road user ``vid`` with its front bumper at (xf, yf) [m], SUMO angle, speed and acceleration."""
+        """Road user ``vid`` with its front bumper at (xf, yf) [m], SUMO angle, speed and acceleration.
+
+        On C doubles where compiled (the same operations in the same order as plain Python)."""
         d = self._dims.get(vid)
         if d is None:  # length, width and class do not change: read once per road user
             v = self._s.vehicle
-            ln, wd = v.getLength(vid), v.getWidth(vid)
-            d = self._dims[vid] = (ln, wd, v.getVehicleClass(vid), 0.5 * hypot(ln, wd))
+            length, width = v.getLength(vid), v.getWidth(vid)
+            d = self._dims[vid] = (length, width, v.getVehicleClass(vid), 0.5 * hypot(length, width))
         ln, wd, vcl, rad = d
         # frames.yaw_from_sumo and frames.center_from_front_axis written out (two calls a road user a tick)
-        yaw = radians(90.0 - angle_deg)
+        yaw = (90.0 - angle_deg) * RAD_PER_DEG
         c, s = cos(yaw), sin(yaw)
         back = -0.5 * ln  # front bumper to footprint centre, along the heading [m]
         return _new_tuple(Actor, (vid, vcl, xf + back * c, yf + back * s, yaw, ln, wd, speed_mps, speed_mps * c,

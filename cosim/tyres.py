@@ -25,6 +25,7 @@ from typing import NamedTuple
 
 import cython
 import numpy as np
+from cython.cimports.libc.math import copysign, tan  # libm's, called from C where compiled (setup.py)
 
 from cosim.config import G_MPS2, VehicleParams
 
@@ -152,7 +153,6 @@ class Tyres:
             return linear
         fs, fk2, fk3, fmax = self.front.slide_rad, self.front.k2, self.front.k3, self.front.mu_fz
         rs, rk2, rk3, rmax = self.rear.slide_rad, self.rear.k2, self.rear.k3, self.rear.mu_fz
-        tan, copysign = math.tan, math.copysign
 
         # fmt: off
         @cython.locals(beta=cython.double, r=cython.double, v=cython.double, delta=cython.double,

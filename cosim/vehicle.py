@@ -21,10 +21,10 @@ two plants a controller kind plugs into the tick loop.
 from __future__ import annotations
 
 from collections.abc import Callable
-from math import atan, cos, sin, tan
 from typing import NamedTuple
 
 import cython
+from cython.cimports.libc.math import atan, cos, sin, tan  # libm's, called from C where compiled (setup.py)
 
 from cosim.config import VehicleParams
 from cosim.tyres import Tyres

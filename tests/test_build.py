@@ -7,6 +7,7 @@ import hashlib
 import importlib
 import importlib.machinery
 import importlib.util
+import math
 import os
 import struct
 import subprocess
@@ -20,7 +21,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cosim
-from cosim import barriers, reference, tyres, vehicle
+from cosim import barriers, frames, reference, sumo_bridge, tyres, vehicle
 from cosim.config import VehicleParams
 from cosim.reference import Projection
 
@@ -91,6 +92,7 @@ def _setup_py():
     """setup.py as a module (its setup() call runs only as __main__, as setuptools runs it)."""
     spec = importlib.util.spec_from_file_location("_cosim_setup", ROOT / "setup.py")
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up by name
     spec.loader.exec_module(mod)
     return mod
 
@@ -130,6 +132,7 @@ def _plain(name: str):
     """cosim/<name>.py run as plain Python under another name, whether or not cosim.<name> is compiled."""
     spec = importlib.util.spec_from_file_location(f"_plain_{name}", ROOT / "cosim" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up by name
     spec.loader.exec_module(mod)
     return mod
 
@@ -223,3 +226,35 @@ def test_the_compiled_projection_is_its_python_sources_to_the_last_bit(steps, qu
     for x, y, hint in queries:
         a, b = compiled.project(x, y, hint), plain.project(x, y, hint)
         assert _bits(a[:4]) == _bits(b[:4]) and a.index == b.index
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=300)
+@given(x=st.floats(allow_nan=True, allow_infinity=True))
+def test_the_degree_factors_are_those_math_radians_and_degrees_multiply_by(x):
+    """frames converts degrees by a product with RAD_PER_DEG / DEG_PER_RAD instead of a Python call: the same
+    floats as math.radians and math.degrees, to the last bit."""
+    assert _bits([x * frames.RAD_PER_DEG, x * frames.DEG_PER_RAD]) == _bits([math.radians(x), math.degrees(x)])
+
+
+PLAIN_FRAMES, PLAIN_BRIDGE = _plain("frames"), _plain("sumo_bridge")
+ANGLE = st.floats(-720.0, 720.0, **FINITE)
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=300)
+@given(
+    front=st.tuples(COORD, COORD), angle=ANGLE, speed=st.floats(0.0, 40.0, **FINITE), accel=RATE,
+    size=st.tuples(st.floats(0.5, 20.0, **FINITE), st.floats(0.3, 3.0, **FINITE)), yaw=st.floats(-20.0, 20.0, **FINITE),
+)  # fmt: skip
+def test_the_compiled_frames_and_road_users_are_their_python_sources_to_the_last_bit(front, angle, speed, accel,
+                                                                                      size, yaw):  # fmt: skip
+    """The ego's front bumper, SUMO's angles both ways and a road user as the bridge reads it (C doubles and
+    libm's sine and cosine where compiled): the same floats as the modules run as plain Python."""
+    out = []
+    for fr, mod in ((frames, sumo_bridge), (PLAIN_FRAMES, PLAIN_BRIDGE)):
+        bridge = mod.SumoBridge()
+        length, width = size
+        bridge._dims["bike"] = (length, width, "bicycle", 0.5 * math.hypot(length, width))  # read once from SUMO
+        actor = bridge._actor("bike", *front, angle, speed, accel)
+        values = [*actor[2:], *fr.front_from_cg(P, *front, yaw), fr.yaw_from_sumo(angle), fr.sumo_angle(yaw)]
+        out.append((actor[:2], _bits(values)))
+    assert out[0] == out[1]
