@@ -19,12 +19,15 @@ Python module: a step that fails may have changed the simulation, and the module
 against the step itself.
 """
 
-from libc.math cimport sqrt
+from cpython.object cimport PyObject, PyTypeObject
+from libc.math cimport cos, sin, sqrt
 from libcpp cimport bool as cbool
 from libcpp.string cimport string
 from libcpp.vector cimport vector
 
 import libsumo
+
+from cosim.frames import RAD_PER_DEG
 
 cdef extern from "<dlfcn.h>" nogil:
     void* dlopen(const char* filename, int flags)
@@ -97,18 +100,25 @@ def _resolve(str library_path):
 _resolve(libsumo._libsumo.__file__)
 
 
-def road_users(str ego_id, double reach_m):
-    """Every vehicle but ``ego_id`` whose front bumper is within ``reach_m`` [m] of the ego's, in id order:
-    a list of ``(id, x_front_m, y_front_m, sumo_angle_deg, speed_mps, accel_mps2)``.
+cdef double _RAD_PER_DEG = RAD_PER_DEG  # math.radians' factor (cosim.frames)
 
-    The same as sorting ``vehicle.getIDList()`` and calling the four getters through the Python module:
-    byte order of UTF-8 ids is code-point order, and ``sqrt(dx*dx + dy*dy) > reach`` is the same double
-    arithmetic (``setup.py``: no FMA)."""
+
+def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
+    """Every vehicle but ``ego_id`` whose front bumper is within ``reach_m`` [m] of the ego's, in id order,
+    each an ``actor`` (:class:`cosim.sumo_bridge.Actor`): what ``SumoBridge._actor`` makes of its front
+    bumper, SUMO angle, speed and acceleration, in the same double operations in the same order.
+
+    ``dims``: id -> (length [m], width [m], vClass, circumradius [m]); ``read_dims(id)`` gives (and keeps)
+    those of an id not in it. The same as sorting ``vehicle.getIDList()`` and calling the four getters
+    through the Python module: byte order of UTF-8 ids is code-point order, and ``sqrt(dx*dx + dy*dy) >
+    reach`` is the same double arithmetic (``setup.py``: no FMA). Built here, a road user costs no
+    intermediate tuple, no Python call and no ``tuple.__new__`` argument handling."""
     cdef string ego = ego_id.encode()
     cdef vector[string] ids = _id_list()
     sort(ids.begin(), ids.end())
     cdef TraCIPosition p = _position(ego, False)
-    cdef double ex = p.x, ey = p.y, dx, dy
+    cdef double ex = p.x, ey = p.y, dx, dy, angle, speed, accel, length, yaw, c, s, back
+    cdef PyTypeObject* tuple_type = <PyTypeObject*>tuple
     out = []
     for vid in ids:
         if vid == ego:
@@ -118,7 +128,19 @@ def road_users(str ego_id, double reach_m):
         dy = p.y - ey
         if sqrt(dx * dx + dy * dy) > reach_m:
             continue
-        out.append((vid.decode(), p.x, p.y, _angle(vid), _speed(vid), _acceleration(vid)))
+        angle, speed, accel = _angle(vid), _speed(vid), _acceleration(vid)
+        key = vid.decode()
+        d = dims.get(key)
+        if d is None:
+            d = read_dims(key)
+        length = d[0]
+        yaw = (90.0 - angle) * _RAD_PER_DEG
+        c, s = cos(yaw), sin(yaw)
+        back = -0.5 * length  # front bumper to footprint centre, along the heading [m]
+        fields = (key, d[2], p.x + back * c, p.y + back * s, yaw, d[0], d[1], speed, speed * c, speed * s,
+                  accel * c, accel * s, d[3])
+        args = (fields,)  # tuple's own constructor with the subclass, as tuple.__new__(actor, fields) calls it
+        out.append(tuple_type.tp_new(actor, <PyObject*>args, NULL))
     return out
 
 

@@ -467,8 +467,7 @@ class SumoBridge:
         """libsumo: the road users in range, read with getters."""
         if self._cpp is not None:
             try:
-                actor = self._actor
-                return [actor(*r) for r in self._cpp.road_users(EGO, self.sensing_range_m)]
+                return self._cpp.road_users(EGO, self.sensing_range_m, Actor, self._dims, self._read_dims)
             except RuntimeError:  # as in place_ego
                 pass
         v = self._s.vehicle
@@ -504,12 +503,12 @@ class SumoBridge:
     def _actor(self, vid: str, xf: float, yf: float, angle_deg: float, speed_mps: float, accel_mps2: float) -> Actor:
         """Road user ``vid`` with its front bumper at (xf, yf) [m], SUMO angle, speed and acceleration.
 
-        On C doubles where compiled (the same operations in the same order as plain Python)."""
+        On C doubles where compiled (the same operations in the same order as plain Python); where
+        ``cosim.libsumo_cpp`` is built, its ``road_users`` makes the same in C++ (tests/test_libsumo_cpp.py
+        compares whole runs both ways)."""
         d = self._dims.get(vid)
-        if d is None:  # length, width and class do not change: read once per road user
-            v = self._s.vehicle
-            length, width = v.getLength(vid), v.getWidth(vid)
-            d = self._dims[vid] = (length, width, v.getVehicleClass(vid), 0.5 * hypot(length, width))
+        if d is None:
+            d = self._read_dims(vid)
         ln, wd, vcl, rad = d
         # frames.yaw_from_sumo and frames.center_from_front_axis written out (two calls a road user a tick)
         yaw = (90.0 - angle_deg) * RAD_PER_DEG
@@ -517,6 +516,14 @@ class SumoBridge:
         back = -0.5 * ln  # front bumper to footprint centre, along the heading [m]
         return _new_tuple(Actor, (vid, vcl, xf + back * c, yf + back * s, yaw, ln, wd, speed_mps, speed_mps * c,
                                   speed_mps * s, accel_mps2 * c, accel_mps2 * s, rad))  # fmt: skip
+
+    def _read_dims(self, vid: str) -> tuple[float, float, str, float]:
+        """Road user ``vid``'s length [m], width [m], vClass and footprint circumradius [m], read from SUMO and
+        kept: they do not change, so they are read once per road user."""
+        v = self._s.vehicle
+        length, width = v.getLength(vid), v.getWidth(vid)
+        d = self._dims[vid] = (length, width, v.getVehicleClass(vid), 0.5 * hypot(length, width))
+        return d
 
     def present(self) -> set[str]:
         """Ids of the road users in the simulation now."""

@@ -4,6 +4,7 @@ through libsumo's Python module give, and SUMO refusing a call still raises SUMO
 from __future__ import annotations
 
 import math
+import struct
 
 import libsumo
 import pytest
@@ -13,6 +14,11 @@ from cosim import batch, bench, scene, simulate, sumo_bridge
 from cosim.sumo_bridge import EGO, RunFiles, SumoBridge
 
 pytestmark = pytest.mark.skipif(sumo_bridge.libsumo_cpp is None, reason="cosim.libsumo_cpp is not compiled")
+
+
+def _bits(values) -> list[bytes]:
+    """Each float as its 8 bytes: equal only if equal to the last bit."""
+    return [struct.pack("<d", x) for x in values]
 
 
 def _timing_free(row) -> tuple:
@@ -94,15 +100,17 @@ def test_road_users_are_those_in_range_in_id_order(tmp_path):
             v.moveToXY(vid, "", 0, x, -1.6, 90.0, 2)
         bridge.step()
         ex, ey = v.getPosition(EGO)
-        got = sumo_bridge.libsumo_cpp.road_users(EGO, 40.0)
+        got = sumo_bridge.libsumo_cpp.road_users(EGO, 40.0, sumo_bridge.Actor, bridge._dims, bridge._read_dims)
+        assert sorted(bridge._dims) == ["Z", "a", "b"]  # read from SUMO once each, for the Python path too
         want = []
         for vid in sorted(v.getIDList()):
             x, y = v.getPosition(vid)
             dx, dy = x - ex, y - ey
             if vid != EGO and math.sqrt(dx * dx + dy * dy) <= 40.0:  # the bridge's range test
-                want.append((vid, x, y, v.getAngle(vid), v.getSpeed(vid), v.getAcceleration(vid)))
-        assert [r[0] for r in got] == ["Z", "a", "b"]
-        assert got == want
+                want.append(bridge._actor(vid, x, y, v.getAngle(vid), v.getSpeed(vid), v.getAcceleration(vid)))
+        assert [a.id for a in got] == ["Z", "a", "b"]
+        assert all(type(a) is sumo_bridge.Actor for a in got)
+        assert [_bits(a[2:]) for a in got] == [_bits(a[2:]) for a in want] and got == want
     finally:
         bridge.close()
 
