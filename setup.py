@@ -16,6 +16,7 @@ was compiled from (``cosim.stale_compiled`` compares it with the ``.py``). Optio
 at hand, or with COSIM_PURE=1 set at install (which also removes an earlier build's compiled modules),
 cosim installs and runs as plain Python.
 
+``cosim/tuples_c.pyx`` (C) makes the tick's NamedTuples by tuple's own constructor (:mod:`cosim.tuples`).
 ``cosim/libsumo_cpp.pyx`` (C++) calls the libsumo functions of a tick directly; it needs SUMO's headers,
 from the eclipse-sumo package (a build requirement, pyproject.toml). Without it, or where it does not
 build, the SUMO bridge calls libsumo's Python module."""
@@ -72,6 +73,8 @@ def extensions() -> list[Extension]:
     # a*b+c stays two roundings, as in Python; sin and cos each as Python's math calls them
     flags = ["-ffp-contract=off", "-fno-builtin-sin", "-fno-builtin-cos"]
     modules = [Extension(f"cosim.{m}", [f"cosim/{m}.py"], extra_compile_args=flags) for m in TICK_MODULES]
+    if TICK_MODULES:  # what they make their NamedTuples with
+        modules.append(Extension("cosim.tuples_c", ["cosim/tuples_c.pyx"], extra_compile_args=flags))
     sumo_headers = sumo_include()
     if sumo_headers is not None:
         modules.append(Extension("cosim.libsumo_cpp", ["cosim/libsumo_cpp.pyx"], include_dirs=[sumo_headers],

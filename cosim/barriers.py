@@ -44,12 +44,11 @@ from typing import TYPE_CHECKING, NamedTuple
 import cython
 from cython.cimports.libc.math import cos, sin, sqrt  # libm's, called from C where compiled (setup.py)
 
+from cosim.tuples import new_tuple
 from cosim.vehicle import Coefficients, Rates, State
 
 if TYPE_CHECKING:
     from cosim.reference import Projection
-
-_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 
 
 class Terms(NamedTuple):
@@ -162,7 +161,7 @@ def circles_rates(
         cross = -dx * st + dy * ct  # d . n
         along = dx * ct + dy * st  # d . t
         out.append(
-            _new_tuple(Terms, (
+            new_tuple(Terms, (
                 dx * dx + dy * dy - radius * radius,  # value
                 2.0 * (dx * ex + dy * ey),  # d1
                 2.0 * (ex * ex + ey * ey) + 2.0 * (lf2_turn * cross - dx * oax - dy * oay),  # lf2
@@ -190,7 +189,7 @@ def lateral(s: State, v: float, rt: Rates, accel_input: bool, pr: Projection) ->
     chi = s.beta + s.psi - pr.psi_rad
     sc, cc = sin(chi), cos(chi)
     psi_path_rate = kappa * v * cc / (1.0 - kappa * e_y)
-    return _new_tuple(Lateral, (
+    return new_tuple(Lateral, (
         e_y,
         v * sc,
         v * cc * (rt.thf - psi_path_rate),

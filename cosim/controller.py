@@ -41,6 +41,7 @@ from itertools import chain
 from math import nan
 from typing import NamedTuple
 
+import cython
 from cython.cimports.libc.math import isfinite  # libm's, called from C where compiled (setup.py)
 
 from cosim import qp
@@ -48,6 +49,7 @@ from cosim.barriers import Terms
 from cosim.config import CONTROLLERS, Gains, Limits
 from cosim.qp import Rows, Workspace
 from cosim.tracking import ClfRow
+from cosim.tuples import new_tuple
 from cosim.vehicle import Rates
 
 
@@ -96,7 +98,6 @@ class Command(NamedTuple):
 
 
 Interval = tuple[float, float]  # (lo, hi)
-_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 
 
 def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
@@ -316,13 +317,18 @@ class Controller:
         name = "nonfinite" if relaxed.status == qp.SOLVED else qp.status_name(relaxed.status)
         return self._last_resort(v, rt, steer, barriers, name, solve_us)
 
+    # fmt: off
+    @cython.locals(v=cython.double, lo=cython.double, hi=cython.double, amax=cython.double, k=cython.double,
+                   f=cython.double, a3=cython.double, a4=cython.double, a=cython.double, b=cython.double)
+    # fmt: on
     def hard_interval(self, v: float, rt: Rates, rows: list[Terms], steer: Interval) -> Interval | None:
         """The steer-only hard QP's feasible steers: the steer interval cut by the friction rows and every
         barrier row (each ``a delta <= b``), or None when it is empty.
 
         Every hard row but the HOCLF constrains the steer alone: together they are one interval, so the
         hard QP is ``min delta^2 + q slack^2`` over it (the same optimum, three rows for PIQP). One pass
-        over the rows, without building the blocks (the relaxed QP builds them when it runs).
+        over the rows, without building the blocks (the relaxed QP builds them when it runs). On C doubles
+        where compiled (the same operations in the same order as plain Python).
         """
         lo, hi = steer
         amax = self._lat_accel_max_mps2
@@ -412,4 +418,4 @@ class Controller:
             lo, hi = self.accel_interval(v)
             accel = min(max(x[layout.accel_col], lo), hi)
         self.steer_prev_rad = d
-        return _new_tuple(Command, (d, accel, x[layout.slack_col], status, solve_us, relaxed, False))
+        return new_tuple(Command, (d, accel, x[layout.slack_col], status, solve_us, relaxed, False))

@@ -34,6 +34,8 @@ from typing import NamedTuple
 import numpy as np
 import piqp
 
+from cosim.tuples import new_tuple
+
 
 def _plain_build() -> ModuleType:
     try:
@@ -126,9 +128,6 @@ class Solution(NamedTuple):
     status: int  # PIQP's status code
     x: list[float]  # z, in the layout's column order (``Layout.index`` of a single-column block)
     solve_us: float  # setup + solve wall time [us]
-
-
-_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 
 
 class Workspace:
@@ -227,7 +226,7 @@ class Workspace:
         # positional (P, c, A, b, G, h_l, h_u): pybind11's keyword matching costs 0.7 us a call
         self._setup(P, c, None, None, self.G, None, self.h_u)
         status = self._run()
-        return _new_tuple(Solution, (status, self._result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
+        return new_tuple(Solution, (status, self._result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
 
 
 class TracedQP(NamedTuple):

@@ -14,6 +14,8 @@ from typing import NamedTuple
 import cython
 import numpy as np
 
+from cosim.tuples import new_tuple
+
 
 class Projection(NamedTuple):
     s_m: float  # arc length of the foot point
@@ -134,8 +136,8 @@ class ReferencePath:
             frac = 0.0
         if 1.0 < frac:
             frac = 1.0
-        return _new_tuple(Projection, (self._s0[i] + t, ux * py - uy * px, self._vpsi[i] + frac * self._dpsi[i],
-                                       self._kappa[i], i))  # fmt: skip
+        return new_tuple(Projection, (self._s0[i] + t, ux * py - uy * px, self._vpsi[i] + frac * self._dpsi[i],
+                                      self._kappa[i], i))  # fmt: skip
 
     def max_curvature(self, window_m: float) -> float:
         """The largest heading change per arc length [1/m] over any stretch of ``window_m`` [m] (a curvature
@@ -150,9 +152,6 @@ class ReferencePath:
         """Position [m] at arc length ``s_m``, clamped to the path."""
         s = min(max(s_m, 0.0), self.length_m)
         return float(np.interp(s, self.s, self.points[:, 0])), float(np.interp(s, self.s, self.points[:, 1]))
-
-
-_new_tuple = tuple.__new__  # a NamedTuple from its fields in order, without the keyword constructor
 
 
 # fmt: off

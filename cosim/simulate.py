@@ -43,11 +43,11 @@ from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import Actor, RunFiles, SumoBridge, write_routes
 from cosim.tables import ActorRow, TickRow
 from cosim.tracking import Tracker, Tracking
+from cosim.tuples import new_tuple
 from cosim.tyres import Tyres
 from cosim.vehicle import ConstantSpeed, PlantState, Rates, State, VariableSpeed, lateral_accel
 
 DEADLINE_EVERY = 50  # ticks between checks of a run's wall-time deadline
-_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 
 
 @dataclass
@@ -366,7 +366,7 @@ def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]
     steer, accel = act(lp, t_s, ego, sensed, rows, cmd)
     nxt = lp.plant.step(ego.state, ego.speed_mps, steer, accel, lp.dt_s)
     sumo_ns = advance(lp, nxt, accel)
-    out = _new_tuple(Outcome, (cmd, steer, accel, nxt, (c1 - c0) * 1e-3, sumo_ns * 1e-3))
+    out = new_tuple(Outcome, (cmd, steer, accel, nxt, (c1 - c0) * 1e-3, sumo_ns * 1e-3))
     record(lp, t_s, ego, sensed, rows, out)
     end = end_reason(lp, rows.tracking)
     lp.record.tick_us.append((perf() - t0) * 1e-3)
@@ -376,7 +376,7 @@ def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]
 def sense(lp: Loop) -> Sensed:
     """SUMO's road users within the sensing range and the static obstacles, true and as sensed."""
     truth = lp.bridge.actors()
-    return _new_tuple(Sensed, (truth, lp.sensor(truth) if lp.sensor.noisy else truth))
+    return new_tuple(Sensed, (truth, lp.sensor(truth) if lp.sensor.noisy else truth))
 
 
 def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
@@ -390,7 +390,7 @@ def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
         lp.plan.observe_turn(v, lp.v_des_mps, tr.proj, sensed.seen)
     radii = lp.radii(sensed.seen)
     obstacles = lp.obstacle_rows(s, v, rt, sensed.seen, radii)
-    return _new_tuple(Rows, (rt, tr, obstacles, lp.road_rows(tr.proj, tr.lat), radii))
+    return new_tuple(Rows, (rt, tr, obstacles, lp.road_rows(tr.proj, tr.lat), radii))
 
 
 def act(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, cmd: Command) -> tuple[float, float]:
@@ -420,7 +420,7 @@ def advance(lp: Loop, nxt: PlantState, accel_mps2: float) -> int:
 def record(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, out: Outcome) -> None:
     """Keep what the rows of tick ``t_s`` are made of; :meth:`Record.build_rows` builds them after the loop."""
     yield_to = lp.plan.yielding_to if lp.plan is not None else None
-    lp.record.raw.append(_new_tuple(TickRaw, (t_s, ego, sensed.truth, rows, out, yield_to)))
+    lp.record.raw.append(new_tuple(TickRaw, (t_s, ego, sensed.truth, rows, out, yield_to)))
 
 
 def end_reason(lp: Loop, tr: Tracking) -> str | None:

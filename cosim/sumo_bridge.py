@@ -48,6 +48,7 @@ from libsumo import constants as tc  # the same values as traci.constants
 from cosim import frames
 from cosim.frames import RAD_PER_DEG
 from cosim.network import sumo_binary
+from cosim.tuples import new_tuple
 
 try:  # libsumo's C++ functions called directly (setup.py compiles it); else through libsumo's Python module
     from cosim import libsumo_cpp
@@ -59,7 +60,6 @@ EGO = "ego"
 _VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION)
 _POS, _ANG, _SPD, _ACC = _VARS
 OBSTACLE_POLYGON_TYPE = "cosim.obstacle"
-_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 SSM_OPTIONS = {  # SUMO's SSM device on the ego, every step of every encounter
     "--device.ssm.explicit": EGO,
     "--device.ssm.measures": "TTC DRAC PET",
@@ -514,8 +514,8 @@ class SumoBridge:
         yaw = (90.0 - angle_deg) * RAD_PER_DEG
         c, s = cos(yaw), sin(yaw)
         back = -0.5 * ln  # front bumper to footprint centre, along the heading [m]
-        return _new_tuple(Actor, (vid, vcl, xf + back * c, yf + back * s, yaw, ln, wd, speed_mps, speed_mps * c,
-                                  speed_mps * s, accel_mps2 * c, accel_mps2 * s, rad))  # fmt: skip
+        return new_tuple(Actor, (vid, vcl, xf + back * c, yf + back * s, yaw, ln, wd, speed_mps, speed_mps * c,
+                                 speed_mps * s, accel_mps2 * c, accel_mps2 * s, rad))  # fmt: skip
 
     def _read_dims(self, vid: str) -> tuple[float, float, str, float]:
         """Road user ``vid``'s length [m], width [m], vClass and footprint circumradius [m], read from SUMO and

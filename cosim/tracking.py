@@ -22,9 +22,8 @@ from cosim import barriers
 from cosim.barriers import Circle, Lateral
 from cosim.config import TRACKING, Gains
 from cosim.reference import Projection, ReferencePath
+from cosim.tuples import new_tuple
 from cosim.vehicle import Rates, State
-
-_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 
 
 class ClfRow(NamedTuple):
@@ -71,7 +70,7 @@ class Tracker:
         lat = barriers.lateral(s, v, rt, accel_input, pr)
         if self.kind == "sliding":
             val, lfv, lgd, lga, _ = barriers.sliding(lat, g.sliding_lambda)
-            row = _new_tuple(ClfRow, (lgd, lga, -(lfv + g.sliding_rate * val)))  # V' + c V <= slack
+            row = new_tuple(ClfRow, (lgd, lga, -(lfv + g.sliding_rate * val)))  # V' + c V <= slack
         else:
             if self.kind == "cross_track":
                 t = barriers.cross_track_rates(lat)
@@ -79,6 +78,6 @@ class Tracker:
                 tx, ty = self.path.point_at(pr.s_m + self.lookahead_m) if self.kind == "lookahead" else (gx, gy)
                 t = barriers.circle_rates(s, v, rt, accel_input, Circle(tx, ty), 0.0)
             val = t.value
-            row = _new_tuple(ClfRow, (t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value)))  # eq. 19
+            row = new_tuple(ClfRow, (t.lglf, t.lga, -(t.lf2 + g.clf_a1 * t.d1 + g.clf_a2 * t.value)))  # eq. 19
         goal_dist = hypot(s.x - gx, s.y - gy)
-        return _new_tuple(Tracking, (row, val, pr.e_y_m, goal_dist, pr.s_m, pr, lat))
+        return new_tuple(Tracking, (row, val, pr.e_y_m, goal_dist, pr.s_m, pr, lat))

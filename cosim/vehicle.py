@@ -27,9 +27,8 @@ import cython
 from cython.cimports.libc.math import atan, cos, sin, tan  # libm's, called from C where compiled (setup.py)
 
 from cosim.config import VehicleParams
+from cosim.tuples import new_tuple
 from cosim.tyres import Tyres
-
-_new_tuple = tuple.__new__  # a NamedTuple from all its fields in order: half the keyword constructor's cost
 
 
 class Coefficients(NamedTuple):
@@ -124,7 +123,7 @@ def rk4_step(s: State, delta: float, c: Coefficients, v: float, dt: float) -> St
     th = be + pe
     dx4, dy4, dp4 = v * cos(th), v * sin(th), re
     w = dt / 6.0
-    return _new_tuple(State, (
+    return new_tuple(State, (
         beta + w * (db1 + 2.0 * db2 + 2.0 * db3 + db4),
         r + w * (dr1 + 2.0 * dr2 + 2.0 * dr3 + dr4),
         x + w * (dx1 + 2.0 * dx2 + 2.0 * dx3 + dx4),
@@ -163,7 +162,7 @@ def tyre_rk4_step(tyres: Tyres, s: State, delta: float, v: float, dt: float) -> 
     th = be + pe
     dx4, dy4, dp4 = v * cos(th), v * sin(th), re
     w = dt / 6.0
-    return _new_tuple(State, (
+    return new_tuple(State, (
         beta + w * (db1 + 2.0 * db2 + 2.0 * db3 + db4),
         r + w * (dr1 + 2.0 * dr2 + 2.0 * dr3 + dr4),
         x + w * (dx1 + 2.0 * dx2 + 2.0 * dx3 + dx4),
@@ -191,7 +190,7 @@ def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool
     """
     if kinematic:
         return kinematic_rates(p, v)
-    return _new_tuple(Rates, (c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, -s.beta / v))
+    return new_tuple(Rates, (c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, -s.beta / v))
 
 
 class YawRates(NamedTuple):
@@ -291,7 +290,7 @@ def dynamic_step(lateral: Lateral, s: State, v: float, delta: float, accel: floa
     th = be + pe
     dx4, dy4, dp4 = v_end * cos(th), v_end * sin(th), re
     w = dt_eff / 6.0
-    return _new_tuple(State, (
+    return new_tuple(State, (
         b0 + w * (db1 + 2 * db2 + 2 * db3 + db4),
         r0 + w * (dr1 + 2 * dr2 + 2 * dr3 + dr4),
         x0 + w * (dx1 + 2 * dx2 + 2 * dx3 + dx4),
@@ -333,8 +332,8 @@ class ConstantSpeed:
 
     def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
         if self.tyres.fiala:
-            return _new_tuple(PlantState, (tyre_rk4_step(self.tyres, s, steer, v, dt), v, False))
-        return _new_tuple(PlantState, (rk4_step(s, steer, self.coefficients, v, dt), v, False))
+            return new_tuple(PlantState, (tyre_rk4_step(self.tyres, s, steer, v, dt), v, False))
+        return new_tuple(PlantState, (rk4_step(s, steer, self.coefficients, v, dt), v, False))
 
 
 class VariableSpeed:
@@ -374,6 +373,6 @@ class VariableSpeed:
         """One step of ``dt`` [s]: the dynamic model (:func:`dynamic_step`) at or above ``v_kinematic``, the
         kinematic one (:func:`kinematic_step`) below it or when the step ends near standstill."""
         if integrates_kinematic(v, accel, dt, self.v_kinematic_mps):
-            return _new_tuple(PlantState, (*kinematic_step(self.params, s, v, steer, accel, dt), True))
+            return new_tuple(PlantState, (*kinematic_step(self.params, s, v, steer, accel, dt), True))
         lateral = self.tyres.derivatives if self.tyres.fiala else linear_lateral(self._coefficients(v))
-        return _new_tuple(PlantState, (*dynamic_step(lateral, s, v, steer, accel, dt), False))
+        return new_tuple(PlantState, (*dynamic_step(lateral, s, v, steer, accel, dt), False))

@@ -16,18 +16,19 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cosim
-from cosim import barriers, frames, reference, sumo_bridge, tyres, vehicle
-from cosim.config import VehicleParams
+from cosim import barriers, controller, frames, reference, sumo_bridge, tuples, tyres, vehicle
+from cosim.config import Gains, Limits, VehicleParams
 from cosim.reference import Projection
 
 SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
 LISTED = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
-CYTHON_ONLY = ["libsumo_cpp"]  # written in Cython (.pyx): compiled where it builds, else absent
+CYTHON_ONLY = ["libsumo_cpp", "tuples_c"]  # written in Cython (.pyx): compiled where it builds, else absent
 
 
 def built_modules() -> set[str]:
@@ -102,9 +103,10 @@ def test_every_compiled_module_is_optional_so_that_no_compiler_means_plain_pytho
     monkeypatch.setattr(setup_py, "TICK_MODULES", ["frames"])  # one small module: cythonize is quick
     monkeypatch.setattr(setup_py, "sumo_include", lambda: None)  # and not cosim.libsumo_cpp (below)
     monkeypatch.delenv("COSIM_PURE", raising=False)
-    (ext,) = setup_py.extensions()
-    assert ext.name == "cosim.frames" and ext.optional  # cythonize returns new Extensions, without the flag
-    assert "-ffp-contract=off" in ext.extra_compile_args
+    exts = setup_py.extensions()
+    assert [e.name for e in exts] == ["cosim.frames", "cosim.tuples_c"]
+    assert all(e.optional for e in exts)  # cythonize returns new Extensions, without the flag
+    assert all("-ffp-contract=off" in e.extra_compile_args for e in exts)
 
 
 def test_the_libsumo_module_is_built_as_cpp_against_sumos_headers_and_optional(monkeypatch):
@@ -258,3 +260,38 @@ def test_the_compiled_frames_and_road_users_are_their_python_sources_to_the_last
         values = [*actor[2:], *fr.front_from_cg(P, *front, yaw), fr.yaw_from_sumo(angle), fr.sumo_angle(yaw)]
         out.append((actor[:2], _bits(values)))
     assert out[0] == out[1]
+
+
+PLAIN_CONTROLLER = _plain("controller")
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=300)
+@given(
+    v=st.floats(0.0, 40.0, **FINITE), rates=st.tuples(RATE, RATE, RATE),
+    rows=st.lists(st.tuples(*[st.floats(-1e3, 1e3, **FINITE)] * 5), max_size=5),
+    lo=st.floats(-0.6, 0.6, **FINITE), width=st.floats(0.0, 0.2, **FINITE),
+)  # fmt: skip
+def test_the_compiled_hard_interval_is_its_python_sources_to_the_last_bit(v, rates, rows, lo, width):
+    """Controller.hard_interval (the steer-only hard QP's feasible steers) runs on C doubles where compiled:
+    the same interval, or None, as the module run as plain Python."""
+    out = []
+    for mod in (controller, PLAIN_CONTROLLER):
+        ctl = mod.Controller(mod.DESIGNS["hoclf-hocbf"], Gains(), Limits(), 0.01)
+        box = ctl.hard_interval(v, vehicle.Rates(*rates), [barriers.Terms(*r) for r in rows], (lo, lo + width))
+        out.append(None if box is None else _bits(box))
+    assert out[0] == out[1]
+
+
+def test_new_tuple_makes_the_namedtuple_tuple_new_makes():
+    """cosim.tuples.new_tuple (C where tuples_c is built): the same object as tuple.__new__ and the keyword
+    constructor, of the class asked for; a class that is not a tuple's is a TypeError."""
+    fields = (1.0, -0.0, 3.5, float("nan"), 2.0)
+    made = tuples.new_tuple(barriers.Terms, fields)
+    assert type(made) is barriers.Terms and made._fields == barriers.Terms._fields
+    assert _bits(made) == _bits(tuple.__new__(barriers.Terms, fields)) == _bits(barriers.Terms(*fields))
+    assert made.lf2 == 3.5 and made._replace(lf2=0.0).lf2 == 0.0
+    assert (tuples.new_tuple is tuple.__new__) == ("tuples_c" not in built_modules())
+    with pytest.raises(TypeError):
+        tuples.new_tuple(3, (1.0,))
+    with pytest.raises(TypeError):
+        tuples.new_tuple(dict, (1.0,))

@@ -1,0 +1,16 @@
+"""A NamedTuple from the tuple of all its fields in order, for the tick's records of every tick.
+
+``new_tuple(cls, fields)`` is ``tuple.__new__(cls, fields)``: the same object as ``cls(*fields)``, at half
+the cost of the generated constructor (no Python frame, no keyword handling). Where ``setup.py`` built
+``cosim/tuples_c.pyx``, it is that module's C version, which calls tuple's constructor directly; else
+``tuple.__new__`` itself.
+"""
+
+from __future__ import annotations
+
+try:
+    from cosim.tuples_c import new_tuple
+except ImportError:  # not compiled: the method itself
+    new_tuple = tuple.__new__
+
+__all__ = ["new_tuple"]
