@@ -59,8 +59,29 @@ def blend(a: np.ndarray, b: np.ndarray, start_m: float, length_m: float, step_m:
     return ra + w * (rb - ra)
 
 
+@cython.cclass
 class ReferencePath:
-    """A resampled polyline; :meth:`project` finds the foot point of a position near a hint segment."""
+    """A resampled polyline; :meth:`project` finds the foot point of a position near a hint segment.
+
+    Where compiled (``setup.py``), an extension type whose per-segment tables are C arrays of doubles:
+    the projection reads them without an attribute lookup or a Python float each (the same doubles as
+    the lists plain Python reads). Its attributes are read-only there."""
+
+    points = cython.declare(object, visibility="readonly")
+    headings = cython.declare(object, visibility="readonly")
+    s = cython.declare(object, visibility="readonly")
+    length_m = cython.declare(cython.double, visibility="readonly")
+    kappa = cython.declare(object, visibility="readonly")
+    _x0 = cython.declare(cython.double[::1])
+    _y0 = cython.declare(cython.double[::1])
+    _ux = cython.declare(cython.double[::1])
+    _uy = cython.declare(cython.double[::1])
+    _len = cython.declare(cython.double[::1])
+    _s0 = cython.declare(cython.double[::1])
+    _vpsi = cython.declare(cython.double[::1])
+    _dpsi = cython.declare(cython.double[::1])
+    _kappa = cython.declare(cython.double[::1])
+    _n = cython.declare(cython.Py_ssize_t)
 
     def __init__(self, points: np.ndarray, step_m: float = 0.5):
         pts = resample(points, step_m)
@@ -80,17 +101,19 @@ class ReferencePath:
         self.s = np.concatenate([[0.0], np.cumsum(seg_len)])  # (N,) [m]
         self.length_m = float(self.s[-1])
         self.kappa = dpsi / seg_len  # (N-1,) [1/m]
-        # plain lists: the per-tick projection loop is faster on Python floats than on numpy scalars
-        self._x0 = pts[:-1, 0].tolist()
-        self._y0 = pts[:-1, 1].tolist()
-        self._ux = (d[:, 0] / seg_len).tolist()
-        self._uy = (d[:, 1] / seg_len).tolist()
-        self._len = seg_len.tolist()
-        self._s0 = self.s[:-1].tolist()
-        self._vpsi = vpsi.tolist()
-        self._dpsi = dpsi.tolist()
-        self._kappa = self.kappa.tolist()
-        self._n = len(self._len)
+        # per segment (vertex for _vpsi): C arrays where compiled, else plain lists (the per-tick projection
+        # loop is faster on Python floats than on numpy scalars)
+        table = _c_doubles if cython.compiled else _floats
+        self._x0 = table(pts[:-1, 0])
+        self._y0 = table(pts[:-1, 1])
+        self._ux = table(d[:, 0] / seg_len)
+        self._uy = table(d[:, 1] / seg_len)
+        self._len = table(seg_len)
+        self._s0 = table(self.s[:-1])
+        self._vpsi = table(vpsi)
+        self._dpsi = table(dpsi)
+        self._kappa = table(self.kappa)
+        self._n = len(seg_len)
 
     # fmt: off
     @cython.locals(x=cython.double, y=cython.double, hint=cython.Py_ssize_t, n=cython.Py_ssize_t,
@@ -154,12 +177,22 @@ class ReferencePath:
         return float(np.interp(s, self.s, self.points[:, 0])), float(np.interp(s, self.s, self.points[:, 1]))
 
 
+def _c_doubles(values: np.ndarray) -> np.ndarray:
+    """A contiguous float64 copy of ``values``, for a C array of doubles (a typed memoryview)."""
+    return np.ascontiguousarray(values, dtype=np.float64).copy()
+
+
+def _floats(values: np.ndarray) -> list[float]:
+    """``values`` as a list of Python floats (the same doubles)."""
+    return values.tolist()
+
+
 # fmt: off
 @cython.cfunc
 @cython.returns(cython.double)
-@cython.locals(i=cython.Py_ssize_t, x=cython.double, y=cython.double, px=cython.double, py=cython.double,
-               ux=cython.double, uy=cython.double, seg=cython.double, t=cython.double, qx=cython.double,
-               qy=cython.double)
+@cython.locals(path=ReferencePath, i=cython.Py_ssize_t, x=cython.double, y=cython.double, px=cython.double,
+               py=cython.double, ux=cython.double, uy=cython.double, seg=cython.double, t=cython.double,
+               qx=cython.double, qy=cython.double)
 # fmt: on
 def _segment_d2(path: ReferencePath, i: int, x: float, y: float) -> float:
     """Squared distance [m^2] from (x, y) to segment i of ``path`` (the end segments extend beyond the
