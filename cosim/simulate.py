@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from time import perf_counter_ns
 from typing import NamedTuple
 
+import cython
 import numpy as np
 
 from cosim import constraints, frames, passing
@@ -176,9 +177,11 @@ class ActuationDelay:
         return self.queue.popleft()
 
 
-@dataclass
+@cython.dataclasses.dataclass
+@cython.cclass
 class Loop:
-    """The objects the ticks of one run share."""
+    """The objects the ticks of one run share. Where compiled, an extension type: the tick's stages
+    (their ``lp`` a C-typed Loop) read its fields without an attribute lookup."""
 
     scene: Scene
     design: Design
@@ -346,6 +349,7 @@ def insert_ego(bridge: SumoBridge, scene: Scene) -> PlantState:
     return PlantState(s, sc.ego.speed_mps, False)
 
 
+@cython.locals(lp=Loop)
 def _insert(lp: Loop) -> PlantState:
     """:func:`insert_ego`, and the static obstacles' polygons as SUMO has them into the record."""
     ego = insert_ego(lp.bridge, lp.scene)
@@ -353,6 +357,7 @@ def _insert(lp: Loop) -> PlantState:
     return ego
 
 
+@cython.locals(lp=Loop)
 def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]:
     """One tick at time label ``t_s`` [s]: the ego's state at the next tick, and why the run ends (or None)."""
     perf = perf_counter_ns
@@ -373,12 +378,14 @@ def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]
     return nxt, end
 
 
+@cython.locals(lp=Loop)
 def sense(lp: Loop) -> Sensed:
     """SUMO's road users within the sensing range and the static obstacles, true and as sensed."""
     truth = lp.bridge.actors()
     return new_tuple(Sensed, (truth, lp.sensor(truth) if lp.sensor.noisy else truth))
 
 
+@cython.locals(lp=Loop)
 def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
     """The tracking row and the barrier rows the design plugs in, at the ego's state."""
     s, v = ego.state, ego.speed_mps
@@ -393,6 +400,7 @@ def constrain(lp: Loop, ego: PlantState, sensed: Sensed) -> Rows:
     return new_tuple(Rows, (rt, tr, obstacles, lp.road_rows(tr.proj, tr.lat), radii))
 
 
+@cython.locals(lp=Loop)
 def act(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, cmd: Command) -> tuple[float, float]:
     """Crash scripts whose trigger holds send their SUMO commands; the inputs that take effect now."""
     scripts, bridge = lp.scripts, lp.bridge
@@ -407,6 +415,7 @@ def act(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, cmd: 
     return lp.delay(cmd.steer_rad, cmd.accel_mps2)
 
 
+@cython.locals(lp=Loop)
 def advance(lp: Loop, nxt: PlantState, accel_mps2: float) -> int:
     """Place the ego's front bumper at its next state, with its speed and the acceleration [m/s^2] that
     took it there, and let SUMO take its step; the step's wall time [ns]."""
@@ -417,12 +426,14 @@ def advance(lp: Loop, nxt: PlantState, accel_mps2: float) -> int:
     return perf_counter_ns() - t0
 
 
+@cython.locals(lp=Loop)
 def record(lp: Loop, t_s: float, ego: PlantState, sensed: Sensed, rows: Rows, out: Outcome) -> None:
     """Keep what the rows of tick ``t_s`` are made of; :meth:`Record.build_rows` builds them after the loop."""
     yield_to = lp.plan.yielding_to if lp.plan is not None else None
     lp.record.raw.append(new_tuple(TickRaw, (t_s, ego, sensed.truth, rows, out, yield_to)))
 
 
+@cython.locals(lp=Loop)
 def end_reason(lp: Loop, tr: Tracking) -> str | None:
     """``goal`` when a goal point is reached, ``end_of_path`` at the path's end, else None."""
     if lp.goal_tolerance_m is not None:
