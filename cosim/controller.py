@@ -100,11 +100,15 @@ class Command(NamedTuple):
 Interval = tuple[float, float]  # (lo, hi)
 
 
+@cython.locals(r=tuple, t=tuple)
 def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
     """Whether every number a tick's QP is built from is finite: one sum (a NaN or an infinity anywhere
     makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over). The rows (tuples of floats)
     are summed in C, about 0.1 us a row in the loop; the whole check is 0.6-0.8 us a tick."""
-    scalars = v + v_des + rt[0] + rt[1] + rt[2] + track[0] + track[1] + track[2]
+    # every field by position, through tuple's own indexing where compiled (a NamedTuple subclass's goes
+    # through a Python-level __getitem__ call, about 750 instructions each)
+    r, t = cython.cast(tuple, rt), cython.cast(tuple, track)
+    scalars = v + v_des + r[0] + r[1] + r[2] + t[0] + t[1] + t[2]
     return isfinite(sum(chain.from_iterable(rows), scalars))
 
 
@@ -357,12 +361,7 @@ class Controller:
             ws = self._box = Workspace(qp.box_layout(), {"steer": 2.0, "track_slack": 2.0 * self.gains.slack_weight})
             ws.set_slack("tracking", "track_slack")
             ws.set_fixed("steer", "steer", (1.0, -1.0))
-        # entry by entry: four scalars cost less than numpy slices
-        lay = ws.layout
-        ws.G[lay.tracking_row, lay.steer_col] = track.gd
-        ws.h_u[lay.tracking_row] = track.b
-        ws.h_u[lay.steer_row] = box[1]  # delta <= hi
-        ws.h_u[lay.steer_row + 1] = -box[0]  # -delta <= -lo
+        ws.fill_box(track.gd, track.b, box[0], box[1])
         return ws.solve(), ws.layout
 
     def _last_resort(

@@ -31,6 +31,7 @@ from time import perf_counter_ns
 from types import ModuleType
 from typing import NamedTuple
 
+import cython
 import numpy as np
 import piqp
 
@@ -130,8 +131,36 @@ class Solution(NamedTuple):
     solve_us: float  # setup + solve wall time [us]
 
 
+@cython.cclass
 class Workspace:
-    """A PIQP solver and its matrices for one layout; the fixed entries (slack columns, P, c) set once."""
+    """A PIQP solver and its matrices for one layout; the fixed entries (slack columns, P, c) set once.
+
+    Where compiled (``setup.py``), an extension type whose changing entries (the filled rows of the steer
+    and accel columns of ``G``, and ``h_u``) are written through C arrays over the matrices' memory; its
+    attributes are read-only there, but ``trace``."""
+
+    layout = cython.declare(object, visibility="readonly")
+    P = cython.declare(object, visibility="readonly")
+    c = cython.declare(object, visibility="readonly")
+    G = cython.declare(object, visibility="readonly")
+    h_u = cython.declare(object, visibility="readonly")
+    solver = cython.declare(object, visibility="readonly")
+    # None, or a list of ticks, each a list of the QPs solved in it (``cosim bench`` solves them again in a
+    # tight loop: PIQP's isolated time)
+    trace = cython.declare(object, visibility="public")
+    _retry_cost = cython.declare(object)
+    _filled = cython.declare(object)
+    _n = cython.declare(cython.Py_ssize_t)
+    _tracking_row = cython.declare(cython.Py_ssize_t)
+    _steer_row = cython.declare(cython.Py_ssize_t)
+    _has_accel = cython.declare(cython.bint)
+    _steer_entries = cython.declare(cython.double[::1])
+    _accel_entries = cython.declare(cython.double[::1])
+    _bound_entries = cython.declare(cython.double[::1])
+    _bounds = cython.declare(cython.double[::1])
+    _setup = cython.declare(object)
+    _run = cython.declare(object)
+    _result = cython.declare(object)
 
     def __init__(
         self, layout: Layout, weights: dict[str, float | list[float]], linear: dict[str, float] | None = None,
@@ -158,16 +187,16 @@ class Workspace:
         self.h_u = np.zeros(layout.n_rows)
         self._filled = [name for name in layout.row_names if name != "relax_nonneg" and layout.rows(name)]
         self._n = sum(layout.rows(name) for name in self._filled)
-        # views of the entries fill() writes every tick: the filled rows of the steer and accel columns, and
-        # their bounds (a slice assignment to a view costs less than one through the 2-D index)
+        # views of the entries fill() writes every tick: the filled rows of the steer and accel columns (a
+        # column of a Fortran-order matrix is contiguous), and their bounds
         n = self._n
         self._steer_entries = self.G[:n, layout.col_index["steer"]]
-        has_accel = "accel" in layout.col and layout.cols("accel") > 0
-        self._accel_entries = self.G[:n, layout.col_index["accel"]] if has_accel else None
+        self._has_accel = "accel" in layout.col and layout.cols("accel") > 0
+        self._accel_entries = self.G[:n, layout.col_index["accel"]] if self._has_accel else None
         self._bound_entries = self.h_u[:n]
-        # None, or a list of ticks, each a list of the QPs solved in it (``cosim bench`` solves them again in
-        # a tight loop: PIQP's isolated time)
-        self.trace: list[list[TracedQP]] | None = None
+        self._bounds = self.h_u
+        self._tracking_row, self._steer_row = layout.tracking_row, layout.steer_row
+        self.trace = None
         self.solver = BUILD.DenseSolver()
         self.solver.settings.verbose = False
         self.solver.settings.eps_abs = TOLERANCE
@@ -187,11 +216,38 @@ class Workspace:
         rows, col = self.layout.row[row_block], self.layout.col[col_block].start
         self.G[rows, col] = values
 
+    @cython.locals(i=cython.Py_ssize_t, value=cython.double)
     def fill(self, blocks: dict[str, Rows]) -> None:
-        """The entries that change every tick, a column at a time (one numpy call each, not one per entry).
+        """The entries that change every tick, in the layout's row order.
 
         ``blocks`` holds every non-empty row block of the layout but ``relax_nonneg`` (which is fixed).
-        """
+        Compiled, entry by entry into the matrices' memory; plain Python, a column at a time (one numpy
+        call each, not one per entry). The same doubles either way."""
+        if not cython.compiled:
+            self._fill_columns(blocks)
+            return
+        i = 0
+        for name in self._filled:
+            for value in blocks[name].steer:
+                self._steer_entries[i] = value  # an entry too many is an IndexError
+                i += 1
+        _check_rows("steer", i, self._n)
+        if self._has_accel:
+            i = 0
+            for name in self._filled:
+                for value in blocks[name].accel:
+                    self._accel_entries[i] = value
+                    i += 1
+            _check_rows("accel", i, self._n)
+        i = 0
+        for name in self._filled:
+            for value in blocks[name].bound:
+                self._bound_entries[i] = value
+                i += 1
+        _check_rows("bound", i, self._n)
+
+    def _fill_columns(self, blocks: dict[str, Rows]) -> None:
+        """:meth:`fill` a column at a time (plain Python: one numpy call a column)."""
         steer: list[float] = []
         accel: list[float] = []
         bound: list[float] = []
@@ -200,10 +256,19 @@ class Workspace:
             steer += r.steer
             accel += r.accel
             bound += r.bound
-        self._steer_entries[:] = steer
-        if self._accel_entries is not None:
-            self._accel_entries[:] = accel
-        self._bound_entries[:] = bound
+        self.G[: self._n, self.layout.col_index["steer"]] = steer
+        if self._has_accel:
+            self.G[: self._n, self.layout.col_index["accel"]] = accel
+        self.h_u[: self._n] = bound
+
+    @cython.locals(tracking_steer=cython.double, tracking_bound=cython.double, lo=cython.double, hi=cython.double)
+    def fill_box(self, tracking_steer: float, tracking_bound: float, lo: float, hi: float) -> None:
+        """The entries of :func:`box_layout`'s QP that change every tick: the HOCLF row's steer entry and
+        bound, and the interval ``lo <= delta <= hi`` (its steer entries, 1 and -1, are fixed)."""
+        self._steer_entries[self._tracking_row] = tracking_steer
+        self._bounds[self._tracking_row] = tracking_bound
+        self._bounds[self._steer_row] = hi  # delta <= hi
+        self._bounds[self._steer_row + 1] = -lo  # -delta <= -lo
 
     def solve(self) -> Solution:
         """PIQP's setup and solve of the QP as filled."""
@@ -217,8 +282,11 @@ class Workspace:
     def solve_retry(self) -> Solution:
         """The same QP with the cost at ``retry_scale`` (the same minimiser, another conditioning)."""
         assert self._retry_cost is not None, "a workspace without retry_scale has no retry"
-        return self._solve(*self._retry_cost, True)
+        P, c = self._retry_cost
+        return self._solve(P, c, True)
 
+    @cython.cfunc
+    @cython.locals(retry=cython.bint)
     def _solve(self, P: np.ndarray, c: np.ndarray, retry: bool) -> Solution:
         if self.trace is not None:
             self.trace[-1].append(TracedQP(self, self.G.copy(order="F"), self.h_u.copy(), retry))
@@ -227,6 +295,13 @@ class Workspace:
         self._setup(P, c, None, None, self.G, None, self.h_u)
         status = self._run()
         return new_tuple(Solution, (status, self._result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
+
+
+def _check_rows(column: str, written: int, rows: int) -> None:
+    """:meth:`Workspace.fill` wrote an entry for every filled row of ``column`` (the slice assignment of
+    plain Python refuses a short list the same way)."""
+    if written != rows:
+        raise ValueError(f"the blocks give {written} {column} entries for {rows} filled rows")
 
 
 class TracedQP(NamedTuple):

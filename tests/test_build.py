@@ -22,7 +22,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cosim
-from cosim import barriers, controller, frames, reference, sumo_bridge, tuples, tyres, vehicle
+from cosim import barriers, controller, frames, qp, reference, sumo_bridge, tuples, tyres, vehicle
 from cosim.config import Gains, Limits, VehicleParams
 from cosim.reference import Projection
 
@@ -295,3 +295,36 @@ def test_new_tuple_makes_the_namedtuple_tuple_new_makes():
         tuples.new_tuple(3, (1.0,))
     with pytest.raises(TypeError):
         tuples.new_tuple(dict, (1.0,))
+
+
+PLAIN_QP = _plain("qp")
+ENTRY = st.floats(-1e6, 1e6, **FINITE)
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=150)
+@given(accel_input=st.booleans(), n_barriers=st.integers(0, 4), data=st.data())
+def test_the_compiled_workspace_fills_the_matrices_as_its_python_source(accel_input, n_barriers, data):
+    """Workspace.fill writes the changing entries through C arrays where compiled, a column at a time as
+    plain Python: the same G and h_u to the last bit, for every layout; the box QP's fill_box too; and a
+    block one entry short is a ValueError either way."""
+    layout = qp.controller_layout(accel_input, n_barriers, n_barriers)
+    columns = {}  # the same entries for both modules
+    for name in layout.row_names:
+        n = layout.rows(name)
+        if name != "relax_nonneg" and n:
+            column = st.lists(ENTRY, min_size=n, max_size=n)
+            columns[name] = (data.draw(column), data.draw(column) if accel_input else (), data.draw(column))
+    box_entries = data.draw(st.tuples(ENTRY, ENTRY, ENTRY, ENTRY))
+    filled = []
+    for mod in (qp, PLAIN_QP):
+        ws = mod.Workspace(mod.controller_layout(accel_input, n_barriers, n_barriers), {"steer": 2.0})
+        blocks = {name: mod.Rows(*entries) for name, entries in columns.items()}
+        ws.fill(blocks)
+        box = mod.Workspace(mod.box_layout(), {"steer": 2.0})
+        box.fill_box(*box_entries)
+        filled.append([_bits(a.ravel(order="F")) for a in (ws.G, ws.h_u, box.G, box.h_u)])
+        short = {**blocks, "tracking": blocks["tracking"]._replace(bound=())}
+        with pytest.raises(ValueError):
+            ws.fill(short)
+    assert filled[0] == filled[1]
+    assert box.h_u.tolist() == [box_entries[1], box_entries[3], -box_entries[2]]  # (gd, b, lo, hi)
