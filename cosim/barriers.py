@@ -222,7 +222,7 @@ def road_edges(lat: Lateral, left_m: float, right_m: float) -> tuple[Terms, Term
     and a margin. The edges are taken as locally parallel to the path.
     """
     e, de, ddf, ddd, dda = lat
-    return Terms(left_m - e, -de, -ddf, -ddd, -dda), Terms(e - right_m, de, ddf, ddd, dda)
+    return new_tuple(Terms, (left_m - e, -de, -ddf, -ddd, -dda)), new_tuple(Terms, (e - right_m, de, ddf, ddd, dda))
 
 
 # fmt: off

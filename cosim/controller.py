@@ -237,9 +237,10 @@ class Controller:
         bar_steer = [-h.lglf for h in rows]
         bar_bound = [h.lf2 + a3 * h.d1 + a4 * h.value for h in rows]
         if not self.accel_input:
-            return Rows((k, -k), (), (amax - f, amax + f)), Rows(bar_steer, (), bar_bound)
+            return new_tuple(Rows, ((k, -k), (), (amax - f, amax + f))), new_tuple(Rows, (bar_steer, (), bar_bound))
         ka = v * rt.tha
-        return Rows((k, -k), (ka, -ka), (amax - f, amax + f)), Rows(bar_steer, [-h.lga for h in rows], bar_bound)
+        friction = new_tuple(Rows, ((k, -k), (ka, -ka), (amax - f, amax + f)))
+        return friction, new_tuple(Rows, (bar_steer, [-h.lga for h in rows], bar_bound))
 
     def _blocks(
         self, v: float, v_des: float, track: ClfRow, steer: Interval, friction: Rows, barriers: Rows
@@ -247,19 +248,19 @@ class Controller:
         """Every row block's changing entries (:class:`cosim.qp.Rows`) for this tick."""
         if not self.accel_input:
             return {
-                "tracking": Rows((track.gd,), (), (track.b,)),
-                "steer": Rows((1.0, -1.0), (), (steer[1], -steer[0])),
+                "tracking": new_tuple(Rows, ((track.gd,), (), (track.b,))),
+                "steer": new_tuple(Rows, ((1.0, -1.0), (), (steer[1], -steer[0]))),
                 "friction": friction,
                 "barriers": barriers,
             }
         acc = self.accel_interval(v)
         ev = v - v_des
         return {
-            "tracking": Rows((track.gd,), (track.ga,), (track.b,)),
-            "steer": Rows((1.0, -1.0), (0.0, 0.0), (steer[1], -steer[0])),
+            "tracking": new_tuple(Rows, ((track.gd,), (track.ga,), (track.b,))),
+            "steer": new_tuple(Rows, ((1.0, -1.0), (0.0, 0.0), (steer[1], -steer[0]))),
             "friction": friction,
-            "accel": Rows((0.0, 0.0), (1.0, -1.0), (acc[1], -acc[0])),
-            "speed_clf": Rows((0.0,), (2.0 * ev,), (-self.gains.speed_clf_gain * ev * ev,)),
+            "accel": new_tuple(Rows, ((0.0, 0.0), (1.0, -1.0), (acc[1], -acc[0]))),
+            "speed_clf": new_tuple(Rows, ((0.0,), (2.0 * ev,), (-self.gains.speed_clf_gain * ev * ev,))),
             "barriers": barriers,
         }
 

@@ -64,14 +64,14 @@ class CoefficientsAtSpeed:
         if v_mps <= 0.0:
             raise ValueError(f"single-track coefficients need v > 0, got {v_mps}")
         m, v = self.m, v_mps
-        return Coefficients(
+        return new_tuple(Coefficients, (
             self.a11_num / (m * v),  # a11
             -1.0 + self.a12_num / (m * v * v),  # a12
             self.a21,  # a21
             self.a22_num / (self.iz * v),  # a22
             self.cf / (m * v),  # b1
             self.b2,  # b2
-        )
+        ))  # fmt: skip
 
 
 class State(NamedTuple):
