@@ -216,9 +216,10 @@ class SumoBridge:
             raise ValueError("libsumo runs SUMO in-process without its GUI: use client='traci' for sumo-gui")
         self.client, self.program, self.gui_delay_ms = client, program, gui_delay_ms
         self._s = libsumo if client == "libsumo" else _traci()
-        # libsumo: its simulation step itself (``simulationStep`` also walks TraCI's step listeners, of which
-        # cosim has none); TraCI: the command that asks the SUMO process for a step
-        self._step = libsumo.simulation.step if client == "libsumo" else self._s.simulationStep
+        # libsumo: its simulation step itself, the SWIG function that ``simulation.step`` wraps in a Python
+        # function (``simulationStep`` also walks TraCI's step listeners, of which cosim has none); TraCI: the
+        # command that asks the SUMO process for a step. Either with the argument 0.0: one step.
+        self._step = libsumo._libsumo.simulation_step if client == "libsumo" else self._s.simulationStep
         self._cpp = libsumo_cpp if client == "libsumo" else None  # None: every call through the Python module
         self._version = ""
         self.running = False
@@ -444,7 +445,7 @@ class SumoBridge:
         return self._s.vehicle.getSpeed(EGO)
 
     def step(self) -> None:
-        self._step()
+        self._step(0.0)
 
     def sumo_version(self) -> str:
         """SUMO's own version string, e.g. "SUMO 1.28.0" (of the last run: TraCI asks a running SUMO)."""
