@@ -1,17 +1,27 @@
 # cython: language_level=3
 """:func:`cosim.tuples.new_tuple` in C (``setup.py`` compiles it; optional: without it, ``tuple.__new__``)."""
 
-from cpython.object cimport PyObject, PyTypeObject
+from cpython.object cimport PyTypeObject
+from cpython.ref cimport Py_INCREF
+from cpython.tuple cimport PyTuple_GET_ITEM, PyTuple_GET_SIZE, PyTuple_SET_ITEM
 from cpython.type cimport PyType_IsSubtype
 
-cdef PyTypeObject* _TUPLE = <PyTypeObject*>tuple
+cdef extern from "Python.h":
+    ctypedef struct _Allocating "PyTypeObject":  # a type's allocator, which cpython.object leaves out
+        object (*tp_alloc)(PyTypeObject*, Py_ssize_t)  # a new reference, or NULL with the error set
 
 
 def new_tuple(type cls, tuple fields):
-    """The tuple subclass ``cls`` (a NamedTuple) holding ``fields``, all its fields in order: tuple's own
-    constructor called with the subclass, as ``tuple.__new__(cls, fields)`` calls it, without the
-    argument handling of a call through the method (about 650 of its 1,000 instructions)."""
-    if not PyType_IsSubtype(cls, tuple):  # tuple.__new__'s own check: tuple's constructor only asserts it
+    """The tuple subclass ``cls`` (a NamedTuple) holding ``fields``, all its fields in order: what
+    ``tuple.__new__(cls, fields)`` makes, the way tuple's constructor makes it for a subclass (the
+    subclass's allocator, which tracks it for the cyclic collector, then each field), without the
+    method call's argument handling (about 850 of its 1,000 instructions)."""
+    if not PyType_IsSubtype(cls, tuple):  # tuple.__new__'s own check
         raise TypeError(f"new_tuple({cls.__name__}): {cls.__name__} is not a subtype of tuple")
-    args = (fields,)
-    return _TUPLE.tp_new(cls, <PyObject*>args, NULL)
+    cdef Py_ssize_t i, n = PyTuple_GET_SIZE(fields)
+    out = (<_Allocating*>cls).tp_alloc(<PyTypeObject*>cls, n)
+    for i in range(n):
+        item = <object>PyTuple_GET_ITEM(fields, i)
+        Py_INCREF(item)  # the reference PyTuple_SET_ITEM takes
+        PyTuple_SET_ITEM(out, i, item)
+    return out
