@@ -37,7 +37,7 @@ from math import hypot
 from cython.cimports.libc.math import cos, sin, sqrt  # libm's, called from C where compiled (setup.py)
 
 from cosim import barriers, discs
-from cosim.barriers import Circle, Lateral, Terms
+from cosim.barriers import Circle, Lateral, Terms, circles_rates, road_edges
 from cosim.config import Gains, VehicleParams
 from cosim.reference import Projection
 from cosim.sumo_bridge import Actor
@@ -96,7 +96,7 @@ class RoadUserBarriers:
                 seen = [a for a, k in zip(seen, keep, strict=True) if k]
                 radii = [r for r, k in zip(radii, keep, strict=True) if k]
         circles = seen if self.moving else [frozen(a) for a in seen]
-        return barriers.circles_rates(s, v, rt, self.accel_input, circles, radii)
+        return circles_rates(s, v, rt, self.accel_input, circles, radii)
 
 
 class RoadUserDiscs:
@@ -258,7 +258,7 @@ class RoadEdgeBarriers:
         self.side_m = 0.5 * params.width_m + gains.road_margin_m  # the CG keeps this far inside the edges
 
     def __call__(self, pr: Projection, lat: Lateral) -> list[Terms]:
-        return list(barriers.road_edges(lat, self.left[pr.index] - self.side_m, self.right[pr.index] + self.side_m))
+        return list(road_edges(lat, self.left[pr.index] - self.side_m, self.right[pr.index] + self.side_m))
 
 
 def no_obstacle_rows(s: State, v: float, rt: Rates, seen: list[Actor], radii: list[float]) -> list[Terms]:

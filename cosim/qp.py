@@ -46,15 +46,17 @@ def _plain_build() -> ModuleType:
 
 
 BUILD = _plain_build()  # the PIQP module whose DenseSolver every QP uses
-SOLVED = BUILD.PIQP_SOLVED
+# PIQP's status codes as ints (a solve's status is read once as its int: a comparison of pybind11 enums
+# is a call into the binding, about 230 ns)
+SOLVED = BUILD.PIQP_SOLVED.value
 STATUS = {
-    piqp.PIQP_SOLVED: "solved",
-    piqp.PIQP_MAX_ITER_REACHED: "max_iter",
-    piqp.PIQP_PRIMAL_INFEASIBLE: "primal_infeasible",
-    piqp.PIQP_DUAL_INFEASIBLE: "dual_infeasible",
-    piqp.PIQP_NUMERICS: "numerics",
-    piqp.PIQP_UNSOLVED: "unsolved",
-    piqp.PIQP_INVALID_SETTINGS: "invalid_settings",
+    piqp.PIQP_SOLVED.value: "solved",
+    piqp.PIQP_MAX_ITER_REACHED.value: "max_iter",
+    piqp.PIQP_PRIMAL_INFEASIBLE.value: "primal_infeasible",
+    piqp.PIQP_DUAL_INFEASIBLE.value: "dual_infeasible",
+    piqp.PIQP_NUMERICS.value: "numerics",
+    piqp.PIQP_UNSOLVED.value: "unsolved",
+    piqp.PIQP_INVALID_SETTINGS.value: "invalid_settings",
 }
 # 1e-6 instead of PIQP's 1e-8 / 1e-9: three fewer microseconds a tick, steer changes < 1e-6 rad
 TOLERANCE = 1e-6
@@ -293,7 +295,7 @@ class Workspace:
         t0 = perf_counter_ns()
         # positional (P, c, A, b, G, h_l, h_u): pybind11's keyword matching costs 0.7 us a call
         self._setup(P, c, None, None, self.G, None, self.h_u)
-        status = self._run()
+        status = self._run().value
         return new_tuple(Solution, (status, self._result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
 
 

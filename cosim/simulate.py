@@ -39,6 +39,7 @@ from cosim.barriers import Terms
 from cosim.config import Robustness, VehicleParams
 from cosim.controller import DESIGNS, Command, Controller, Design
 from cosim.errors import RunTimeout
+from cosim.frames import front_from_cg
 from cosim.scene import Scene
 from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import Actor, RunFiles, SumoBridge, write_routes
@@ -420,7 +421,7 @@ def advance(lp: Loop, nxt: PlantState, accel_mps2: float) -> int:
     """Place the ego's front bumper at its next state, with its speed and the acceleration [m/s^2] that
     took it there, and let SUMO take its step; the step's wall time [ns]."""
     s = nxt.state
-    lp.bridge.place_ego(*frames.front_from_cg(lp.scene.params, s.x, s.y, s.psi), s.psi, nxt.speed_mps, accel_mps2)
+    lp.bridge.place_ego(*front_from_cg(lp.scene.params, s.x, s.y, s.psi), s.psi, nxt.speed_mps, accel_mps2)
     t0 = perf_counter_ns()
     lp.bridge.step()
     return perf_counter_ns() - t0

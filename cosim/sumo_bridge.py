@@ -46,7 +46,7 @@ from cython.cimports.libc.math import cos, sin, sqrt  # libm's, called from C wh
 from libsumo import constants as tc  # the same values as traci.constants
 
 from cosim import frames
-from cosim.frames import RAD_PER_DEG
+from cosim.frames import RAD_PER_DEG, sumo_angle
 from cosim.network import sumo_binary
 from cosim.tuples import new_tuple
 
@@ -421,7 +421,7 @@ class SumoBridge:
             if abs(now - sent[0]) > 1e-9:
                 self._s.vehicle.setPreviousSpeed(EGO, *sent)
         self._ego_speed_sumo = None  # TraCI: read again by actors() after the next step
-        angle = frames.sumo_angle(yaw_rad)
+        angle = sumo_angle(yaw_rad)
         cpp = self._cpp
         if cpp is not None:
             try:

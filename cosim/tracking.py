@@ -19,7 +19,7 @@ from math import hypot
 from typing import NamedTuple
 
 from cosim import barriers
-from cosim.barriers import Circle, Lateral
+from cosim.barriers import Circle, Lateral, lateral, sliding
 from cosim.config import TRACKING, Gains
 from cosim.reference import Projection, ReferencePath
 from cosim.tuples import new_tuple
@@ -67,9 +67,9 @@ class Tracker:
         self.segment_hint = pr.index
         gx, gy = self.goal
         g = self.gains
-        lat = barriers.lateral(s, v, rt, accel_input, pr)
+        lat = lateral(s, v, rt, accel_input, pr)
         if self.kind == "sliding":
-            val, lfv, lgd, lga, _ = barriers.sliding(lat, g.sliding_lambda)
+            val, lfv, lgd, lga, _ = sliding(lat, g.sliding_lambda)
             row = new_tuple(ClfRow, (lgd, lga, -(lfv + g.sliding_rate * val)))  # V' + c V <= slack
         else:
             if self.kind == "cross_track":
