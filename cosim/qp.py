@@ -228,25 +228,11 @@ class Workspace:
         if not cython.compiled:
             self._fill_columns(blocks)
             return
-        i = 0
-        for name in self._filled:
-            for value in blocks[name].steer:
-                self._steer_entries[i] = value  # an entry too many is an IndexError
-                i += 1
-        _check_rows("steer", i, self._n)
+        rows = [blocks[name] for name in self._filled]  # the layout's row order
+        _write_column(self._steer_entries, rows, _STEER, self._n)
         if self._has_accel:
-            i = 0
-            for name in self._filled:
-                for value in blocks[name].accel:
-                    self._accel_entries[i] = value
-                    i += 1
-            _check_rows("accel", i, self._n)
-        i = 0
-        for name in self._filled:
-            for value in blocks[name].bound:
-                self._bound_entries[i] = value
-                i += 1
-        _check_rows("bound", i, self._n)
+            _write_column(self._accel_entries, rows, _ACCEL, self._n)
+        _write_column(self._bound_entries, rows, _BOUND, self._n)
 
     def _fill_columns(self, blocks: dict[str, Rows]) -> None:
         """:meth:`fill` a column at a time (plain Python: one numpy call a column)."""
@@ -299,11 +285,23 @@ class Workspace:
         return new_tuple(Solution, (status, self._result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
 
 
-def _check_rows(column: str, written: int, rows: int) -> None:
-    """:meth:`Workspace.fill` wrote an entry for every filled row of ``column`` (the slice assignment of
-    plain Python refuses a short list the same way)."""
-    if written != rows:
-        raise ValueError(f"the blocks give {written} {column} entries for {rows} filled rows")
+_STEER, _ACCEL, _BOUND = (Rows._fields.index(f) for f in ("steer", "accel", "bound"))  # Rows' fields by position
+
+
+@cython.cfunc
+@cython.locals(column=cython.double[::1], field=cython.Py_ssize_t, n=cython.Py_ssize_t, i=cython.Py_ssize_t,
+               value=cython.double)  # fmt: skip
+def _write_column(column, blocks: list[Rows], field: int, n: int) -> None:
+    """One column of :meth:`Workspace.fill` (compiled): field ``field`` of each block in ``blocks``, entry by
+    entry into ``column``; the blocks must give ``n`` entries (the slice assignment of plain Python refuses
+    a short or long list the same way)."""
+    i = 0
+    for block in blocks:
+        for value in cython.cast(tuple, block)[field]:  # tuple's own indexing (see controller.finite_data)
+            column[i] = value  # an entry too many is an IndexError
+            i += 1
+    if i != n:
+        raise ValueError(f"the blocks give {i} {Rows._fields[field]} entries for {n} filled rows")
 
 
 class TracedQP(NamedTuple):
