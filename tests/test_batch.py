@@ -80,7 +80,8 @@ def test_bench_prints_one_json_object(workspace, capsys):
     assert abs(scaling["relaxed_ticks"][1] - scaling["relaxed_ticks"][0]) <= 10
     # which modules ran compiled: exactly the tick's modules that have an extension module in the package
     listed = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
-    built = {m for m in [*listed, "libsumo_cpp"] if list(Path(cosim.__file__).parent.glob(f"{m}.cpython-*"))}
+    cython_only = ["libsumo_cpp", "tuples_c"]  # written in Cython (.pyx), built where they compile
+    built = {m for m in [*listed, *cython_only] if list(Path(cosim.__file__).parent.glob(f"{m}.cpython-*"))}
     assert set(data["compiled"]) == built
 
 
