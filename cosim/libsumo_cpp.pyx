@@ -19,7 +19,6 @@ Python module: a step that fails may have changed the simulation, and the module
 against the step itself.
 """
 
-from cpython.object cimport PyObject, PyTypeObject
 from libc.math cimport cos, sin, sqrt
 from libcpp cimport bool as cbool
 from libcpp.string cimport string
@@ -28,6 +27,7 @@ from libcpp.vector cimport vector
 import libsumo
 
 from cosim.frames import RAD_PER_DEG
+from cosim.tuples import new_tuple
 
 cdef extern from "<dlfcn.h>" nogil:
     void* dlopen(const char* filename, int flags)
@@ -112,13 +112,12 @@ def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
     those of an id not in it. The same as sorting ``vehicle.getIDList()`` and calling the four getters
     through the Python module: byte order of UTF-8 ids is code-point order, and ``sqrt(dx*dx + dy*dy) >
     reach`` is the same double arithmetic (``setup.py``: no FMA). Built here, a road user costs no
-    intermediate tuple, no Python call and no ``tuple.__new__`` argument handling."""
+    intermediate tuple and no Python call but :func:`cosim.tuples.new_tuple`."""
     cdef string ego = ego_id.encode()
     cdef vector[string] ids = _id_list()
     sort(ids.begin(), ids.end())
     cdef TraCIPosition p = _position(ego, False)
     cdef double ex = p.x, ey = p.y, dx, dy, angle, speed, accel, length, yaw, c, s, back
-    cdef PyTypeObject* tuple_type = <PyTypeObject*>tuple
     out = []
     for vid in ids:
         if vid == ego:
@@ -139,8 +138,7 @@ def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
         back = -0.5 * length  # front bumper to footprint centre, along the heading [m]
         fields = (key, d[2], p.x + back * c, p.y + back * s, yaw, d[0], d[1], speed, speed * c, speed * s,
                   accel * c, accel * s, d[3])
-        args = (fields,)  # tuple's own constructor with the subclass, as tuple.__new__(actor, fields) calls it
-        out.append(tuple_type.tp_new(actor, <PyObject*>args, NULL))
+        out.append(new_tuple(actor, fields))
     return out
 
 

@@ -218,7 +218,6 @@ class Workspace:
         rows, col = self.layout.row[row_block], self.layout.col[col_block].start
         self.G[rows, col] = values
 
-    @cython.locals(i=cython.Py_ssize_t, value=cython.double)
     def fill(self, blocks: dict[str, Rows]) -> None:
         """The entries that change every tick, in the layout's row order.
 
