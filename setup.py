@@ -16,7 +16,7 @@ was compiled from (``cosim.stale_compiled`` compares it with the ``.py``). Optio
 at hand, or with COSIM_PURE=1 set at install (which also removes an earlier build's compiled modules),
 cosim installs and runs as plain Python.
 
-``cosim/tuples_c.pyx`` (C) makes the tick's NamedTuples by tuple's own constructor (:mod:`cosim.tuples`).
+``cosim/tuples_c.pyx`` (C) makes the tick's NamedTuples as tuple's constructor makes them (:mod:`cosim.tuples`).
 ``cosim/libsumo_cpp.pyx`` (C++) calls the libsumo functions of a tick directly; it needs SUMO's headers,
 from the eclipse-sumo package (a build requirement, pyproject.toml). Without it, or where it does not
 build, the SUMO bridge calls libsumo's Python module."""
