@@ -244,9 +244,19 @@ def kinematic_step(p: VehicleParams, s: State, v: float, delta: float, accel: fl
 Lateral = Callable[[float, float, float, float], tuple[float, float]]  # (beta, r, v, delta) -> (beta', r'), constant v
 
 
-def linear_lateral(c: Coefficients) -> Lateral:
-    """The lateral dynamics of eq. (4) with coefficients ``c``."""
-    return lambda b, r, v, delta: (c.a11 * b + c.a12 * r + c.b1 * delta, c.a21 * b + c.a22 * r + c.b2 * delta)
+@cython.cfunc
+@cython.returns(tuple[cython.double, cython.double])  # a C struct where compiled, no Python tuple
+@cython.locals(b=cython.double, r=cython.double, v=cython.double, delta=cython.double, c=tuple,
+               a11=cython.double, a12=cython.double, a21=cython.double, a22=cython.double, b1=cython.double,
+               b2=cython.double)  # fmt: skip
+def _lateral_rates(lateral: Lateral | Coefficients, b: float, r: float, v: float, delta: float):
+    """(beta', r') at speed ``v`` and steer ``delta``: eq. (4) written out where ``lateral`` is its
+    coefficients (linear tyres: no call, C doubles where compiled), else ``lateral``'s (the tyre model's)."""
+    if type(lateral) is not Coefficients:
+        return lateral(b, r, v, delta)
+    c = cython.cast(tuple, lateral)  # by position (tuple's own indexing where compiled)
+    a11, a12, a21, a22, b1, b2 = c[0], c[1], c[2], c[3], c[4], c[5]
+    return a11 * b + a12 * r + b1 * delta, a21 * b + a22 * r + b2 * delta
 
 
 # fmt: off
@@ -254,9 +264,12 @@ def linear_lateral(c: Coefficients) -> Lateral:
                r0=cython.double, x0=cython.double, y0=cython.double, p0=cython.double, db=cython.double,
                dr1=cython.double, dr2=cython.double, dr3=cython.double, dr4=cython.double)
 # fmt: on
-def dynamic_step(lateral: Lateral, s: State, v: float, delta: float, accel: float, dt: float) -> tuple[State, float]:
-    """One RK4 step with speed a state: ``lateral`` gives (beta', r') at steer ``delta``, ``beta`` gains
-    ``-beta a / v``. Written out by hand (it runs every tick); the speed is linear in time.
+def dynamic_step(
+    lateral: Lateral | Coefficients, s: State, v: float, delta: float, accel: float, dt: float
+) -> tuple[State, float]:
+    """One RK4 step with speed a state: (beta', r') at steer ``delta`` from ``lateral``, the tyre model's
+    derivatives or eq. (4)'s coefficients (:func:`_lateral_rates`); ``beta`` gains ``-beta a / v``.
+    Written out by hand (it runs every tick); the speed is linear in time.
 
     Braking to a stop within the step integrates only up to the stopping time; the speed never goes
     below 0 (the vehicle stops, it does not reverse).
@@ -266,26 +279,26 @@ def dynamic_step(lateral: Lateral, s: State, v: float, delta: float, accel: floa
     h = 0.5 * dt_eff
     v_mid = v + h * accel
     # stage 1
-    db, dr1 = lateral(b0, r0, v, delta)
+    db, dr1 = _lateral_rates(lateral, b0, r0, v, delta)
     db1 = db - b0 * accel / v
     th = b0 + p0
     dx1, dy1, dp1 = v * cos(th), v * sin(th), r0
     # stage 2
     be, re, pe = b0 + h * db1, r0 + h * dr1, p0 + h * dp1
-    db, dr2 = lateral(be, re, v_mid, delta)
+    db, dr2 = _lateral_rates(lateral, be, re, v_mid, delta)
     db2 = db - be * accel / v_mid
     th = be + pe
     dx2, dy2, dp2 = v_mid * cos(th), v_mid * sin(th), re
     # stage 3
     be, re, pe = b0 + h * db2, r0 + h * dr2, p0 + h * dp2
-    db, dr3 = lateral(be, re, v_mid, delta)
+    db, dr3 = _lateral_rates(lateral, be, re, v_mid, delta)
     db3 = db - be * accel / v_mid
     th = be + pe
     dx3, dy3, dp3 = v_mid * cos(th), v_mid * sin(th), re
     # stage 4
     be, re, pe = b0 + dt_eff * db3, r0 + dt_eff * dr3, p0 + dt_eff * dp3
     v_end = max(v + dt_eff * accel, 1e-9)
-    db, dr4 = lateral(be, re, v_end, delta)
+    db, dr4 = _lateral_rates(lateral, be, re, v_end, delta)
     db4 = db - be * accel / v_end
     th = be + pe
     dx4, dy4, dp4 = v_end * cos(th), v_end * sin(th), re
@@ -374,5 +387,5 @@ class VariableSpeed:
         kinematic one (:func:`kinematic_step`) below it or when the step ends near standstill."""
         if integrates_kinematic(v, accel, dt, self.v_kinematic_mps):
             return new_tuple(PlantState, (*kinematic_step(self.params, s, v, steer, accel, dt), True))
-        lateral = self.tyres.derivatives if self.tyres.fiala else linear_lateral(self._coefficients(v))
+        lateral = self.tyres.derivatives if self.tyres.fiala else self._coefficients(v)
         return new_tuple(PlantState, (*dynamic_step(lateral, s, v, steer, accel, dt), False))

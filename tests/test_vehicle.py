@@ -5,10 +5,12 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cosim.config import VehicleParams
 from cosim.frames import center_from_cg, cg_from_front, front_from_cg, sumo_angle, yaw_from_sumo
-from cosim.vehicle import State, coefficients, rk4_step
+from cosim.vehicle import State, coefficients, dynamic_step, rk4_step
 
 P = VehicleParams()
 
@@ -129,3 +131,20 @@ def test_kinematic_model_at_standstill_is_finite():
     s, v = step(State(0.0, 0.0, 1.0, 2.0, 0.3), 0.0, 0.4, 0.0, P, 0.01, 3.0)
     assert v == 0.0 and (s.x, s.y, s.psi) == pytest.approx((1.0, 2.0, 0.3))
     assert all(math.isfinite(x) for x in s)
+
+
+@settings(derandomize=True, database=None, deadline=None, max_examples=300)
+@given(
+    state=st.tuples(*[st.floats(-0.3, 0.3, allow_nan=False)] * 2, st.just(0.0), st.just(0.0), st.floats(-7.0, 7.0)),
+    v=st.floats(3.0, 40.0), delta=st.floats(-0.6, 0.6), accel=st.floats(-9.0, 4.0),
+)  # fmt: skip
+def test_the_written_out_linear_dynamics_are_eq4_called_as_a_function(state, v, delta, accel):
+    """dynamic_step given eq. (4)'s coefficients (linear tyres, written out) steps exactly as given eq. (4) as
+    a function of (beta, r, v, delta), the form every tyre model takes."""
+    c = coefficients(P, v)
+
+    def eq4(b, r, _v, d):
+        return c.a11 * b + c.a12 * r + c.b1 * d, c.a21 * b + c.a22 * r + c.b2 * d
+
+    s = State(*state)
+    assert dynamic_step(c, s, v, delta, accel, 0.01) == dynamic_step(eq4, s, v, delta, accel, 0.01)
