@@ -112,6 +112,73 @@ def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Ter
     return isfinite(sum(chain.from_iterable(rows), scalars))
 
 
+HARD_ROWS = ("tracking", "steer", "friction", "accel", "speed_clf", "barriers")  # the braking hard QP's rows
+HARD_HEAD = qp.controller_layout(True, 0, 0).n_rows  # its rows before the barriers (8)
+
+
+class HardConstants(NamedTuple):
+    """What the braking hard QP's rows take from the limits and gains (:func:`_write_hard`)."""
+
+    lat_accel_max_mps2: float
+    cbf_a3: float  # [1/s]
+    cbf_a4: float  # [1/s^2]
+    decel_max_mps2: float
+    accel_max_mps2: float
+    dt_s: float
+    speed_clf_gain: float  # c_v [1/s]
+
+
+@cython.cfunc
+@cython.locals(sc=cython.double[::1], ac=cython.double[::1], bc=cython.double[::1], i=cython.Py_ssize_t,
+               steer=cython.double, accel=cython.double, bound=cython.double)  # fmt: skip
+def _put_row(sc, ac, bc, i: int, steer: float, accel: float, bound: float) -> None:
+    """Row ``i`` of the QP, ``steer delta + accel a (+ slack) <= bound``, into the steer, accel and bound
+    columns ``sc``, ``ac``, ``bc``."""
+    sc[i], ac[i], bc[i] = steer, accel, bound
+
+
+# fmt: off
+@cython.cfunc
+@cython.locals(sc=cython.double[::1], ac=cython.double[::1], bc=cython.double[::1], v=cython.double,
+               v_des=cython.double, lo=cython.double, hi=cython.double, amax=cython.double, a3=cython.double,
+               a4=cython.double, decel=cython.double, accel_max=cython.double, dt=cython.double,
+               gain=cython.double, thf=cython.double, thd=cython.double, tha=cython.double, k=cython.double,
+               f=cython.double, ka=cython.double, stop=cython.double, ev=cython.double, i=cython.Py_ssize_t,
+               c=tuple, r=tuple, t=tuple, h=tuple, value=cython.double, d1=cython.double, lf2=cython.double,
+               lglf=cython.double, lga=cython.double)
+# fmt: on
+def _write_hard(entries: tuple, v: float, v_des: float, rt: Rates, track: ClfRow, steer: Interval,
+                constants: HardConstants, rows: list[Terms]) -> None:  # fmt: skip
+    """:meth:`Controller._fill_hard` compiled: the rows of :data:`HARD_ROWS` written into ``entries`` (the
+    workspace's steer, accel and bound columns), each entry the double :meth:`Controller._blocks` and
+    :meth:`Controller._limit_blocks` compute, in the same operations (``tests/test_build.py`` compares).
+    The NamedTuples are read by position (tuple's own indexing, see :func:`finite_data`)."""
+    sc, ac, bc = entries
+    if sc.shape[0] != HARD_HEAD + len(rows):
+        raise ValueError(f"a workspace of {sc.shape[0]} filled rows for {HARD_HEAD + len(rows)}")
+    c, r, t = cython.cast(tuple, constants), cython.cast(tuple, rt), cython.cast(tuple, track)
+    amax, a3, a4, decel, accel_max, dt, gain = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
+    lo, hi = cython.cast(tuple, steer)[0], cython.cast(tuple, steer)[1]
+    thf, thd, tha = r[0], r[1], r[2]
+    k, f, ka = v * thd, v * thf, v * tha  # v theta' = f + k delta + ka a
+    stop = v / dt
+    ev = v - v_des
+    _put_row(sc, ac, bc, 0, t[0], t[1], t[2])  # tracking (ClfRow gd, ga, b)
+    _put_row(sc, ac, bc, 1, 1.0, 0.0, hi)  # steer interval, upper
+    _put_row(sc, ac, bc, 2, -1.0, 0.0, -lo)  # and lower
+    _put_row(sc, ac, bc, 3, k, ka, amax - f)  # friction, upper
+    _put_row(sc, ac, bc, 4, -k, -ka, amax + f)  # and lower
+    _put_row(sc, ac, bc, 5, 0.0, 1.0, accel_max)  # accel interval (Controller.accel_interval), upper
+    _put_row(sc, ac, bc, 6, 0.0, -1.0, stop if stop < decel else decel)  # lower: a >= -min(decel, v / dt)
+    _put_row(sc, ac, bc, 7, 0.0, 2.0 * ev, -gain * ev * ev)  # speed CLF
+    i = HARD_HEAD
+    for row in rows:  # HOCBF rows
+        h = cython.cast(tuple, row)
+        value, d1, lf2, lglf, lga = h[0], h[1], h[2], h[3], h[4]
+        _put_row(sc, ac, bc, i, -lglf, -lga, lf2 + a3 * d1 + a4 * value)
+        i += 1
+
+
 def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> float:
     """Steer in [lo, hi] maximising ``min_i (b_i - a_i delta)``.
 
@@ -148,6 +215,10 @@ class Controller:
         self._steer_max_rad, self._steer_step_rad = limits.steer_max_rad, limits.steer_rate_max_radps * dt
         self._lat_accel_max_mps2 = limits.lat_accel_max_mps2
         self._cbf_a3, self._cbf_a4 = gains.cbf_a3, gains.cbf_a4
+        self._hard_constants = HardConstants(
+            limits.lat_accel_max_mps2, gains.cbf_a3, gains.cbf_a4, limits.decel_max_mps2, limits.accel_max_mps2, dt,
+            gains.speed_clf_gain,
+        )  # fmt: skip
         self.steer_prev_rad = 0.0
         self._ws: dict[tuple[int, int, int], Workspace] = {}
         self._box: Workspace | None = None
@@ -221,6 +292,8 @@ class Controller:
             if relaxed:
                 linear["accel"] = RELAXED_BRAKE_COST  # brake as hard as the limits allow
         layout = qp.controller_layout(self.accel_input, nb, nsoft)
+        if self.accel_input and not relaxed:  # the order _write_hard writes in
+            assert tuple(name for name in layout.row_names if layout.rows(name)) == HARD_ROWS[: 5 + (nb > 0)]
         largest = max(max(w, default=0.0) if isinstance(w, list) else w for w in weights.values())
         ws = Workspace(layout, weights, linear, retry_scale=1.0 / largest if relaxed else None)
         ws.set_slack("tracking", "track_slack")
@@ -264,6 +337,16 @@ class Controller:
             "barriers": barriers,
         }
 
+    def _fill_hard(self, ws: Workspace, v: float, v_des: float, rt: Rates, track: ClfRow, steer: Interval,
+                   rows: list[Terms]) -> None:  # fmt: skip
+        """The braking controller's hard QP into ``ws``: the entries :meth:`Workspace.fill` writes from
+        :meth:`_blocks`. Compiled, straight into the matrices' memory on C doubles (:func:`_write_hard`, no
+        blocks built: the relaxed QP builds them when it runs); plain Python, through the blocks."""
+        if not cython.compiled:
+            ws.fill(self._blocks(v, v_des, track, steer, *self._limit_blocks(v, rt, rows)))
+            return
+        _write_hard(ws.entries, v, v_des, rt, track, steer, self._hard_constants, rows)
+
     # --- one tick ------------------------------------------------------------------------------------
 
     def step(
@@ -281,13 +364,13 @@ class Controller:
         if not finite_data(v, v_des, rt, track, rows):
             return self._hold(v, steer)
         if self.accel_input:
-            friction, barriers = self._limit_blocks(v, rt, rows)
-            blocks = self._blocks(v, v_des, track, steer, friction, barriers)
             ws = self._workspace(len(rows), 0, 0)
-            ws.fill(blocks)
+            self._fill_hard(ws, v, v_des, rt, track, steer, rows)
             sol = ws.solve()
             if sol.status == qp.SOLVED and isfinite(sum(sol.x)):
                 return self._command(sol.x, ws.layout, v, steer, "solved", sol.solve_us, False)
+            friction, barriers = self._limit_blocks(v, rt, rows)
+            blocks = self._blocks(v, v_des, track, steer, friction, barriers)
             return self._recover(v, rt, steer, blocks, barriers, len(road), sol.solve_us)
         # steer only: the hard QP's interval first, the blocks of the relaxed QP only when it is needed
         box = self.hard_interval(v, rt, rows, steer)

@@ -150,6 +150,10 @@ class Workspace:
     # None, or a list of ticks, each a list of the QPs solved in it (``cosim bench`` solves them again in a
     # tight loop: PIQP's isolated time)
     trace = cython.declare(object, visibility="public")
+    # (steer, accel, bound): views of the entries fill() writes (the filled rows of G's steer and accel
+    # columns, None without an accel column, and of h_u), for a caller that writes them itself; numpy
+    # arrays in plain Python, Cython memoryviews where compiled
+    entries = cython.declare(tuple, visibility="readonly")
     _retry_cost = cython.declare(object)
     _filled = cython.declare(object)
     _n = cython.declare(cython.Py_ssize_t)
@@ -192,10 +196,12 @@ class Workspace:
         # views of the entries fill() writes every tick: the filled rows of the steer and accel columns (a
         # column of a Fortran-order matrix is contiguous), and their bounds
         n = self._n
-        self._steer_entries = self.G[:n, layout.col_index["steer"]]
         self._has_accel = "accel" in layout.col and layout.cols("accel") > 0
+        self._steer_entries = self.G[:n, layout.col_index["steer"]]
         self._accel_entries = self.G[:n, layout.col_index["accel"]] if self._has_accel else None
         self._bound_entries = self.h_u[:n]
+        # compiled, Cython memoryviews of the same memory: a caller's typed view of one needs no new buffer
+        self.entries = (self._steer_entries, self._accel_entries, self._bound_entries)
         self._bounds = self.h_u
         self._tracking_row, self._steer_row = layout.tracking_row, layout.steer_row
         self.trace = None

@@ -282,6 +282,32 @@ def test_the_compiled_hard_interval_is_its_python_sources_to_the_last_bit(v, rat
     assert out[0] == out[1]
 
 
+@settings(derandomize=True, database=None, deadline=None, max_examples=300)
+@given(
+    v=st.floats(0.0, 40.0, **FINITE), v_des=st.floats(0.0, 40.0, **FINITE), rates=st.tuples(RATE, RATE, RATE),
+    track=st.tuples(*[st.floats(-1e3, 1e3, **FINITE)] * 3),
+    rows=st.lists(st.tuples(*[st.floats(-1e3, 1e3, **FINITE)] * 5), max_size=5),
+    lo=st.floats(-0.6, 0.6, **FINITE), width=st.floats(0.0, 0.2, **FINITE),
+    gains=st.tuples(*[st.floats(0.1, 10.0, **FINITE)] * 3),
+)  # fmt: skip
+def test_the_compiled_braking_hard_qp_fill_is_its_python_sources_to_the_last_bit(v, v_des, rates, track, rows, lo,
+                                                                                  width, gains):  # fmt: skip
+    """Controller._fill_hard writes the braking controller's hard QP straight into the workspace where
+    compiled, through the blocks as plain Python: the same G and h_u to the last bit (speeds from 0: the
+    stopping limit v / dt is below the deceleration limit there; gains other than 1, where a product's
+    order shows)."""
+    a3, a4, c_v = gains
+    g = dataclasses.replace(Gains(), cbf_a3=a3, cbf_a4=a4, speed_clf_gain=c_v)
+    filled = []
+    for mod in (controller, PLAIN_CONTROLLER):
+        ctl = mod.Controller(mod.DESIGNS["hoclf-hocbf-brake"], g, Limits(), 0.01)
+        ws = ctl._workspace(len(rows), 0, 0)
+        terms = [barriers.Terms(*r) for r in rows]
+        ctl._fill_hard(ws, v, v_des, vehicle.Rates(*rates), controller.ClfRow(*track), (lo, lo + width), terms)
+        filled.append([_bits(a.ravel(order="F")) for a in (ws.G, ws.h_u)])
+    assert filled[0] == filled[1]
+
+
 def test_new_tuple_makes_the_namedtuple_tuple_new_makes():
     """cosim.tuples.new_tuple (C where tuples_c is built): the same object as tuple.__new__ and the keyword
     constructor, of the class asked for; a class that is not a tuple's is a TypeError."""
