@@ -21,6 +21,7 @@ two plants a controller kind plugs into the tick loop.
 from __future__ import annotations
 
 from collections.abc import Callable
+from math import nan
 from typing import NamedTuple
 
 import cython
@@ -47,20 +48,36 @@ def coefficients(p: VehicleParams, v_mps: float) -> Coefficients:
     return CoefficientsAtSpeed(p)(v_mps)
 
 
+@cython.cclass
 class CoefficientsAtSpeed:
     """A11..B2 of eq. (4) as a function of speed, the parts that do not depend on it computed once (the
-    braking controller's plant evaluates them every tick)."""
+    braking controller's plant evaluates them every tick). Where compiled, an extension type on C doubles."""
+
+    m = cython.declare(cython.double, visibility="readonly")  # [kg]
+    iz = cython.declare(cython.double, visibility="readonly")  # [kg m^2]
+    cf = cython.declare(cython.double, visibility="readonly")  # [N/rad]
+    a11_num = cython.declare(cython.double, visibility="readonly")  # a11 = a11_num / (m v)
+    a12_num = cython.declare(cython.double, visibility="readonly")  # a12 = -1 + a12_num / (m v^2)
+    a22_num = cython.declare(cython.double, visibility="readonly")  # a22 = a22_num / (Iz v)
+    a21 = cython.declare(cython.double, visibility="readonly")
+    b2 = cython.declare(cython.double, visibility="readonly")
 
     def __init__(self, p: VehicleParams):
         m, iz, lf, lr, cf, cr = p.mass_kg, p.yaw_inertia_kgm2, p.lf_m, p.lr_m, p.cf_n_per_rad, p.cr_n_per_rad
         self.m, self.iz, self.cf = m, iz, cf
-        self.a11_num = -(cf + cr)  # a11 = a11_num / (m v)
-        self.a12_num = cr * lr - cf * lf  # a12 = -1 + a12_num / (m v^2)
-        self.a22_num = -(cf * lf * lf + cr * lr * lr)  # a22 = a22_num / (Iz v)
+        self.a11_num = -(cf + cr)
+        self.a12_num = cr * lr - cf * lf
+        self.a22_num = -(cf * lf * lf + cr * lr * lr)
         self.a21 = (cr * lr - cf * lf) / iz
         self.b2 = cf * lf / iz
 
     def __call__(self, v_mps: float) -> Coefficients:
+        return self.at(v_mps)
+
+    @cython.ccall
+    @cython.locals(v_mps=cython.double, m=cython.double, v=cython.double)
+    def at(self, v_mps: float) -> Coefficients:
+        """The coefficients at speed ``v_mps`` > 0 (a C call from the plant where compiled)."""
         if v_mps <= 0.0:
             raise ValueError(f"single-track coefficients need v > 0, got {v_mps}")
         m, v = self.m, v_mps
@@ -182,6 +199,8 @@ class Rates(NamedTuple):
     tha: float  # per m/s^2 of acceleration [s/m]
 
 
+@cython.locals(v=cython.double, st=tuple, co=tuple, beta=cython.double, r=cython.double, a11=cython.double,
+               a12=cython.double, b1=cython.double)  # fmt: skip
 def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool) -> Rates:
     """``theta'`` of the single-track model (eq. 4, plus ``-beta a / v`` when the speed changes).
 
@@ -190,7 +209,9 @@ def rates(s: State, c: Coefficients, v: float, p: VehicleParams, kinematic: bool
     """
     if kinematic:
         return kinematic_rates(p, v)
-    return new_tuple(Rates, (c.a11 * s.beta + (c.a12 + 1.0) * s.r, c.b1, -s.beta / v))
+    st, co = cython.cast(tuple, s), cython.cast(tuple, c)  # by position: State (beta, r, ...), Coefficients
+    beta, r, a11, a12, b1 = st[0], st[1], co[0], co[1], co[4]
+    return new_tuple(Rates, (a11 * beta + (a12 + 1.0) * r, b1, -beta / v))
 
 
 class YawRates(NamedTuple):
@@ -222,6 +243,7 @@ def kinematic_slip(p: VehicleParams, v: float, delta: float) -> tuple[float, flo
     return b, v * cos(b) * tan(delta) / p.wheelbase_m
 
 
+@cython.locals(v=cython.double, accel=cython.double, dt=cython.double, v_kinematic=cython.double)
 def integrates_kinematic(v: float, accel: float, dt: float, v_kinematic: float) -> bool:
     """Whether a variable-speed step runs the kinematic model: below ``v_kinematic``, or ending near standstill."""
     return v < v_kinematic or v + accel * dt < 0.5 * v_kinematic
@@ -349,43 +371,60 @@ class ConstantSpeed:
         return new_tuple(PlantState, (rk4_step(s, steer, self.coefficients, v, dt), v, False))
 
 
+@cython.cclass
 class VariableSpeed:
     """Beyond the paper: speed a state, acceleration an input, the kinematic model below ``v_kinematic``.
 
     The controller designs with the linear model, its coefficients evaluated at each tick's speed;
-    ``rates`` and ``step`` of one tick share them through ``_at`` (the last speed asked for and its
-    coefficients). The plant integrates the tyre model's forces (:mod:`cosim.tyres`).
+    ``rates`` and ``step`` of one tick share them (``_at_v``, the last speed asked for, and ``_at``, its
+    coefficients). The plant integrates the tyre model's forces (:mod:`cosim.tyres`). Where compiled, an
+    extension type (its attributes read-only).
     """
 
     accel_input = True
 
+    params = cython.declare(object, visibility="readonly")
+    tyres = cython.declare(object, visibility="readonly")
+    v_kinematic_mps = cython.declare(cython.double, visibility="readonly")
+    _fiala = cython.declare(cython.bint)
+    _at_v = cython.declare(cython.double)
+    _at = cython.declare(object)
+    _model = cython.declare(CoefficientsAtSpeed)
+
     def __init__(self, p: VehicleParams, v_kinematic_mps: float, tyres: Tyres):
         self.params, self.tyres = p, tyres
         self.v_kinematic_mps = v_kinematic_mps
-        self._at: tuple[float, Coefficients] | None = None
+        self._fiala = tyres.fiala
+        self._at_v, self._at = nan, None  # no speed asked for yet (NaN equals no speed)
         self._model = CoefficientsAtSpeed(p)
 
+    @cython.cfunc
+    @cython.locals(v=cython.double)
     def _coefficients(self, v: float) -> Coefficients:
-        if self._at is None or self._at[0] != v:
-            self._at = (v, self._model(v))
-        return self._at[1]
+        if self._at is None or self._at_v != v:
+            self._at_v, self._at = v, self._model.at(v)
+        return self._at
 
+    @cython.locals(v=cython.double)
     def rates(self, s: State, v: float) -> Rates:
         """``theta'`` of the model the controller designs with: kinematic below ``v_kinematic``."""
         if v < self.v_kinematic_mps:
             return kinematic_rates(self.params, v)
         return rates(s, self._coefficients(v), v, self.params, False)
 
+    @cython.locals(v=cython.double)
     def yaw_rates(self, s: State, v: float) -> YawRates:
         """``r'`` of the model the controller designs with: none below ``v_kinematic``."""
         if v < self.v_kinematic_mps:
             return YawRates(0.0, 0.0)
         return yaw_rates(s, self._coefficients(v), False)
 
+    @cython.locals(v=cython.double, steer=cython.double, accel=cython.double, dt=cython.double)
     def step(self, s: State, v: float, steer: float, accel: float, dt: float) -> PlantState:
         """One step of ``dt`` [s]: the dynamic model (:func:`dynamic_step`) at or above ``v_kinematic``, the
         kinematic one (:func:`kinematic_step`) below it or when the step ends near standstill."""
         if integrates_kinematic(v, accel, dt, self.v_kinematic_mps):
-            return new_tuple(PlantState, (*kinematic_step(self.params, s, v, steer, accel, dt), True))
-        lateral = self.tyres.derivatives if self.tyres.fiala else self._coefficients(v)
-        return new_tuple(PlantState, (*dynamic_step(lateral, s, v, steer, accel, dt), False))
+            nxt, ve = kinematic_step(self.params, s, v, steer, accel, dt)
+            return new_tuple(PlantState, (nxt, ve, True))
+        nxt, ve = dynamic_step(self.tyres.derivatives if self._fiala else self._coefficients(v), s, v, steer, accel, dt)
+        return new_tuple(PlantState, (nxt, ve, False))
