@@ -128,34 +128,42 @@ class HardConstants(NamedTuple):
     speed_clf_gain: float  # c_v [1/s]
 
 
-@cython.cfunc
-@cython.locals(sc=cython.double[::1], ac=cython.double[::1], bc=cython.double[::1], i=cython.Py_ssize_t,
-               steer=cython.double, accel=cython.double, bound=cython.double)  # fmt: skip
-def _put_row(sc, ac, bc, i: int, steer: float, accel: float, bound: float) -> None:
-    """Row ``i`` of the QP, ``steer delta + accel a (+ slack) <= bound``, into the steer, accel and bound
-    columns ``sc``, ``ac``, ``bc``."""
-    sc[i], ac[i], bc[i] = steer, accel, bound
+@cython.cclass
+class HardColumns:
+    """A braking hard QP workspace's steer, accel and bound entries (:attr:`cosim.qp.Workspace.entries`),
+    held as C views where compiled: made once per workspace, not once per tick."""
+
+    sc = cython.declare(cython.double[::1])
+    ac = cython.declare(cython.double[::1])
+    bc = cython.declare(cython.double[::1])
+
+    def __init__(self, entries: tuple):
+        self.sc, self.ac, self.bc = entries
+
+    @cython.cfunc
+    @cython.locals(i=cython.Py_ssize_t, steer=cython.double, accel=cython.double, bound=cython.double)
+    def put(self, i: int, steer: float, accel: float, bound: float) -> None:
+        """Row ``i`` of the QP: ``steer delta + accel a (+ slack) <= bound``."""
+        self.sc[i], self.ac[i], self.bc[i] = steer, accel, bound
 
 
 # fmt: off
 @cython.cfunc
-@cython.locals(sc=cython.double[::1], ac=cython.double[::1], bc=cython.double[::1], v=cython.double,
-               v_des=cython.double, lo=cython.double, hi=cython.double, amax=cython.double, a3=cython.double,
-               a4=cython.double, decel=cython.double, accel_max=cython.double, dt=cython.double,
-               gain=cython.double, thf=cython.double, thd=cython.double, tha=cython.double, k=cython.double,
-               f=cython.double, ka=cython.double, stop=cython.double, ev=cython.double, i=cython.Py_ssize_t,
-               c=tuple, r=tuple, t=tuple, h=tuple, value=cython.double, d1=cython.double, lf2=cython.double,
-               lglf=cython.double, lga=cython.double)
+@cython.locals(cols=HardColumns, v=cython.double, v_des=cython.double, lo=cython.double, hi=cython.double,
+               amax=cython.double, a3=cython.double, a4=cython.double, decel=cython.double, accel_max=cython.double,
+               dt=cython.double, gain=cython.double, thf=cython.double, thd=cython.double, tha=cython.double,
+               k=cython.double, f=cython.double, ka=cython.double, stop=cython.double, ev=cython.double,
+               i=cython.Py_ssize_t, c=tuple, r=tuple, t=tuple, h=tuple, value=cython.double, d1=cython.double,
+               lf2=cython.double, lglf=cython.double, lga=cython.double)
 # fmt: on
-def _write_hard(entries: tuple, v: float, v_des: float, rt: Rates, track: ClfRow, steer: Interval,
+def _write_hard(cols: HardColumns, v: float, v_des: float, rt: Rates, track: ClfRow, steer: Interval,
                 constants: HardConstants, rows: list[Terms]) -> None:  # fmt: skip
-    """:meth:`Controller._fill_hard` compiled: the rows of :data:`HARD_ROWS` written into ``entries`` (the
-    workspace's steer, accel and bound columns), each entry the double :meth:`Controller._blocks` and
-    :meth:`Controller._limit_blocks` compute, in the same operations (``tests/test_build.py`` compares).
-    The NamedTuples are read by position (tuple's own indexing, see :func:`finite_data`)."""
-    sc, ac, bc = entries
-    if sc.shape[0] != HARD_HEAD + len(rows):
-        raise ValueError(f"a workspace of {sc.shape[0]} filled rows for {HARD_HEAD + len(rows)}")
+    """:meth:`Controller._fill_hard` compiled: the rows of :data:`HARD_ROWS` written into ``cols``, each
+    entry the double :meth:`Controller._blocks` and :meth:`Controller._limit_blocks` compute, in the same
+    operations (``tests/test_build.py`` compares). The NamedTuples are read by position (tuple's own
+    indexing, see :func:`finite_data`)."""
+    if cols.sc.shape[0] != HARD_HEAD + len(rows):
+        raise ValueError(f"a workspace of {cols.sc.shape[0]} filled rows for {HARD_HEAD + len(rows)}")
     c, r, t = cython.cast(tuple, constants), cython.cast(tuple, rt), cython.cast(tuple, track)
     amax, a3, a4, decel, accel_max, dt, gain = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
     lo, hi = cython.cast(tuple, steer)[0], cython.cast(tuple, steer)[1]
@@ -163,19 +171,19 @@ def _write_hard(entries: tuple, v: float, v_des: float, rt: Rates, track: ClfRow
     k, f, ka = v * thd, v * thf, v * tha  # v theta' = f + k delta + ka a
     stop = v / dt
     ev = v - v_des
-    _put_row(sc, ac, bc, 0, t[0], t[1], t[2])  # tracking (ClfRow gd, ga, b)
-    _put_row(sc, ac, bc, 1, 1.0, 0.0, hi)  # steer interval, upper
-    _put_row(sc, ac, bc, 2, -1.0, 0.0, -lo)  # and lower
-    _put_row(sc, ac, bc, 3, k, ka, amax - f)  # friction, upper
-    _put_row(sc, ac, bc, 4, -k, -ka, amax + f)  # and lower
-    _put_row(sc, ac, bc, 5, 0.0, 1.0, accel_max)  # accel interval (Controller.accel_interval), upper
-    _put_row(sc, ac, bc, 6, 0.0, -1.0, stop if stop < decel else decel)  # lower: a >= -min(decel, v / dt)
-    _put_row(sc, ac, bc, 7, 0.0, 2.0 * ev, -gain * ev * ev)  # speed CLF
+    cols.put(0, t[0], t[1], t[2])  # tracking (ClfRow gd, ga, b)
+    cols.put(1, 1.0, 0.0, hi)  # steer interval, upper
+    cols.put(2, -1.0, 0.0, -lo)  # and lower
+    cols.put(3, k, ka, amax - f)  # friction, upper
+    cols.put(4, -k, -ka, amax + f)  # and lower
+    cols.put(5, 0.0, 1.0, accel_max)  # accel interval (Controller.accel_interval), upper
+    cols.put(6, 0.0, -1.0, stop if stop < decel else decel)  # lower: a >= -min(decel, v / dt)
+    cols.put(7, 0.0, 2.0 * ev, -gain * ev * ev)  # speed CLF
     i = HARD_HEAD
     for row in rows:  # HOCBF rows
         h = cython.cast(tuple, row)
         value, d1, lf2, lglf, lga = h[0], h[1], h[2], h[3], h[4]
-        _put_row(sc, ac, bc, i, -lglf, -lga, lf2 + a3 * d1 + a4 * value)
+        cols.put(i, -lglf, -lga, lf2 + a3 * d1 + a4 * value)
         i += 1
 
 
@@ -222,6 +230,7 @@ class Controller:
         self.steer_prev_rad = 0.0
         self._ws: dict[tuple[int, int, int], Workspace] = {}
         self._box: Workspace | None = None
+        self._hard_columns: dict[Workspace, HardColumns] = {}  # the braking hard QPs' (compiled: _fill_hard)
         self.trace: list[list] | None = None  # see :meth:`trace_qps`
         self.warm_up()
 
@@ -345,7 +354,10 @@ class Controller:
         if not cython.compiled:
             ws.fill(self._blocks(v, v_des, track, steer, *self._limit_blocks(v, rt, rows)))
             return
-        _write_hard(ws.entries, v, v_des, rt, track, steer, self._hard_constants, rows)
+        cols = self._hard_columns.get(ws)
+        if cols is None:
+            cols = self._hard_columns[ws] = HardColumns(ws.entries)
+        _write_hard(cols, v, v_des, rt, track, steer, self._hard_constants, rows)
 
     # --- one tick ------------------------------------------------------------------------------------
 
