@@ -47,7 +47,7 @@ from cython.cimports.libc.math import isfinite  # libm's, called from C where co
 from cosim import qp
 from cosim.barriers import Terms
 from cosim.config import CONTROLLERS, Gains, Limits
-from cosim.qp import Rows, Workspace
+from cosim.qp import SOLVED, Rows, Workspace
 from cosim.tracking import ClfRow
 from cosim.tuples import new_tuple
 from cosim.vehicle import Rates
@@ -209,29 +209,52 @@ def max_margin_steer(a: list[float], b: list[float], lo: float, hi: float) -> fl
     return next(d for d, m in zip(cand, margins, strict=True) if m >= best - tol)
 
 
+@cython.cclass
 class Controller:
     """The QP of one design with its gains and limits; :meth:`step` solves one tick.
 
     State across ticks: ``steer_prev_rad``, the steer the controller commanded last tick (the steer-rate
-    limit is an interval around it). Workspaces (PIQP solver and matrices) are kept per QP shape.
+    limit is an interval around it). Workspaces (PIQP solver and matrices) are kept per QP shape. Where
+    compiled, an extension type: its attributes read-only but ``steer_prev_rad`` and ``trace``, and the
+    tick's own pieces called from C.
     """
+
+    design = cython.declare(object, visibility="readonly")
+    gains = cython.declare(object, visibility="readonly")
+    limits = cython.declare(object, visibility="readonly")
+    dt = cython.declare(cython.double, visibility="readonly")
+    accel_input = cython.declare(cython.bint, visibility="readonly")
+    steer_prev_rad = cython.declare(cython.double, visibility="public")
+    trace = cython.declare(object, visibility="public")  # see :meth:`trace_qps`
+    # read every tick: looked up once (frozen configs)
+    _steer_max_rad = cython.declare(cython.double)
+    _steer_step_rad = cython.declare(cython.double)
+    _lat_accel_max_mps2 = cython.declare(cython.double)
+    _cbf_a3 = cython.declare(cython.double)
+    _cbf_a4 = cython.declare(cython.double)
+    _decel_max_mps2 = cython.declare(cython.double)
+    _accel_max_mps2 = cython.declare(cython.double)
+    _hard_constants = cython.declare(object)
+    _ws = cython.declare(dict)
+    _box = cython.declare(object)
+    _hard_columns = cython.declare(dict)
 
     def __init__(self, design: Design, gains: Gains, limits: Limits, dt: float):
         self.design, self.gains, self.limits, self.dt = design, gains, limits, dt
         self.accel_input = design.accel_input
-        # read every tick: looked up once (frozen configs)
         self._steer_max_rad, self._steer_step_rad = limits.steer_max_rad, limits.steer_rate_max_radps * dt
         self._lat_accel_max_mps2 = limits.lat_accel_max_mps2
         self._cbf_a3, self._cbf_a4 = gains.cbf_a3, gains.cbf_a4
+        self._decel_max_mps2, self._accel_max_mps2 = limits.decel_max_mps2, limits.accel_max_mps2
         self._hard_constants = HardConstants(
             limits.lat_accel_max_mps2, gains.cbf_a3, gains.cbf_a4, limits.decel_max_mps2, limits.accel_max_mps2, dt,
             gains.speed_clf_gain,
         )  # fmt: skip
         self.steer_prev_rad = 0.0
-        self._ws: dict[tuple[int, int, int], Workspace] = {}
-        self._box: Workspace | None = None
-        self._hard_columns: dict[Workspace, HardColumns] = {}  # the braking hard QPs' (compiled: _fill_hard)
-        self.trace: list[list] | None = None  # see :meth:`trace_qps`
+        self._ws = {}  # (rows, relaxed rows, relaxed road rows) -> Workspace
+        self._box = None  # the steer-only hard QP's Workspace, made at its first solve
+        self._hard_columns = {}  # Workspace -> HardColumns: the braking hard QPs' (compiled: _fill_hard)
+        self.trace = None
         self.warm_up()
 
     def warm_up(self, max_rows: int = 4) -> None:
@@ -265,16 +288,21 @@ class Controller:
 
     # --- the QP's pieces ---------------------------------------------------------------------------
 
+    @cython.ccall
+    @cython.locals(dmax=cython.double, step=cython.double, prev=cython.double)
     def steer_interval(self) -> Interval:
         """(lo, hi): steer angle and rate limits around the previous steer [rad]."""
         dmax, step, prev = self._steer_max_rad, self._steer_step_rad, self.steer_prev_rad
         return max(-dmax, prev - step), min(dmax, prev + step)
 
+    @cython.ccall
+    @cython.locals(v=cython.double, decel=cython.double)
     def accel_interval(self, v: float) -> Interval:
         """Acceleration limits [m/s^2]: never more deceleration than stops the ego within the tick."""
-        lim = self.limits
-        return -min(lim.decel_max_mps2, v / self.dt), lim.accel_max_mps2
+        decel = self._decel_max_mps2
+        return -min(decel, v / self.dt), self._accel_max_mps2
 
+    @cython.ccall
     def _workspace(self, nb: int, nsoft: int, n_road: int) -> Workspace:
         """The workspace for ``nb`` barrier rows, ``nsoft`` of them relaxed, the last ``n_road`` road edges."""
         key = (nb, nsoft, min(n_road, nsoft))
@@ -346,6 +374,7 @@ class Controller:
             "barriers": barriers,
         }
 
+    @cython.ccall
     def _fill_hard(self, ws: Workspace, v: float, v_des: float, rt: Rates, track: ClfRow, steer: Interval,
                    rows: list[Terms]) -> None:  # fmt: skip
         """The braking controller's hard QP into ``ws``: the entries :meth:`Workspace.fill` writes from
@@ -379,7 +408,7 @@ class Controller:
             ws = self._workspace(len(rows), 0, 0)
             self._fill_hard(ws, v, v_des, rt, track, steer, rows)
             sol = ws.solve()
-            if sol.status == qp.SOLVED and isfinite(sum(sol.x)):
+            if sol.status == SOLVED and isfinite(sum(sol.x)):
                 return self._command(sol.x, ws.layout, v, steer, "solved", sol.solve_us, False)
             friction, barriers = self._limit_blocks(v, rt, rows)
             blocks = self._blocks(v, v_des, track, steer, friction, barriers)
@@ -390,7 +419,7 @@ class Controller:
         if box is not None:
             sol, layout = self._solve_box(track, box)
             solve_us = sol.solve_us
-            if sol.status == qp.SOLVED and isfinite(sum(sol.x)):
+            if sol.status == SOLVED and isfinite(sum(sol.x)):
                 return self._command(sol.x, layout, v, steer, "solved", solve_us, False)
         friction, barriers = self._limit_blocks(v, rt, rows)
         blocks = self._blocks(v, v_des, track, steer, friction, barriers)
@@ -406,15 +435,15 @@ class Controller:
         ws.fill(blocks)
         relaxed = ws.solve()
         solve_us += relaxed.solve_us
-        if relaxed.status == qp.SOLVED and isfinite(sum(relaxed.x)):
+        if relaxed.status == SOLVED and isfinite(sum(relaxed.x)):
             return self._command(relaxed.x, ws.layout, v, steer, "relaxed", solve_us, True)
         if ws.has_retry:  # a QP without barrier rows has no slacks and no retry
             retry = ws.solve_retry()
             solve_us += retry.solve_us
-            if retry.status == qp.SOLVED and isfinite(sum(retry.x)):
+            if retry.status == SOLVED and isfinite(sum(retry.x)):
                 return self._command(retry.x, ws.layout, v, steer, "relaxed_retry", solve_us, True)
         # the status of the first relaxed solve names a last-resort tick
-        name = "nonfinite" if relaxed.status == qp.SOLVED else qp.status_name(relaxed.status)
+        name = "nonfinite" if relaxed.status == SOLVED else qp.status_name(relaxed.status)
         return self._last_resort(v, rt, steer, barriers, name, solve_us)
 
     # fmt: off
@@ -503,14 +532,19 @@ class Controller:
         d = hi if f_lo > hi else lo
         return d, d
 
+    @cython.ccall
+    @cython.locals(xs=cython.double, xa=cython.double, lo=cython.double, hi=cython.double, d=cython.double,
+                   accel=cython.double)  # fmt: skip
     def _command(
         self, x: list[float], layout: qp.Layout, v: float, steer: Interval, status: str, solve_us: float, relaxed: bool
     ) -> Command:
         """The solution ``x``'s inputs, clipped to the exact limits (not to the solver's tolerance)."""
-        d = min(max(x[layout.steer_col], steer[0]), steer[1])
+        xs, lo, hi = x[layout.steer_col], steer[0], steer[1]
+        d = min(max(xs, lo), hi)
         accel = 0.0
         if self.accel_input:
             lo, hi = self.accel_interval(v)
-            accel = min(max(x[layout.accel_col], lo), hi)
+            xa = x[layout.accel_col]
+            accel = min(max(xa, lo), hi)
         self.steer_prev_rad = d
         return new_tuple(Command, (d, accel, x[layout.slack_col], status, solve_us, relaxed, False))

@@ -149,13 +149,13 @@ def test_yield_to_names_exactly_the_ticks_whose_speed_target_is_0(monkeypatch, t
     from cosim.sumo_bridge import RunFiles, SumoBridge
 
     targets = []
-    step = controller.Controller.step
 
-    def spy(self, v, rt, track, obstacles, road, v_des=0.0):
-        targets.append(v_des)
-        return step(self, v, rt, track, obstacles, road, v_des)
+    class Spy(controller.Controller):  # the controller the run builds, noting each tick's speed target
+        def step(self, v, rt, track, obstacles, road, v_des=0.0):
+            targets.append(v_des)
+            return super().step(v, rt, track, obstacles, road, v_des)
 
-    monkeypatch.setattr(controller.Controller, "step", spy)
+    monkeypatch.setattr(simulate, "Controller", Spy)
     sn = scene.build(batch.prepare(SCENARIOS / "right_hook.toml"))
     files = RunFiles(fcd=None, log=str(tmp_path / "sumo.log"), routes=str(tmp_path / "actors.rou.xml"))
     rec = simulate.run(sn, "hoclf-hocbf-brake", SumoBridge(), files)
