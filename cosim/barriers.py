@@ -132,13 +132,29 @@ def circle_rates(s: State, v: float, rt: Rates, accel_input: bool, o: Circle, ra
     return circles_rates(s, v, rt, accel_input, (o,), (radius,))[0]
 
 
+KINEMATICS = ("x", "y", "vx", "vy", "ax", "ay")  # what circles_rates reads of an obstacle
+_KINEMATICS_AT = cython.declare(dict, {})  # per obstacle class met: where it holds them, or None
+
+
+@cython.cfunc
+def _kinematics_at(cls: type) -> tuple:
+    """Where a NamedTuple class ``cls`` holds :data:`KINEMATICS` (a :class:`Circle`, a road user as sensed),
+    or None for a class that is not such a NamedTuple."""
+    if cls not in _KINEMATICS_AT:
+        fields = getattr(cls, "_fields", ())
+        ok = issubclass(cls, tuple) and all(f in fields for f in KINEMATICS)
+        _KINEMATICS_AT[cls] = tuple(fields.index(f) for f in KINEMATICS) if ok else None
+    return _KINEMATICS_AT[cls]
+
+
 # fmt: off
 @cython.locals(v=cython.double, th=cython.double, ct=cython.double, st=cython.double, vx=cython.double,
                vy=cython.double, lf2_turn=cython.double, lglf_per_cross=cython.double, lga_per_cross=cython.double,
                along_gain=cython.double, x=cython.double, y=cython.double, radius=cython.double, ox=cython.double,
                oy=cython.double, ovx=cython.double, ovy=cython.double, oax=cython.double, oay=cython.double,
                dx=cython.double, dy=cython.double, ex=cython.double, ey=cython.double, cross=cython.double,
-               along=cython.double)
+               along=cython.double, at=tuple, ot=tuple, i_x=cython.Py_ssize_t, i_y=cython.Py_ssize_t,
+               i_vx=cython.Py_ssize_t, i_vy=cython.Py_ssize_t, i_ax=cython.Py_ssize_t, i_ay=cython.Py_ssize_t)
 # fmt: on
 def circles_rates(
     s: State, v: float, rt: Rates, accel_input: bool, obstacles: Sequence[Circle], radii: Sequence[float]
@@ -154,8 +170,18 @@ def circles_rates(
     along_gain = 2.0 if accel_input else 0.0  # v' = a: h'' gains 2 d.t a
     x, y = s.x, s.y
     out = []
+    cls, at = None, None
     for o, radius in zip(obstacles, radii, strict=True):
-        ox, oy, ovx, ovy, oax, oay = o.x, o.y, o.vx, o.vy, o.ax, o.ay  # read once (C doubles where compiled)
+        if type(o) is not cls:  # where this class holds the kinematics (the list's first, most often all)
+            cls = type(o)
+            at = _kinematics_at(cls)
+            if at is not None:
+                i_x, i_y, i_vx, i_vy, i_ax, i_ay = at
+        if at is None:  # not a NamedTuple with those fields: by name
+            ox, oy, ovx, ovy, oax, oay = o.x, o.y, o.vx, o.vy, o.ax, o.ay
+        else:  # by position (tuple's own indexing; a NamedTuple's field by name costs a Python-level lookup)
+            ot = cython.cast(tuple, o)
+            ox, oy, ovx, ovy, oax, oay = ot[i_x], ot[i_y], ot[i_vx], ot[i_vy], ot[i_ax], ot[i_ay]
         dx, dy = x - ox, y - oy
         ex, ey = vx - ovx, vy - ovy
         cross = -dx * st + dy * ct  # d . n

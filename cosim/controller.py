@@ -164,9 +164,11 @@ def _write_hard(cols: HardColumns, v: float, v_des: float, rt: Rates, track: Clf
     indexing, see :func:`finite_data`)."""
     if cols.sc.shape[0] != HARD_HEAD + len(rows):
         raise ValueError(f"a workspace of {cols.sc.shape[0]} filled rows for {HARD_HEAD + len(rows)}")
-    c, r, t = cython.cast(tuple, constants), cython.cast(tuple, rt), cython.cast(tuple, track)
+    c = cython.cast(tuple, constants)
+    r = cython.cast(tuple, rt)
+    t = cython.cast(tuple, track)
     amax, a3, a4, decel, accel_max, dt, gain = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
-    lo, hi = cython.cast(tuple, steer)[0], cython.cast(tuple, steer)[1]
+    lo, hi = steer
     thf, thd, tha = r[0], r[1], r[2]
     k, f, ka = v * thd, v * thf, v * tha  # v theta' = f + k delta + ka a
     stop = v / dt
@@ -448,7 +450,8 @@ class Controller:
 
     # fmt: off
     @cython.locals(v=cython.double, lo=cython.double, hi=cython.double, amax=cython.double, k=cython.double,
-                   f=cython.double, a3=cython.double, a4=cython.double, a=cython.double, b=cython.double)
+                   f=cython.double, a3=cython.double, a4=cython.double, a=cython.double, b=cython.double, h=tuple,
+                   value=cython.double, d1=cython.double, lf2=cython.double, lglf=cython.double)
     # fmt: on
     def hard_interval(self, v: float, rt: Rates, rows: list[Terms], steer: Interval) -> Interval | None:
         """The steer-only hard QP's feasible steers: the steer interval cut by the friction rows and every
@@ -469,8 +472,10 @@ class Controller:
         elif amax - f < 0.0 or amax + f < 0.0:
             return None
         a3, a4 = self._cbf_a3, self._cbf_a4
-        for h in rows:  # HOCBF: -lglf delta <= lf2 + a3 d1 + a4 h
-            a, b = -h.lglf, h.lf2 + a3 * h.d1 + a4 * h.value
+        for row in rows:  # HOCBF: -lglf delta <= lf2 + a3 d1 + a4 h
+            h = cython.cast(tuple, row)  # Terms by position (tuple's indexing)
+            value, d1, lf2, lglf = h[0], h[1], h[2], h[3]
+            a, b = -lglf, lf2 + a3 * d1 + a4 * value
             if a > 1e-12:
                 hi = min(hi, b / a)
             elif a < -1e-12:

@@ -258,3 +258,21 @@ def test_cross_track_sliding_and_road_edges_with_acceleration_input(seed):
     assert lfv == pytest.approx(d_00, abs=1e-6 * scale)
     assert lgd == pytest.approx((d_d - d_00) / 0.1, abs=1e-5 * scale)
     assert lga == pytest.approx(d_a - d_00, abs=1e-5 * scale)
+
+
+def test_circles_rates_reads_any_obstacle_with_the_kinematics_the_same_way():
+    """A road user as sensed (Actor), a Circle and any object with x, y, vx, vy, ax, ay give the same rows,
+    in one list (NamedTuples are read by field position, anything else by name)."""
+    from types import SimpleNamespace
+
+    from cosim.sumo_bridge import Actor
+    from cosim.vehicle import Rates
+
+    kin = dict(x=12.0, y=1.5, vx=3.0, vy=-0.4, ax=0.2, ay=-0.1)
+    actor = Actor("bike", "bicycle", heading=0.1, length=1.8, width=0.6, speed=3.0, radius=1.0, **kin)
+    obstacles = [actor, barriers.Circle(**kin, radius=9.0), SimpleNamespace(**kin), actor]
+    s, rt = State(0.01, 0.05, 2.0, 0.3, 0.02), Rates(-0.3, 2.1, -0.002)
+    rows = barriers.circles_rates(s, 11.0, rt, True, obstacles, [2.0] * 4)
+    assert rows[0] == rows[1] == rows[2] == rows[3]
+    assert rows[0] == barriers.circle_rates(s, 11.0, rt, True, barriers.Circle(**kin), 2.0)
+    assert rows[0].value == pytest.approx((2.0 - 12.0) ** 2 + (0.3 - 1.5) ** 2 - 4.0)
