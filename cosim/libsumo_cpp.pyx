@@ -19,6 +19,10 @@ Python module: a step that fails may have changed the simulation, and the module
 against the step itself.
 """
 
+from cpython.object cimport PyTypeObject
+from cpython.ref cimport Py_INCREF
+from cpython.tuple cimport PyTuple_SET_ITEM
+from cpython.type cimport PyType_IsSubtype
 from libc.math cimport cos, sin, sqrt
 from libcpp cimport bool as cbool
 from libcpp.string cimport string
@@ -27,13 +31,16 @@ from libcpp.vector cimport vector
 import libsumo
 
 from cosim.frames import RAD_PER_DEG
-from cosim.tuples import new_tuple
 
 cdef extern from "<dlfcn.h>" nogil:
     void* dlopen(const char* filename, int flags)
     void* dlsym(void* handle, const char* symbol)
     int RTLD_NOW
     int RTLD_NOLOAD
+
+cdef extern from "Python.h":
+    ctypedef struct _Allocating "PyTypeObject":  # a type's allocator, which cpython.object leaves out
+        object (*tp_alloc)(PyTypeObject*, Py_ssize_t)  # a new reference, or NULL with the error set
 
 cdef extern from "<algorithm>" namespace "std" nogil:
     void sort[I](I first, I last)
@@ -101,6 +108,8 @@ _resolve(libsumo._libsumo.__file__)
 
 
 cdef double _RAD_PER_DEG = RAD_PER_DEG  # math.radians' factor (cosim.frames)
+cdef enum:
+    ACTOR_FIELDS = 13  # cosim.sumo_bridge.Actor's, in its order (tests/test_libsumo_cpp.py compares the two ways)
 
 
 def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
@@ -112,7 +121,10 @@ def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
     those of an id not in it. The same as sorting ``vehicle.getIDList()`` and calling the four getters
     through the Python module: byte order of UTF-8 ids is code-point order, and ``sqrt(dx*dx + dy*dy) >
     reach`` is the same double arithmetic (``setup.py``: no FMA). Built here, a road user costs no
-    intermediate tuple and no Python call but :func:`cosim.tuples.new_tuple`."""
+    intermediate tuple and no Python call: each is allocated as tuple's constructor allocates a subclass's
+    (its allocator, then each field; :func:`cosim.tuples.new_tuple`)."""
+    if not PyType_IsSubtype(actor, tuple) or len(actor._fields) != ACTOR_FIELDS:
+        raise TypeError(f"road_users: {actor.__name__} is not a NamedTuple of {ACTOR_FIELDS} fields")
     cdef string ego = ego_id.encode()
     cdef vector[string] ids = _id_list()
     sort(ids.begin(), ids.end())
@@ -136,10 +148,28 @@ def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
         yaw = (90.0 - angle) * _RAD_PER_DEG
         c, s = cos(yaw), sin(yaw)
         back = -0.5 * length  # front bumper to footprint centre, along the heading [m]
-        fields = (key, d[2], p.x + back * c, p.y + back * s, yaw, d[0], d[1], speed, speed * c, speed * s,
-                  accel * c, accel * s, d[3])
-        out.append(new_tuple(actor, fields))
+        a = (<_Allocating*>actor).tp_alloc(<PyTypeObject*>actor, ACTOR_FIELDS)
+        _put(a, 0, key)
+        _put(a, 1, d[2])
+        _put(a, 2, p.x + back * c)
+        _put(a, 3, p.y + back * s)
+        _put(a, 4, yaw)
+        _put(a, 5, d[0])
+        _put(a, 6, d[1])
+        _put(a, 7, speed)
+        _put(a, 8, speed * c)
+        _put(a, 9, speed * s)
+        _put(a, 10, accel * c)
+        _put(a, 11, accel * s)
+        _put(a, 12, d[3])
+        out.append(a)
     return out
+
+
+cdef inline void _put(object a, Py_ssize_t i, object value):
+    """Field ``i`` of the tuple ``a`` being made (PyTuple_SET_ITEM takes a reference)."""
+    Py_INCREF(value)
+    PyTuple_SET_ITEM(a, i, value)
 
 
 def speed(str veh_id):
