@@ -100,16 +100,22 @@ class Command(NamedTuple):
 Interval = tuple[float, float]  # (lo, hi)
 
 
-@cython.locals(r=tuple, t=tuple)
+@cython.locals(r=tuple, t=tuple, total=cython.double, x=cython.double)
 def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
     """Whether every number a tick's QP is built from is finite: one sum (a NaN or an infinity anywhere
-    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over). The rows (tuples of floats)
-    are summed in C, about 0.1 us a row in the loop; the whole check is 0.6-0.8 us a tick."""
+    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over). Compiled, the rows' numbers
+    are added on a C double in order, as ``sum`` adds floats; plain Python, by ``sum``."""
     # every field by position, through tuple's own indexing where compiled (a NamedTuple subclass's goes
     # through a Python-level __getitem__ call, about 750 instructions each)
     r, t = cython.cast(tuple, rt), cython.cast(tuple, track)
     scalars = v + v_des + r[0] + r[1] + r[2] + t[0] + t[1] + t[2]
-    return isfinite(sum(chain.from_iterable(rows), scalars))
+    if not cython.compiled:
+        return isfinite(sum(chain.from_iterable(rows), scalars))
+    total = scalars
+    for row in rows:
+        for x in cython.cast(tuple, row):  # Terms, by tuple's own iteration
+            total += x
+    return isfinite(total)
 
 
 HARD_ROWS = ("tracking", "steer", "friction", "accel", "speed_clf", "barriers")  # the braking hard QP's rows

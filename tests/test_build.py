@@ -308,6 +308,18 @@ def test_the_compiled_braking_hard_qp_fill_is_its_python_sources_to_the_last_bit
     assert filled[0] == filled[1]
 
 
+@settings(derandomize=True, database=None, deadline=None, max_examples=300)
+@given(
+    v=st.floats(), v_des=st.floats(-50.0, 50.0), rates=st.tuples(*[st.floats()] * 3),
+    track=st.tuples(*[st.floats(-1e308, 1e308)] * 3), rows=st.lists(st.tuples(*[st.floats()] * 5), max_size=5),
+)  # fmt: skip
+def test_the_compiled_finite_data_check_is_its_python_sources(v, v_des, rates, track, rows):
+    """finite_data adds the rows on a C double where compiled, by sum as plain Python: the same verdict
+    for NaN, infinities and sums that overflow (floats of any size)."""
+    args = (v, v_des, vehicle.Rates(*rates), controller.ClfRow(*track), [barriers.Terms(*r) for r in rows])
+    assert controller.finite_data(*args) == PLAIN_CONTROLLER.finite_data(*args)
+
+
 def test_new_tuple_makes_the_namedtuple_tuple_new_makes():
     """cosim.tuples.new_tuple (C where tuples_c is built): the same object as tuple.__new__ and the keyword
     constructor, of the class asked for; a class that is not a tuple's is a TypeError."""
