@@ -9,10 +9,11 @@ that fails becomes a summary row whose ``status`` says why (``error: ...``, ``ti
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import json
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -257,6 +258,20 @@ def plan(
             tasks.append(Task(path, sc.name, c, str(out.resolve()), options, overrides))
             rows.append(None)
     return tasks, rows
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``folder`` (``flock`` on the directory itself: no lock file is left) for a
+    read, merge and write of its summary and report, so that ``cosim run``s into one folder at the same
+    time take turns instead of one losing the other's rows. Where the file system has no ``flock``, no lock."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def merge_summary(out: Path, rows: list[dict]) -> None:

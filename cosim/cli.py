@@ -71,10 +71,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     _print_rows(rows)
     out = Path(args.out)
     if out.is_dir():  # (not when --out names a file: the run's error row says so)
-        batch.merge_summary(out, rows)  # the folder's summary and report stay consistent
         from cosim.report import write_report
 
-        _, md = write_report(out)
+        with batch.folder_lock(out):  # another run into the same folder merges before or after, not during
+            batch.merge_summary(out, rows)  # the folder's summary and report stay consistent
+            _, md = write_report(out)
         print(f"wrote {out / sc.name}/, {out / 'summary.csv'} and {md}")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 

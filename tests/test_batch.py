@@ -220,3 +220,30 @@ def test_bench_scaling_takes_the_best_of_interleaved_rounds(monkeypatch, tmp_pat
     assert out["step_us_median"] == [40.0, 80.0, 120.0]  # the best round per count
     assert out["slope_us_per_road_user"]["step_us"] == pytest.approx(4.0)
     assert out["relaxed_ticks"] == [1, 2, 3] and out["rounds"] == 2
+
+
+def test_runs_into_one_folder_take_turns_merging_the_summary(tmp_path):
+    """`cosim run` merges its rows under batch.folder_lock: while one process holds the folder, another's
+    merge waits for it (it does not read the summary before the first has written), and both rows stay."""
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "results"
+    out.mkdir()
+    other = (
+        "import sys; from pathlib import Path; from cosim import batch\n"
+        f"out = Path({str(out)!r}); print('ready', flush=True)\n"
+        "with batch.folder_lock(out):\n"
+        "    batch.merge_summary(out, [batch.status_row('b', 'hoclf', 'error: second')])\n"
+        "print('merged', flush=True)\n"
+    )
+    with batch.folder_lock(out):
+        proc = subprocess.Popen([sys.executable, "-c", other], stdout=subprocess.PIPE, text=True)
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(0.5)
+        assert proc.poll() is None  # waiting for the lock this process holds
+        batch.merge_summary(out, [batch.status_row("a", "hoclf", "error: first")])
+    assert proc.stdout.readline().strip() == "merged"
+    assert proc.wait(timeout=60) == 0
+    assert sorted(pd.read_csv(out / "summary.csv")["scenario"]) == ["a", "b"]
