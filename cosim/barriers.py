@@ -154,21 +154,23 @@ def _kinematics_at(cls: type) -> tuple:
                oy=cython.double, ovx=cython.double, ovy=cython.double, oax=cython.double, oay=cython.double,
                dx=cython.double, dy=cython.double, ex=cython.double, ey=cython.double, cross=cython.double,
                along=cython.double, at=tuple, ot=tuple, i_x=cython.Py_ssize_t, i_y=cython.Py_ssize_t,
-               i_vx=cython.Py_ssize_t, i_vy=cython.Py_ssize_t, i_ax=cython.Py_ssize_t, i_ay=cython.Py_ssize_t)
+               i_vx=cython.Py_ssize_t, i_vy=cython.Py_ssize_t, i_ax=cython.Py_ssize_t, i_ay=cython.Py_ssize_t,
+               ego=tuple, rtt=tuple)
 # fmt: on
 def circles_rates(
     s: State, v: float, rt: Rates, accel_input: bool, obstacles: Sequence[Circle], radii: Sequence[float]
 ) -> list[Terms]:
     """:func:`circle_rates` of every circle ``obstacles[i]`` of radius ``radii[i]`` [m]; what depends on the
     ego alone (its velocity's heading, the heading-rate terms) is computed once for all of them."""
-    th = s.beta + s.psi
+    ego, rtt = cython.cast(tuple, s), cython.cast(tuple, rt)  # by position: State (beta, r, x, y, psi), Rates
+    th = ego[0] + ego[4]
     ct, st = cos(th), sin(th)
     vx, vy = v * ct, v * st  # the ego's velocity
-    lf2_turn = v * rt.thf  # d.n's coefficient in h''/2: the drift of the velocity's heading
-    lglf_per_cross = 2.0 * v * rt.thd
-    lga_per_cross = 2.0 * v * rt.tha
+    lf2_turn = v * rtt[0]  # d.n's coefficient in h''/2: the drift of the velocity's heading (thf)
+    lglf_per_cross = 2.0 * v * rtt[1]  # thd
+    lga_per_cross = 2.0 * v * rtt[2]  # tha
     along_gain = 2.0 if accel_input else 0.0  # v' = a: h'' gains 2 d.t a
-    x, y = s.x, s.y
+    x, y = ego[2], ego[3]
     out = []
     cls, at = None, None
     for o, radius in zip(obstacles, radii, strict=True):
@@ -205,22 +207,26 @@ def goal_point(s: State, c: Coefficients, v: float, gx: float, gy: float) -> Ter
 
 # fmt: off
 @cython.locals(v=cython.double, e_y=cython.double, kappa=cython.double, chi=cython.double, sc=cython.double,
-               cc=cython.double, psi_path_rate=cython.double)
+               cc=cython.double, psi_path_rate=cython.double, st=tuple, pt=tuple, rtt=tuple, beta=cython.double,
+               psi=cython.double, psi_path=cython.double, thf=cython.double, thd=cython.double,
+               tha=cython.double)
 # fmt: on
 def lateral(s: State, v: float, rt: Rates, accel_input: bool, pr: Projection) -> Lateral:
     """Derivatives of the lateral offset ``pr.e_y_m`` [m] from a path (heading ``pr.psi_rad``, curvature
     ``pr.kappa_per_m``): ``e_y' = v sin chi``, ``e_y'' = a sin chi + v cos chi (theta' - psi_p')``, chi = theta - psi_p.
     """
-    e_y, kappa = pr.e_y_m, pr.kappa_per_m
-    chi = s.beta + s.psi - pr.psi_rad
+    st, pt, rtt = cython.cast(tuple, s), cython.cast(tuple, pr), cython.cast(tuple, rt)  # by position:
+    beta, psi, e_y, psi_path, kappa = st[0], st[4], pt[1], pt[2], pt[3]  # State, Projection
+    thf, thd, tha = rtt[0], rtt[1], rtt[2]  # Rates
+    chi = beta + psi - psi_path
     sc, cc = sin(chi), cos(chi)
     psi_path_rate = kappa * v * cc / (1.0 - kappa * e_y)
     return new_tuple(Lateral, (
         e_y,
         v * sc,
-        v * cc * (rt.thf - psi_path_rate),
-        v * cc * rt.thd,
-        (sc if accel_input else 0.0) + v * cc * rt.tha,
+        v * cc * (thf - psi_path_rate),
+        v * cc * thd,
+        (sc if accel_input else 0.0) + v * cc * tha,
     ))
 
 
