@@ -37,7 +37,6 @@ the rate limit and brakes fully (a ``fallback`` tick). Nothing raises.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import chain
 from math import nan
 from typing import NamedTuple
 
@@ -103,23 +102,33 @@ Interval = tuple[float, float]  # (lo, hi)
 @cython.locals(r=tuple, t=tuple, total=cython.double, x=cython.double)
 def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
     """Whether every number a tick's QP is built from is finite: one sum (a NaN or an infinity anywhere
-    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over). Compiled, the rows' numbers
-    are added on a C double in order, as ``sum`` adds floats; plain Python, by ``sum``."""
+    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over), every number added in order
+    to one double (in C where compiled; not ``sum``, whose float loop compensates from Python 3.12 on)."""
     # every field by position, through tuple's own indexing where compiled (a NamedTuple subclass's goes
     # through a Python-level __getitem__ call, about 750 instructions each)
     r, t = cython.cast(tuple, rt), cython.cast(tuple, track)
-    scalars = v + v_des + r[0] + r[1] + r[2] + t[0] + t[1] + t[2]
-    if not cython.compiled:
-        return isfinite(sum(chain.from_iterable(rows), scalars))
-    total = scalars
+    total = v + v_des + r[0] + r[1] + r[2] + t[0] + t[1] + t[2]
     for row in rows:
-        for x in cython.cast(tuple, row):  # Terms, by tuple's own iteration
-            total += x
+        if isinstance(row, tuple):  # Terms: tuple's own iteration where compiled
+            for x in cython.cast(tuple, row):
+                total += x
+        else:
+            for x in row:
+                total += x
     return isfinite(total)
 
 
-HARD_ROWS = ("tracking", "steer", "friction", "accel", "speed_clf", "barriers")  # the braking hard QP's rows
-HARD_HEAD = qp.controller_layout(True, 0, 0).n_rows  # its rows before the barriers (8)
+# the braking hard QP's row blocks before its barrier rows, and their sizes: the rows _write_hard writes
+HARD_HEAD_ROWS = (("tracking", 1), ("steer", 2), ("friction", 2), ("accel", 2), ("speed_clf", 1))
+HARD_HEAD = sum(n for _, n in HARD_HEAD_ROWS)  # 8
+
+
+def _check_hard_layout(layout: qp.Layout, nb: int) -> None:
+    """The braking hard QP's layout is the one :func:`_write_hard` writes in: :data:`HARD_HEAD_ROWS`, then
+    ``nb`` barrier rows (raises if :func:`cosim.qp.controller_layout` changed without it)."""
+    filled = [(name, layout.rows(name)) for name in layout.row_names if layout.rows(name)]
+    if filled != [*HARD_HEAD_ROWS, *([("barriers", nb)] if nb else [])]:
+        raise RuntimeError(f"the braking hard QP's rows {filled} are not the ones _write_hard writes")
 
 
 class HardConstants(NamedTuple):
@@ -164,10 +173,10 @@ class HardColumns:
 # fmt: on
 def _write_hard(cols: HardColumns, v: float, v_des: float, rt: Rates, track: ClfRow, steer: Interval,
                 constants: HardConstants, rows: list[Terms]) -> None:  # fmt: skip
-    """:meth:`Controller._fill_hard` compiled: the rows of :data:`HARD_ROWS` written into ``cols``, each
-    entry the double :meth:`Controller._blocks` and :meth:`Controller._limit_blocks` compute, in the same
-    operations (``tests/test_build.py`` compares). The NamedTuples are read by position (tuple's own
-    indexing, see :func:`finite_data`)."""
+    """:meth:`Controller._fill_hard` compiled: the rows of :data:`HARD_HEAD_ROWS`, then the barrier rows,
+    written into ``cols``, each entry the double :meth:`Controller._blocks` and :meth:`Controller._limit_blocks`
+    compute, in the same operations (``tests/test_build.py`` compares). The NamedTuples are read by
+    position (tuple's own indexing, see :func:`finite_data`)."""
     if cols.sc.shape[0] != HARD_HEAD + len(rows):
         raise ValueError(f"a workspace of {cols.sc.shape[0]} filled rows for {HARD_HEAD + len(rows)}")
     c = cython.cast(tuple, constants)
@@ -337,8 +346,8 @@ class Controller:
             if relaxed:
                 linear["accel"] = RELAXED_BRAKE_COST  # brake as hard as the limits allow
         layout = qp.controller_layout(self.accel_input, nb, nsoft)
-        if self.accel_input and not relaxed:  # the order _write_hard writes in
-            assert tuple(name for name in layout.row_names if layout.rows(name)) == HARD_ROWS[: 5 + (nb > 0)]
+        if self.accel_input and not relaxed:
+            _check_hard_layout(layout, nb)
         largest = max(max(w, default=0.0) if isinstance(w, list) else w for w in weights.values())
         ws = Workspace(layout, weights, linear, retry_scale=1.0 / largest if relaxed else None)
         ws.set_slack("tracking", "track_slack")

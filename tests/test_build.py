@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import cosim
@@ -313,11 +313,21 @@ def test_the_compiled_braking_hard_qp_fill_is_its_python_sources_to_the_last_bit
     v=st.floats(), v_des=st.floats(-50.0, 50.0), rates=st.tuples(*[st.floats()] * 3),
     track=st.tuples(*[st.floats(-1e308, 1e308)] * 3), rows=st.lists(st.tuples(*[st.floats()] * 5), max_size=5),
 )  # fmt: skip
+# a sum that sum() from Python 3.12 on (compensated) makes infinite and the plain one does not; and one that
+# overflows only if a sign is lost
+@example(
+    v=1.7976931348623157e308, v_des=0.0, rates=(0.0,) * 3, track=(0.0,) * 3, rows=[(1.5 * 2.0**969,) * 2 + (0.0,) * 3]
+)
+@example(v=1e308, v_des=0.0, rates=(0.0,) * 3, track=(0.0,) * 3, rows=[(-1e308, 1e308, 0.0, 0.0, 0.0)])
 def test_the_compiled_finite_data_check_is_its_python_sources(v, v_des, rates, track, rows):
-    """finite_data adds the rows on a C double where compiled, by sum as plain Python: the same verdict
-    for NaN, infinities and sums that overflow (floats of any size)."""
+    """finite_data adds every number in order to one double (in C where compiled): the verdict of that sum,
+    compiled and as plain Python, for NaN, infinities and sums that overflow (floats of any size)."""
+    numbers = [v, v_des, *rates, *track, *(x for r in rows for x in r)]
+    total = numbers[0]
+    for x in numbers[1:]:  # the sum as it is specified: left to right, no compensation
+        total += x
     args = (v, v_des, vehicle.Rates(*rates), controller.ClfRow(*track), [barriers.Terms(*r) for r in rows])
-    assert controller.finite_data(*args) == PLAIN_CONTROLLER.finite_data(*args)
+    assert controller.finite_data(*args) == PLAIN_CONTROLLER.finite_data(*args) == math.isfinite(total)
 
 
 def test_new_tuple_makes_the_namedtuple_tuple_new_makes():
@@ -328,6 +338,7 @@ def test_new_tuple_makes_the_namedtuple_tuple_new_makes():
     assert type(made) is barriers.Terms and made._fields == barriers.Terms._fields
     assert _bits(made) == _bits(tuple.__new__(barriers.Terms, fields)) == _bits(barriers.Terms(*fields))
     assert made.lf2 == 3.5 and made._replace(lf2=0.0).lf2 == 0.0
+    assert hash(made) == hash(tuple.__new__(barriers.Terms, fields))  # its hash is computed, not cached as 0
     assert (tuples.new_tuple is tuple.__new__) == ("tuples_c" not in built_modules())
     with pytest.raises(TypeError):
         tuples.new_tuple(3, (1.0,))
