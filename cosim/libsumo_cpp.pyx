@@ -42,6 +42,20 @@ cdef extern from "Python.h":
     ctypedef struct _Allocating "PyTypeObject":  # a type's allocator, which cpython.object leaves out
         object (*tp_alloc)(PyTypeObject*, Py_ssize_t)  # a new reference, or NULL with the error set
 
+cdef extern from *:
+    """
+    /* A tuple made by its type's allocator, as tuple's constructor makes one: from Python 3.14 on, a tuple
+       caches its hash in ob_hash, which the constructor sets to -1 (not computed) and the allocator leaves 0. */
+    static inline void cosim_tuple_unhashed(PyObject *t) {
+    #if PY_VERSION_HEX >= 0x030E0000
+        ((PyTupleObject *)t)->ob_hash = -1;
+    #else
+        (void)t;
+    #endif
+    }
+    """
+    void cosim_tuple_unhashed(object t)
+
 cdef extern from "<algorithm>" namespace "std" nogil:
     void sort[I](I first, I last)
 
@@ -149,19 +163,21 @@ def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
         c, s = cos(yaw), sin(yaw)
         back = -0.5 * length  # front bumper to footprint centre, along the heading [m]
         a = (<_Allocating*>actor).tp_alloc(<PyTypeObject*>actor, ACTOR_FIELDS)
-        _put(a, 0, key)
-        _put(a, 1, d[2])
-        _put(a, 2, p.x + back * c)
-        _put(a, 3, p.y + back * s)
-        _put(a, 4, yaw)
-        _put(a, 5, d[0])
-        _put(a, 6, d[1])
-        _put(a, 7, speed)
-        _put(a, 8, speed * c)
-        _put(a, 9, speed * s)
-        _put(a, 10, accel * c)
-        _put(a, 11, accel * s)
-        _put(a, 12, d[3])
+        cosim_tuple_unhashed(a)
+        # Actor's fields in order; d is dims': (length, width, vClass, circumradius)
+        _put(a, 0, key)  # id
+        _put(a, 1, d[2])  # kind (vClass)
+        _put(a, 2, p.x + back * c)  # x: footprint centre
+        _put(a, 3, p.y + back * s)  # y
+        _put(a, 4, yaw)  # heading
+        _put(a, 5, d[0])  # length
+        _put(a, 6, d[1])  # width
+        _put(a, 7, speed)  # speed
+        _put(a, 8, speed * c)  # vx
+        _put(a, 9, speed * s)  # vy
+        _put(a, 10, accel * c)  # ax
+        _put(a, 11, accel * s)  # ay
+        _put(a, 12, d[3])  # radius
         out.append(a)
     return out
 

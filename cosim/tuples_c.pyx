@@ -10,6 +10,20 @@ cdef extern from "Python.h":
     ctypedef struct _Allocating "PyTypeObject":  # a type's allocator, which cpython.object leaves out
         object (*tp_alloc)(PyTypeObject*, Py_ssize_t)  # a new reference, or NULL with the error set
 
+cdef extern from *:
+    """
+    /* A tuple made by its type's allocator, as tuple's constructor makes one: from Python 3.14 on, a tuple
+       caches its hash in ob_hash, which the constructor sets to -1 (not computed) and the allocator leaves 0. */
+    static inline void cosim_tuple_unhashed(PyObject *t) {
+    #if PY_VERSION_HEX >= 0x030E0000
+        ((PyTupleObject *)t)->ob_hash = -1;
+    #else
+        (void)t;
+    #endif
+    }
+    """
+    void cosim_tuple_unhashed(object t)
+
 
 def new_tuple(type cls, tuple fields):
     """The tuple subclass ``cls`` (a NamedTuple) holding ``fields``, all its fields in order: what
@@ -20,6 +34,7 @@ def new_tuple(type cls, tuple fields):
         raise TypeError(f"new_tuple({cls.__name__}): {cls.__name__} is not a subtype of tuple")
     cdef Py_ssize_t i, n = PyTuple_GET_SIZE(fields)
     out = (<_Allocating*>cls).tp_alloc(<PyTypeObject*>cls, n)
+    cosim_tuple_unhashed(out)
     for i in range(n):
         item = <object>PyTuple_GET_ITEM(fields, i)
         Py_INCREF(item)  # the reference PyTuple_SET_ITEM takes

@@ -395,7 +395,7 @@ class VariableSpeed:
         self.params, self.tyres = p, tyres
         self.v_kinematic_mps = v_kinematic_mps
         self._fiala = tyres.fiala
-        self._at_v, self._at = nan, None  # no speed asked for yet (NaN equals no speed)
+        self._at_v, self._at = nan, None  # none computed yet (_at is None)
         self._model = CoefficientsAtSpeed(p)
 
     @cython.cfunc

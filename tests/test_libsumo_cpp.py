@@ -111,6 +111,7 @@ def test_road_users_are_those_in_range_in_id_order(tmp_path):
         assert [a.id for a in got] == ["Z", "a", "b"]
         assert all(type(a) is sumo_bridge.Actor for a in got)
         assert [_bits(a[2:]) for a in got] == [_bits(a[2:]) for a in want] and got == want
+        assert [hash(a) for a in got] == [hash(a) for a in want]  # a tuple made in place hashes as any other
     finally:
         bridge.close()
 
