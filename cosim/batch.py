@@ -9,7 +9,6 @@ that fails becomes a summary row whose ``status`` says why (``error: ...``, ``ti
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import json
 import os
 import sys
@@ -262,16 +261,23 @@ def plan(
 
 @contextlib.contextmanager
 def folder_lock(folder: Path) -> Iterator[None]:
-    """Hold an exclusive lock on ``folder`` (``flock`` on the directory itself: no lock file is left) for a
-    read, merge and write of its summary and report, so that ``cosim run``s into one folder at the same
-    time take turns instead of one losing the other's rows. Where the file system has no ``flock``, no lock."""
-    fd = os.open(folder, os.O_RDONLY)
+    """Hold an exclusive lock on ``folder`` (``flock`` on the directory itself: no lock file is left) while
+    ``cosim run`` reads, merges and writes its summary and report, so that runs into one folder at the same
+    time take turns instead of one losing the other's rows. Where there is no ``flock`` (another OS, a file
+    system without it), a warning on stderr and no lock. A batch writes its summary whole, without it."""
+    fd = -1
     try:
-        with contextlib.suppress(OSError):
-            fcntl.flock(fd, fcntl.LOCK_EX)
+        import fcntl  # POSIX
+
+        fd = os.open(folder, os.O_RDONLY)
+        fcntl.flock(fd, fcntl.LOCK_EX)
+    except (ImportError, OSError) as e:
+        print(f"cosim: {folder}: no lock for the summary ({e}): runs into it at once may lose rows", file=sys.stderr)
+    try:
         yield
     finally:
-        os.close(fd)  # releases the lock
+        if fd >= 0:
+            os.close(fd)  # releases the lock
 
 
 def merge_summary(out: Path, rows: list[dict]) -> None:

@@ -73,7 +73,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if out.is_dir():  # (not when --out names a file: the run's error row says so)
         from cosim.report import write_report
 
-        with batch.folder_lock(out):  # another run into the same folder merges before or after, not during
+        with batch.folder_lock(out):  # another cosim run into the folder merges before or after, not during
             batch.merge_summary(out, rows)  # the folder's summary and report stay consistent
             _, md = write_report(out)
         print(f"wrote {out / sc.name}/, {out / 'summary.csv'} and {md}")

@@ -223,27 +223,28 @@ def test_bench_scaling_takes_the_best_of_interleaved_rounds(monkeypatch, tmp_pat
 
 
 def test_runs_into_one_folder_take_turns_merging_the_summary(tmp_path):
-    """`cosim run` merges its rows under batch.folder_lock: while one process holds the folder, another's
-    merge waits for it (it does not read the summary before the first has written), and both rows stay."""
+    """`cosim run` merges its rows under batch.folder_lock: while one process holds it, another process
+    cannot take the folder's lock (asked without waiting); once released, it can."""
     import subprocess
     import sys
-    import time
 
     out = tmp_path / "results"
     out.mkdir()
-    other = (
-        "import sys; from pathlib import Path; from cosim import batch\n"
-        f"out = Path({str(out)!r}); print('ready', flush=True)\n"
-        "with batch.folder_lock(out):\n"
-        "    batch.merge_summary(out, [batch.status_row('b', 'hoclf', 'error: second')])\n"
-        "print('merged', flush=True)\n"
+    probe = (  # another process asking for the folder's lock without waiting
+        "import fcntl, os, sys\n"
+        f"fd = os.open({str(out)!r}, os.O_RDONLY)\n"
+        "try:\n"
+        "    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)\n"
+        "    print('free')\n"
+        "except BlockingIOError:\n"
+        "    print('held')\n"
     )
+
+    def other_process_sees() -> str:
+        return subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip()
+
     with batch.folder_lock(out):
-        proc = subprocess.Popen([sys.executable, "-c", other], stdout=subprocess.PIPE, text=True)
-        assert proc.stdout.readline().strip() == "ready"
-        time.sleep(0.5)
-        assert proc.poll() is None  # waiting for the lock this process holds
+        assert other_process_sees() == "held"
         batch.merge_summary(out, [batch.status_row("a", "hoclf", "error: first")])
-    assert proc.stdout.readline().strip() == "merged"
-    assert proc.wait(timeout=60) == 0
-    assert sorted(pd.read_csv(out / "summary.csv")["scenario"]) == ["a", "b"]
+    assert other_process_sees() == "free"
+    assert list(pd.read_csv(out / "summary.csv")["scenario"]) == ["a"]
