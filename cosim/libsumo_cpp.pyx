@@ -12,14 +12,15 @@ started: the same functions, the same results. The argument and result types com
 
 Only :class:`cosim.sumo_bridge.SumoBridge` uses it, and only where it imported: without this module
 compiled, or with a libsumo whose library lacks one of the functions (``ImportError`` at import), the
-bridge calls libsumo's Python module as before. A C++ exception (SUMO refusing a call) comes out as
+bridge calls libsumo's Python module as before (so also without ``cosim.tuples_c``, whose allocation
+it builds its road users with). A C++ exception (SUMO refusing a call) comes out as
 ``RuntimeError``; the bridge then makes the same call through the Python module, which raises SUMO's own
 exception type (none of these calls changes the simulation before it fails). SUMO's step stays with the
 Python module: a step that fails may have changed the simulation, and the module's call costs little
 against the step itself.
 """
 
-from cpython.object cimport PyTypeObject
+from cpython.pycapsule cimport PyCapsule_GetPointer
 from cpython.ref cimport Py_INCREF
 from cpython.tuple cimport PyTuple_SET_ITEM
 from cpython.type cimport PyType_IsSubtype
@@ -30,31 +31,17 @@ from libcpp.vector cimport vector
 
 import libsumo
 
+from cosim import tuples_c
 from cosim.frames import RAD_PER_DEG
+
+ctypedef object (*AllocFn)(type cls, Py_ssize_t n)  # tuples_c._alloc: a tuple subclass's instance to fill
+cdef AllocFn _alloc_tuple = <AllocFn>PyCapsule_GetPointer(tuples_c.ALLOC, b"cosim.tuples_c.alloc")
 
 cdef extern from "<dlfcn.h>" nogil:
     void* dlopen(const char* filename, int flags)
     void* dlsym(void* handle, const char* symbol)
     int RTLD_NOW
     int RTLD_NOLOAD
-
-cdef extern from "Python.h":
-    ctypedef struct _Allocating "PyTypeObject":  # a type's allocator, which cpython.object leaves out
-        object (*tp_alloc)(PyTypeObject*, Py_ssize_t)  # a new reference, or NULL with the error set
-
-cdef extern from *:
-    """
-    /* A tuple made by its type's allocator, as tuple's constructor makes one: from Python 3.14 on, a tuple
-       caches its hash in ob_hash, which the constructor sets to -1 (not computed) and the allocator leaves 0. */
-    static inline void cosim_tuple_unhashed(PyObject *t) {
-    #if PY_VERSION_HEX >= 0x030E0000
-        ((PyTupleObject *)t)->ob_hash = -1;
-    #else
-        (void)t;
-    #endif
-    }
-    """
-    void cosim_tuple_unhashed(object t)
 
 cdef extern from "<algorithm>" namespace "std" nogil:
     void sort[I](I first, I last)
@@ -135,8 +122,8 @@ def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
     those of an id not in it. The same as sorting ``vehicle.getIDList()`` and calling the four getters
     through the Python module: byte order of UTF-8 ids is code-point order, and ``sqrt(dx*dx + dy*dy) >
     reach`` is the same double arithmetic (``setup.py``: no FMA). Built here, a road user costs no
-    intermediate tuple and no Python call: each is allocated as tuple's constructor allocates a subclass's
-    (its allocator, then each field; :func:`cosim.tuples.new_tuple`)."""
+    intermediate tuple and no Python call: each is allocated by ``tuples_c``'s allocation (as tuple's
+    constructor allocates a subclass's, :func:`cosim.tuples.new_tuple`), then its fields are set."""
     if not PyType_IsSubtype(actor, tuple) or len(actor._fields) != ACTOR_FIELDS:
         raise TypeError(f"road_users: {actor.__name__} is not a NamedTuple of {ACTOR_FIELDS} fields")
     cdef string ego = ego_id.encode()
@@ -162,8 +149,7 @@ def road_users(str ego_id, double reach_m, type actor, dict dims, read_dims):
         yaw = (90.0 - angle) * _RAD_PER_DEG
         c, s = cos(yaw), sin(yaw)
         back = -0.5 * length  # front bumper to footprint centre, along the heading [m]
-        a = (<_Allocating*>actor).tp_alloc(<PyTypeObject*>actor, ACTOR_FIELDS)
-        cosim_tuple_unhashed(a)
+        a = _alloc_tuple(actor, ACTOR_FIELDS)
         # Actor's fields in order; d is dims': (length, width, vClass, circumradius)
         _put(a, 0, key)  # id
         _put(a, 1, d[2])  # kind (vClass)
