@@ -198,7 +198,7 @@ def _write_hard(cols: HardColumns, v: float, v_des: float, rt: Rates, track: Clf
     cols.put(7, 0.0, 2.0 * ev, -gain * ev * ev)  # speed CLF
     i = HARD_HEAD
     for row in rows:  # HOCBF rows
-        h = cython.cast(tuple, row)
+        h = cython.cast(tuple, row if isinstance(row, tuple) else tuple(row))  # Terms (any sequence: a tuple of it)
         value, d1, lf2, lglf, lga = h[0], h[1], h[2], h[3], h[4]
         cols.put(i, -lglf, -lga, lf2 + a3 * d1 + a4 * value)
         i += 1
@@ -488,7 +488,7 @@ class Controller:
             return None
         a3, a4 = self._cbf_a3, self._cbf_a4
         for row in rows:  # HOCBF: -lglf delta <= lf2 + a3 d1 + a4 h
-            h = cython.cast(tuple, row)  # Terms by position (tuple's indexing)
+            h = cython.cast(tuple, row if isinstance(row, tuple) else tuple(row))  # Terms, by position
             value, d1, lf2, lglf = h[0], h[1], h[2], h[3]
             a, b = -lglf, lf2 + a3 * d1 + a4 * value
             if a > 1e-12:

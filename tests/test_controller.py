@@ -319,3 +319,16 @@ def test_the_steer_only_hard_interval_is_the_one_its_rows_give():
                 empty = True
         expected = None if empty or lo > hi else (lo, hi)
         assert ctl.hard_interval(v, rt, rows, steer) == expected
+
+
+@pytest.mark.parametrize("kind", ["hoclf-hocbf", "hoclf-hocbf-brake"])
+def test_a_barrier_row_given_as_a_list_is_read_as_its_terms(kind):
+    """The compiled controller reads barrier rows by position: a row given as a plain sequence (not a
+    Terms) gives the same command as its Terms, as plain Python does."""
+    rt, track = Rates(-0.2, 2.0, -0.001), ClfRow(0.5, 0.0, 0.01)
+    terms = barriers.Terms(4.0, -1.0, 0.5, 0.8, -0.1)
+    cmds = []
+    for row in (terms, list(terms)):
+        ctl = Controller(DESIGNS[kind], Gains(), Limits(), DT)
+        cmds.append(ctl.step(10.0, rt, track, [row], [], 10.0)[:3])
+    assert cmds[0] == cmds[1]
