@@ -14,7 +14,10 @@ square root of a negative number), C gives NaN, which the controller's data chec
 Beside each compiled module in the source tree goes ``<module file>.sha256``, the SHA-256 of the source it
 was compiled from (``cosim.stale_compiled`` compares it with the ``.py``). Optional: where no C compiler is
 at hand, or with COSIM_PURE=1 set at install (which also removes an earlier build's compiled modules),
-cosim installs and runs as plain Python.
+cosim installs and runs as plain Python. What the install did goes into ``cosim/build-record.json``
+(:data:`BUILD_RECORD`): each module built or why not, and whether the C compiler works at all, so that
+the test suite can tell a machine without a compiler (plain Python, as intended) from a compile that
+failed where one works (``tests/test_build.py`` fails on that).
 
 ``cosim/tuples_c.pyx`` (C) makes the tick's NamedTuples as tuple's constructor makes them (:mod:`cosim.tuples`).
 ``cosim/libsumo_cpp.pyx`` (C++) calls the libsumo functions of a tick directly; it needs SUMO's headers,
@@ -23,7 +26,9 @@ build, the SUMO bridge calls libsumo's Python module."""
 
 import hashlib
 import importlib.machinery
+import json
 import os
+import tempfile
 import tomllib
 from pathlib import Path
 
@@ -33,6 +38,7 @@ from setuptools.command.build_ext import build_ext
 ROOT = Path(__file__).resolve().parent
 # the modules a tick runs through: pyproject.toml's [tool.cosim] compiled
 TICK_MODULES = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
+BUILD_RECORD = "cosim/build-record.json"  # under ROOT: {"pure", "compiler_works", "modules": {name: "built" | error}}
 
 
 def module_source(base: Path) -> Path:
@@ -45,15 +51,43 @@ def source_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def write_build_record(pure: bool, compiler_works: bool, modules: dict[str, str]) -> None:
+    """:data:`BUILD_RECORD`: ``modules`` maps each extension tried to ``"built"`` or its compile error."""
+    record = {"pure": pure, "compiler_works": compiler_works, "modules": dict(sorted(modules.items()))}
+    (ROOT / BUILD_RECORD).write_text(json.dumps(record, indent=1) + "\n")
+
+
 class BuildExt(build_ext):
     """build_ext that writes the source's SHA-256 beside each module it built (not where a build failed), in
-    the source tree: where an editable install puts the module (a wheel's modules are not checked)."""
+    the source tree: where an editable install puts the module (a wheel's modules are not checked); and,
+    after all of them, :data:`BUILD_RECORD`."""
+
+    def build_extensions(self) -> None:
+        self._outcomes: dict[str, str] = {}
+        super().build_extensions()  # an optional extension's failure is a warning there, and an entry here
+        write_build_record(False, self._compiler_works(), self._outcomes)
 
     def build_extension(self, ext: Extension) -> None:
-        super().build_extension(ext)
+        try:
+            super().build_extension(ext)
+        except Exception as e:
+            self._outcomes[ext.name] = f"{type(e).__name__}: {e}".splitlines()[0]
+            raise
+        self._outcomes[ext.name] = "built"
         source = module_source(ROOT / ext.name.replace(".", "/"))
         record = source.with_name(Path(self.get_ext_fullpath(ext.name)).name + ".sha256")
         record.write_text(source_sha256(source) + "\n")
+
+    def _compiler_works(self) -> bool:
+        """Whether the C compiler compiles an empty C file: without one, every module's failure is expected."""
+        with tempfile.TemporaryDirectory() as tmp:
+            src = Path(tmp) / "empty.c"
+            src.write_text("int cosim_build_probe;\n")
+            try:
+                self.compiler.compile([str(src)], output_dir=tmp)
+            except Exception:
+                return False
+        return True
 
 
 def remove_compiled() -> None:
@@ -67,6 +101,7 @@ def remove_compiled() -> None:
 def extensions() -> list[Extension]:
     if os.environ.get("COSIM_PURE"):
         remove_compiled()
+        write_build_record(True, False, {})
         return []
     from Cython.Build import cythonize
 

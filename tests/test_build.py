@@ -7,6 +7,7 @@ import hashlib
 import importlib
 import importlib.machinery
 import importlib.util
+import json
 import math
 import os
 import struct
@@ -43,6 +44,23 @@ def test_the_listed_modules_exist_and_those_built_are_the_ones_imported():
         importlib.import_module(f"cosim.{m}")  # sumo_bridge imports libsumo_cpp where it is built
     assert built_modules() <= {*LISTED, *CYTHON_ONLY}
     assert set(cosim.compiled_modules()) == built_modules()  # an extension next to the source is what runs
+
+
+def test_where_the_compiler_works_the_install_built_every_module_it_tried_and_those_are_imported():
+    """setup.py's record of the install (cosim/build-record.json): a module that failed to compile while
+    the C compiler works is a broken build, not plain Python by choice; with COSIM_PURE nothing is built."""
+    path = ROOT / "cosim" / "build-record.json"
+    assert path.exists(), f"no {path}: install cosim (pip install -e .) so that setup.py records its build"
+    record = json.loads(path.read_text())
+    if record["pure"]:
+        assert built_modules() == set()
+        return
+    built = {name.removeprefix("cosim.") for name, outcome in record["modules"].items() if outcome == "built"}
+    if record["compiler_works"]:
+        failed = {name: outcome for name, outcome in record["modules"].items() if outcome != "built"}
+        assert not failed, f"compiled modules that failed to build with a working compiler: {failed}"
+        assert set(LISTED) <= built
+    assert built_modules() == built
 
 
 def test_a_compiled_cython_module_is_stale_when_its_pyx_changed(tmp_path):
@@ -127,7 +145,40 @@ def test_cosim_pure_removes_an_earlier_build(monkeypatch, tmp_path):
     monkeypatch.setattr(setup_py, "ROOT", tmp_path)
     monkeypatch.setenv("COSIM_PURE", "1")
     assert setup_py.extensions() == []
-    assert sorted(p.name for p in (tmp_path / "cosim").iterdir()) == ["vehicle.py"]
+    assert sorted(p.name for p in (tmp_path / "cosim").iterdir()) == ["build-record.json", "vehicle.py"]
+    record = json.loads((tmp_path / "cosim" / "build-record.json").read_text())
+    assert record == {"pure": True, "compiler_works": False, "modules": {}}
+
+
+def test_the_build_record_names_a_module_that_failed_to_compile_beside_one_that_built(monkeypatch, tmp_path):
+    """setup.py's build_ext on two optional C extensions, one that compiles and one that does not: the
+    install goes on (optional), and cosim/build-record.json says which failed, with the compiler working."""
+    from setuptools import Extension
+    from setuptools.dist import Distribution
+
+    setup_py = _setup_py()
+    (tmp_path / "cosim").mkdir()
+    module = (
+        '#include <Python.h>\nstatic struct PyModuleDef m = {PyModuleDef_HEAD_INIT, "good"};\n'
+        "PyMODINIT_FUNC PyInit_good(void) { return PyModule_Create(&m); }\n"
+    )
+    (tmp_path / "cosim" / "good.c").write_text(module)
+    (tmp_path / "cosim" / "good.py").write_text("x = 1\n")  # the source its .sha256 is of
+    (tmp_path / "cosim" / "broken.c").write_text("#error this module does not compile\n")
+    monkeypatch.setattr(setup_py, "ROOT", tmp_path)
+    monkeypatch.chdir(tmp_path)  # in place: the modules go beside their sources, as an editable install's
+    exts = [Extension(f"cosim.{m}", [f"cosim/{m}.c"], optional=True) for m in ("good", "broken")]
+    dist = Distribution({"ext_modules": exts, "cmdclass": {"build_ext": setup_py.BuildExt}, "script_args": ["-q"]})
+    cmd = dist.get_command_obj("build_ext")
+    cmd.inplace = True
+    cmd.ensure_finalized()
+    cmd.run()
+    record = json.loads((tmp_path / "cosim" / "build-record.json").read_text())
+    assert record["pure"] is False and record["compiler_works"] is True
+    assert record["modules"]["cosim.good"] == "built"
+    assert record["modules"]["cosim.broken"].startswith("CompileError")
+    assert (tmp_path / "cosim" / f"good{SUFFIX}.sha256").exists()
+    assert not (tmp_path / "cosim" / f"broken{SUFFIX}").exists()
 
 
 def _plain(name: str):
