@@ -16,7 +16,11 @@ caches and is included):
 - ``isolated_sumo_step_us_median``: the same scene in SUMO stepped on its own, as many steps, with no
   controller and nothing sent (:func:`cosim.simulate.sumo_alone`);
 - ``isolated_piqp_us_median``: every QP of one run solved again in a tight loop, per tick;
-- ``tick_over_isolated``: ``step_us_median`` over the sum of the two isolated medians.
+- ``tick_over_isolated``: ``step_us_median`` over the sum of the two isolated medians;
+- ``interleaved_sumo_step_us_median``, ``interleaved_piqp_us_median``: SUMO and PIQP taking turns with no
+  cosim Python between them, SUMO's step then the tick's QPs (:func:`interleaved`): what each costs when
+  the other has just run on the same core (caches, branch predictors); ``tick_over_interleaved``:
+  ``step_us_median`` over their sum.
 
 ``actors`` (with ``--actors N,...``): the cost of extra road users. The scaling scene is
 dynamic_obstacle with N more bicyclists ahead of the ego, riding away from it
@@ -46,6 +50,7 @@ import numpy as np
 import cosim
 from cosim import batch, scene, simulate
 from cosim.overrides import Override
+from cosim.qp import TracedQP
 from cosim.scene import Scene
 from cosim.sumo_bridge import ActorRoute, RunFiles, SumoBridge
 
@@ -117,24 +122,45 @@ def isolated_sumo(case: Case, fcd: bool, bridge: SumoBridge) -> float:
     return float(np.median(steps))
 
 
-def isolated_piqp(case: Case, bridge: SumoBridge) -> float:
-    """Median per tick [us] of PIQP solving the QPs of one run again, one after another in a tight loop
-    (each QP ``repeat`` times; the same workspaces, so the same setup + solve as in the loop)."""
-    trace: list[list] = []
+def traced_qps(case: Case, bridge: SumoBridge) -> list[list[TracedQP]]:
+    """The QPs of one run of the case, tick by tick, their workspaces no longer recording (to be solved
+    again). A tick whose steer interval came out empty in ``Controller.step``'s test has none, as in the
+    loop (where its ``piqp_us`` is 0)."""
+    trace: list[list[TracedQP]] = []
     simulate.run(case.scene, case.controller, bridge, _files(case.tmp, "trace", False), qp_trace=trace)
-    for tick in trace:  # stop recording: the workspaces are solved again below
+    for tick in trace:
         for traced in tick:
             traced.workspace.trace = None
-    # cosim.controller.Controller.step's interval test answers an empty steer interval without PIQP: those
-    # ticks have no QP, as in the loop (where piqp_us is then 0)
-    per_tick = []
-    for _ in range(case.repeat):
-        for tick in trace:
-            us = 0.0
-            for traced in tick:
-                us += traced.solve_again().solve_us
-            per_tick.append(us)
-    return float(np.median(per_tick))
+    return trace
+
+
+def _solve_tick(qps: list[TracedQP]) -> float:
+    """PIQP's setup + solve of one tick's QPs again [us]."""
+    us = 0.0
+    for traced in qps:
+        us += traced.solve_again().solve_us
+    return us
+
+
+def isolated_piqp(case: Case, trace: list[list[TracedQP]]) -> float:
+    """Median per tick [us] of PIQP solving the QPs of one run again, one after another in a tight loop
+    (each QP ``repeat`` times; the same workspaces, so the same setup + solve as in the loop)."""
+    return float(np.median([_solve_tick(qps) for _ in range(case.repeat) for qps in trace]))
+
+
+def interleaved(case: Case, fcd: bool, bridge: SumoBridge, trace: list[list[TracedQP]]) -> tuple[float, float]:
+    """SUMO and PIQP taking turns with no cosim Python between them: the scene in SUMO alone (as
+    :func:`isolated_sumo`), and after each step the QPs the loop solved at that tick. Medians [us] of the
+    step and of a tick's solves over ``repeat`` runs: what the two cost when they share the core with each
+    other only, between their isolated times and their times in the loop."""
+    steps: list[float] = []
+    solves: list[float] = []
+    for i in range(case.repeat):
+        files = _files(case.tmp, f"mix{i}", fcd)
+        steps += simulate.sumo_alone(
+            case.scene, bridge, files, len(trace), after_step=lambda k: solves.append(_solve_tick(trace[k]))
+        )
+    return float(np.median(steps)), float(np.median(solves))
 
 
 def with_road_users(sn: Scene, n: int) -> Scene:
@@ -209,7 +235,8 @@ def bench(
     result: dict = {"scenario": sc.name, "controller": controller, "dt_s": sc.dt_s, "runs": repeat}
     with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
         case = Case(scene.build(sc), controller, repeat, Path(tmp))
-        piqp_alone = isolated_piqp(case, bridge)
+        trace = traced_qps(case, bridge)
+        piqp_alone = isolated_piqp(case, trace)
         for mode in modes:
             fcd = FCD_MODES[mode]
             stats = tick_stats(case, fcd, bridge)
@@ -217,6 +244,10 @@ def bench(
             stats["isolated_sumo_step_us_median"] = _r(sumo_alone)
             stats["isolated_piqp_us_median"] = _r(piqp_alone)
             stats["tick_over_isolated"] = round(stats["step_us_median"] / (sumo_alone + piqp_alone), 2)
+            sumo_mixed, piqp_mixed = interleaved(case, fcd, bridge, trace)
+            stats["interleaved_sumo_step_us_median"] = _r(sumo_mixed)
+            stats["interleaved_piqp_us_median"] = _r(piqp_mixed)
+            stats["tick_over_interleaved"] = round(stats["step_us_median"] / (sumo_mixed + piqp_mixed), 2)
             result[mode] = stats
         if actors:
             result["actors"] = {

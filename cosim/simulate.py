@@ -276,10 +276,13 @@ def run(
     return lp.record
 
 
-def sumo_alone(scene: Scene, bridge: SumoBridge, files: RunFiles, ticks: int) -> list[float]:
+def sumo_alone(
+    scene: Scene, bridge: SumoBridge, files: RunFiles, ticks: int, after_step: Callable[[int], None] | None = None
+) -> list[float]:
     """SUMO's step on its own: the scene's road users and the ego inserted as :func:`run` does, then
     ``ticks`` steps with no controller and nothing sent (the ego keeps its start speed along its lane).
-    Each step's wall time [us]."""
+    Each step's wall time [us]. ``after_step(k)``, if given, runs after step ``k`` (0-based), untimed:
+    what shares the core with SUMO in place of cosim's tick (``cosim bench``'s interleaved PIQP)."""
     lp = _setup(scene, DESIGNS["hoclf"], bridge)
     write_routes(files.routes, list(scene.actor_routes))
     sc = scene.scenario
@@ -288,10 +291,12 @@ def sumo_alone(scene: Scene, bridge: SumoBridge, files: RunFiles, ticks: int) ->
     out = []
     try:
         _insert(lp)
-        for _ in range(ticks):
+        for k in range(ticks):
             t0 = perf()
             bridge.step()
             out.append((perf() - t0) * 1e-3)
+            if after_step is not None:
+                after_step(k)
     finally:
         bridge.close()
     return out

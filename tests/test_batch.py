@@ -69,8 +69,13 @@ def test_bench_prints_one_json_object(workspace, capsys):
     run = data["no_fcd"]
     assert run["ticks"] == 1100
     for key in ("controller_us_median", "step_us_median", "sumo_step_us_median", "piqp_us_median",
-                "realtime_factor", "isolated_sumo_step_us_median", "isolated_piqp_us_median"):  # fmt: skip
+                "realtime_factor", "isolated_sumo_step_us_median", "isolated_piqp_us_median",
+                "interleaved_sumo_step_us_median", "interleaved_piqp_us_median"):  # fmt: skip
         assert run[key] > 0
+    for parts in ("isolated", "interleaved"):  # the tick over the sum of its two parts, measured another way
+        sumo, piqp = run[f"{parts}_sumo_step_us_median"], run[f"{parts}_piqp_us_median"]
+        # the printed parts are rounded to 0.01 us, the ratio to 0.01: within 0.015 of the ratio of the printed
+        assert run[f"tick_over_{parts}"] == pytest.approx(run["step_us_median"] / (sumo + piqp), abs=0.015)
     # the Python rest is what the tick spends outside SUMO's step and PIQP
     assert 0 < run["python_us_median"] < run["step_us_median"]
     scaling = data["actors"]["no_fcd"]
