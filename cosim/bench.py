@@ -231,7 +231,8 @@ def bench(
     # the scaling scene too, before anything is timed: an override it cannot take fails now, not after minutes
     scaling = scene.build(batch.prepare(SCALING_SCENARIO, tuple(overrides))) if actors else None
     bridge = SumoBridge()
-    repeat = max(repeat, 1)
+    if repeat < 1:
+        raise ValueError(f"repeat: at least 1 run, got {repeat}")
     result: dict = {"scenario": sc.name, "controller": controller, "dt_s": sc.dt_s, "runs": repeat}
     with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
         case = Case(scene.build(sc), controller, repeat, Path(tmp))

@@ -243,7 +243,7 @@ def cmd_networks(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from cosim.bench import bench
+    from cosim.bench import SCALING_SCENARIO, bench
     from cosim.config import CONTROLLERS
     from cosim.sumo_bridge import SumoError
 
@@ -251,6 +251,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise InputError(
             f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}"
         )
+    if args.repeat < 1:
+        raise InputError(f"--repeat: expected at least 1 run, got {args.repeat}")
+    if args.peer_ticks < 0:
+        raise InputError(f"--peer-ticks: expected 0 (all) or more ticks, got {args.peer_ticks}")
+    if args.scenario is None:  # the shipped benchmark scene, wherever cosim runs from
+        args.scenario = str(SCALING_SCENARIO)
     modes = [m for m, on in (("fcd", args.fcd), ("no_fcd", args.no_fcd)) if on] or ["fcd", "no_fcd"]
     try:
         actors = [int(n) for n in args.actors.split(",")] if args.actors else []
@@ -401,8 +407,8 @@ def _bench_command(sub: argparse._SubParsersAction) -> None:
     m = sub.add_parser("bench", help="time the tick loop, with and without FCD; prints one JSON object")
     m.add_argument(
         "--scenario",
-        default="scenarios/dynamic_obstacle.toml",
-        help="a scenario file (default: scenarios/dynamic_obstacle.toml)",
+        default=None,
+        help="a scenario file (default: cosim's scenarios/dynamic_obstacle.toml, from any folder)",
     )
     m.add_argument("--controller", default="hoclf-hocbf", help="default: hoclf-hocbf")
     m.add_argument(

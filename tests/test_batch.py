@@ -94,6 +94,23 @@ def test_bench_rejects_bad_actor_counts():
     assert cli.main(["bench", "--actors", "10,x"]) == 2
 
 
+def test_bench_rejects_runs_and_ticks_it_cannot_time(capsys):
+    """No run to time, or a negative count of peer ticks: exit 2 with one line naming the option."""
+    for args, option in ((["--repeat", "0"], "--repeat"), (["--repeat", "-3"], "--repeat"),
+                         (["--peer", "--peer-ticks", "-1"], "--peer-ticks")):  # fmt: skip
+        assert cli.main(["bench", *args]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and option in err[0]
+
+
+def test_bench_finds_its_default_scenario_from_any_folder(monkeypatch, tmp_path, capsys):
+    """Without --scenario, the shipped dynamic_obstacle, also when cosim runs from another folder."""
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["bench", "--repeat", "1", "--no-fcd"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["scenario"] == "dynamic_obstacle" and data["no_fcd"]["ticks"] == 1100
+
+
 def test_bench_peer_rejects_what_it_would_ignore(capsys):
     """``--peer`` runs the scenario file as it is, in one FCD mode: added road users, an override or both
     FCD modes are exit 2 with one line naming the option, before anything runs."""
