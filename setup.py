@@ -14,9 +14,10 @@ square root of a negative number), C gives NaN, which the controller's data chec
 Beside each compiled module in the source tree goes ``<module file>.sha256``, the SHA-256 of the source it
 was compiled from (``cosim.stale_compiled`` compares it with the ``.py``). Optional: where no C compiler is
 at hand, or with COSIM_PURE=1 set at install (which also removes an earlier build's compiled modules),
-cosim installs and runs as plain Python. What the install did goes into ``cosim/build-record.json``
-(:data:`BUILD_RECORD`): each module built or why not, and whether the C compiler works at all, so that
-the test suite can tell a machine without a compiler (plain Python, as intended) from a compile that
+cosim installs and runs as plain Python. What a build in place (the editable install) did goes into
+``cosim/build-record.json`` (:data:`BUILD_RECORD`): each module built or the error its compile raised,
+and whether a compiler of each language they use (C, C++) compiles a file with Python's headers at all,
+so that the test suite can tell a machine without one (plain Python, as intended) from a compile that
 failed where one works (``tests/test_build.py`` fails on that).
 
 ``cosim/tuples_c.pyx`` (C) makes the tick's NamedTuples as tuple's constructor makes them (:mod:`cosim.tuples`).
@@ -38,7 +39,7 @@ from setuptools.command.build_ext import build_ext
 ROOT = Path(__file__).resolve().parent
 # the modules a tick runs through: pyproject.toml's [tool.cosim] compiled
 TICK_MODULES = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["cosim"]["compiled"]
-BUILD_RECORD = "cosim/build-record.json"  # under ROOT: {"pure", "compiler_works", "modules": {name: "built" | error}}
+BUILD_RECORD = "cosim/build-record.json"  # under ROOT: what the last build in place did (write_build_record)
 
 
 def module_source(base: Path) -> Path:
@@ -51,40 +52,62 @@ def source_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def write_build_record(pure: bool, compiler_works: bool, modules: dict[str, str]) -> None:
-    """:data:`BUILD_RECORD`: ``modules`` maps each extension tried to ``"built"`` or its compile error."""
-    record = {"pure": pure, "compiler_works": compiler_works, "modules": dict(sorted(modules.items()))}
+# what a compiler of each language the modules use must compile for them to build (Python's headers)
+PROBES = {
+    "c": ("probe.c", "#include <Python.h>\nint cosim_build_probe;\n"),
+    "c++": ("probe.cpp", "#include <Python.h>\n#include <string>\nstd::string cosim_build_probe;\n"),
+}
+
+
+def write_build_record(pure: bool, compilers: dict[str, bool], modules: dict[str, dict[str, str]]) -> None:
+    """:data:`BUILD_RECORD`. ``compilers``: per language the modules use (``c``, ``c++``), whether a file
+    with Python's headers compiles (:data:`PROBES`; empty when nothing was tried). ``modules``: per
+    extension tried, its ``language`` and ``outcome``, ``"built"`` or the error its compile raised."""
+    record = {"pure": pure, "compilers": compilers, "modules": dict(sorted(modules.items()))}
     (ROOT / BUILD_RECORD).write_text(json.dumps(record, indent=1) + "\n")
 
 
 class BuildExt(build_ext):
     """build_ext that writes the source's SHA-256 beside each module it built (not where a build failed), in
     the source tree: where an editable install puts the module (a wheel's modules are not checked); and,
-    after all of them, :data:`BUILD_RECORD`."""
+    after a build in place (editable install, ``--inplace``), :data:`BUILD_RECORD`."""
 
-    def build_extensions(self) -> None:
-        self._outcomes: dict[str, str] = {}
-        super().build_extensions()  # an optional extension's failure is a warning there, and an entry here
-        write_build_record(False, self._compiler_works(), self._outcomes)
+    def initialize_options(self) -> None:
+        super().initialize_options()
+        self._outcomes: dict[str, dict[str, str]] = {}
+
+    def run(self) -> None:
+        in_place = self.inplace  # setuptools' run builds into build/ with inplace off, then copies in place
+        try:
+            super().run()
+        finally:  # also after an error that stops the build: the record says what was built before it
+            if in_place:
+                write_build_record(pure=False, compilers=self._probe_compilers(), modules=self._outcomes)
 
     def build_extension(self, ext: Extension) -> None:
+        language = ext.language or "c"
         try:
             super().build_extension(ext)
-        except Exception as e:
-            self._outcomes[ext.name] = f"{type(e).__name__}: {e}".splitlines()[0]
+        except Exception as e:  # optional: setuptools warns and goes on; the record keeps it
+            self._outcomes[ext.name] = {"language": language, "outcome": f"{type(e).__name__}: {e}".splitlines()[0]}
             raise
-        self._outcomes[ext.name] = "built"
+        self._outcomes[ext.name] = {"language": language, "outcome": "built"}
         source = module_source(ROOT / ext.name.replace(".", "/"))
         record = source.with_name(Path(self.get_ext_fullpath(ext.name)).name + ".sha256")
         record.write_text(source_sha256(source) + "\n")
 
-    def _compiler_works(self) -> bool:
-        """Whether the C compiler compiles an empty C file: without one, every module's failure is expected."""
+    def _probe_compilers(self) -> dict[str, bool]:
+        """Per language of the modules tried, whether :data:`PROBES`' file compiles with the build's
+        compiler and include paths: where it does not, that language's failures are a missing compiler."""
+        languages = sorted({m["language"] for m in self._outcomes.values()})
+        return {language: self._compiles(*PROBES[language]) for language in languages if language in PROBES}
+
+    def _compiles(self, name: str, text: str) -> bool:
         with tempfile.TemporaryDirectory() as tmp:
-            src = Path(tmp) / "empty.c"
-            src.write_text("int cosim_build_probe;\n")
+            src = Path(tmp) / name
+            src.write_text(text)
             try:
-                self.compiler.compile([str(src)], output_dir=tmp)
+                self.compiler.compile([str(src)], output_dir=tmp, include_dirs=self.include_dirs)
             except Exception:
                 return False
         return True
@@ -101,7 +124,7 @@ def remove_compiled() -> None:
 def extensions() -> list[Extension]:
     if os.environ.get("COSIM_PURE"):
         remove_compiled()
-        write_build_record(True, False, {})
+        write_build_record(pure=True, compilers={}, modules={})
         return []
     from Cython.Build import cythonize
 

@@ -17,10 +17,10 @@ caches and is included):
   controller and nothing sent (:func:`cosim.simulate.sumo_alone`);
 - ``isolated_piqp_us_median``: every QP of one run solved again in a tight loop, per tick;
 - ``tick_over_isolated``: ``step_us_median`` over the sum of the two isolated medians;
-- ``interleaved_sumo_step_us_median``, ``interleaved_piqp_us_median``: SUMO and PIQP taking turns with no
-  cosim Python between them, SUMO's step then the tick's QPs (:func:`interleaved`): what each costs when
-  the other has just run on the same core (caches, branch predictors); ``tick_over_interleaved``:
-  ``step_us_median`` over their sum.
+- ``interleaved_sumo_step_us_median``, ``interleaved_piqp_us_median``: SUMO and PIQP taking turns with only
+  a minimal loop between them (no sensing, rows, plant or recording), SUMO's step then the tick's QPs
+  (:func:`interleaved`): what each costs when the other has just run on the same core (caches, branch
+  predictors); ``tick_over_interleaved``: ``step_us_median`` over their sum.
 
 ``actors`` (with ``--actors N,...``): the cost of extra road users. The scaling scene is
 dynamic_obstacle with N more bicyclists ahead of the ego, riding away from it
@@ -149,17 +149,21 @@ def isolated_piqp(case: Case, trace: list[list[TracedQP]]) -> float:
 
 
 def interleaved(case: Case, fcd: bool, bridge: SumoBridge, trace: list[list[TracedQP]]) -> tuple[float, float]:
-    """SUMO and PIQP taking turns with no cosim Python between them: the scene in SUMO alone (as
-    :func:`isolated_sumo`), and after each step the QPs the loop solved at that tick. Medians [us] of the
-    step and of a tick's solves over ``repeat`` runs: what the two cost when they share the core with each
-    other only, between their isolated times and their times in the loop."""
+    """SUMO and PIQP taking turns with only this function's minimal loop between them (no sensing, rows,
+    plant or recording): the scene in SUMO alone, as :func:`isolated_sumo` steps it, and after step ``k``
+    the QPs the loop solved at tick ``k`` (none past the run's last tick). Medians [us] of the step and of
+    a tick's solves over ``repeat`` runs: what the two cost when they share the core with each other only,
+    between their isolated times and their times in the loop."""
     steps: list[float] = []
     solves: list[float] = []
+
+    def solve_tick(k: int) -> None:
+        if k < len(trace):
+            solves.append(_solve_tick(trace[k]))
+
     for i in range(case.repeat):
         files = _files(case.tmp, f"mix{i}", fcd)
-        steps += simulate.sumo_alone(
-            case.scene, bridge, files, len(trace), after_step=lambda k: solves.append(_solve_tick(trace[k]))
-        )
+        steps += simulate.sumo_alone(case.scene, bridge, files, case.scene.scenario.ticks, after_step=solve_tick)
     return float(np.median(steps)), float(np.median(solves))
 
 

@@ -408,7 +408,7 @@ def _bench_command(sub: argparse._SubParsersAction) -> None:
     m.add_argument(
         "--scenario",
         default=None,
-        help="a scenario file (default: cosim's scenarios/dynamic_obstacle.toml, from any folder)",
+        help="a scenario file (default: scenarios/dynamic_obstacle.toml of cosim's checkout, from any folder)",
     )
     m.add_argument("--controller", default="hoclf-hocbf", help="default: hoclf-hocbf")
     m.add_argument(

@@ -21,12 +21,13 @@ flight, the scripts still pending.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import gc
 import math
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from time import perf_counter_ns
 from typing import NamedTuple
@@ -248,11 +249,7 @@ def run(
     bridge.start(str(sc.network.net_file), sc.dt_s, sc.seed, files, sc.sumo.arguments())
     try:
         ego = _insert(lp)
-        # the loop and the rows allocate only acyclic tuples: the cyclic collector's pauses (which grow with
-        # what the run keeps) would only add jitter
-        gc_was_on = gc.isenabled()
-        gc.disable()
-        try:
+        with collector_paused():
             k0 = round(bridge.time_s() / sc.dt_s) - 1  # label of the state SUMO reached in its last step
             for k in range(sc.ticks):
                 if k % DEADLINE_EVERY == 0:
@@ -267,13 +264,23 @@ def run(
             t0 = time.perf_counter()
             lp.record.build_rows()
             lp.record.rows_s = time.perf_counter() - t0
-        finally:
-            if gc_was_on:
-                gc.enable()
-            lp.record.script_log = lp.scripts.fired
     finally:
+        lp.record.script_log = lp.scripts.fired
         bridge.close()
     return lp.record
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector off, and back on after if it was on: the loop and the rows allocate
+    only acyclic tuples, so its pauses (which grow with what the run keeps) would only add jitter."""
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
 
 
 def sumo_alone(
@@ -291,12 +298,13 @@ def sumo_alone(
     out = []
     try:
         _insert(lp)
-        for k in range(ticks):
-            t0 = perf()
-            bridge.step()
-            out.append((perf() - t0) * 1e-3)
-            if after_step is not None:
-                after_step(k)
+        with collector_paused():  # as in the loop
+            for k in range(ticks):
+                t0 = perf()
+                bridge.step()
+                out.append((perf() - t0) * 1e-3)
+                if after_step is not None:
+                    after_step(k)
     finally:
         bridge.close()
     return out

@@ -47,20 +47,22 @@ def test_the_listed_modules_exist_and_those_built_are_the_ones_imported():
 
 
 def test_where_the_compiler_works_the_install_built_every_module_it_tried_and_those_are_imported():
-    """setup.py's record of the install (cosim/build-record.json): a module that failed to compile while
-    the C compiler works is a broken build, not plain Python by choice; with COSIM_PURE nothing is built."""
+    """setup.py's record of the last build in place (cosim/build-record.json): a module that failed to compile
+    while a compiler of its language works is a broken build, not plain Python by choice; with COSIM_PURE
+    nothing is built."""
     path = ROOT / "cosim" / "build-record.json"
-    assert path.exists(), f"no {path}: install cosim (pip install -e .) so that setup.py records its build"
+    assert path.exists(), f"no {path}: reinstall cosim (pip install -e .) so that setup.py records its build"
     record = json.loads(path.read_text())
     if record["pure"]:
         assert built_modules() == set()
         return
-    built = {name.removeprefix("cosim.") for name, outcome in record["modules"].items() if outcome == "built"}
-    if record["compiler_works"]:
-        failed = {name: outcome for name, outcome in record["modules"].items() if outcome != "built"}
-        assert not failed, f"compiled modules that failed to build with a working compiler: {failed}"
-        assert set(LISTED) <= built
-    assert built_modules() == built
+    modules, compilers = record["modules"], record["compilers"]
+    failed = {name: m["outcome"] for name, m in modules.items() if m["outcome"] != "built" and compilers[m["language"]]}
+    assert not failed, f"modules that failed to compile with a working compiler (pip install -e . again): {failed}"
+    if compilers.get("c"):
+        assert set(LISTED) <= {name.removeprefix("cosim.") for name in modules}  # every tick module was tried
+    built = {name.removeprefix("cosim.") for name, m in modules.items() if m["outcome"] == "built"}
+    assert built_modules() == built, "the compiled modules are not those of the last build: pip install -e . again"
 
 
 def test_a_compiled_cython_module_is_stale_when_its_pyx_changed(tmp_path):
@@ -147,12 +149,13 @@ def test_cosim_pure_removes_an_earlier_build(monkeypatch, tmp_path):
     assert setup_py.extensions() == []
     assert sorted(p.name for p in (tmp_path / "cosim").iterdir()) == ["build-record.json", "vehicle.py"]
     record = json.loads((tmp_path / "cosim" / "build-record.json").read_text())
-    assert record == {"pure": True, "compiler_works": False, "modules": {}}
+    assert record == {"pure": True, "compilers": {}, "modules": {}}
 
 
 def test_the_build_record_names_a_module_that_failed_to_compile_beside_one_that_built(monkeypatch, tmp_path):
-    """setup.py's build_ext on two optional C extensions, one that compiles and one that does not: the
-    install goes on (optional), and cosim/build-record.json says which failed, with the compiler working."""
+    """setup.py's build_ext in place on two optional C extensions, one that compiles and one that does not:
+    the build goes on (optional), and cosim/build-record.json says which failed and whether a C compiler
+    works at all (a file with Python's headers compiles)."""
     from setuptools import Extension
     from setuptools.dist import Distribution
 
@@ -174,11 +177,14 @@ def test_the_build_record_names_a_module_that_failed_to_compile_beside_one_that_
     cmd.ensure_finalized()
     cmd.run()
     record = json.loads((tmp_path / "cosim" / "build-record.json").read_text())
-    assert record["pure"] is False and record["compiler_works"] is True
-    assert record["modules"]["cosim.good"] == "built"
-    assert record["modules"]["cosim.broken"].startswith("CompileError")
-    assert (tmp_path / "cosim" / f"good{SUFFIX}.sha256").exists()
-    assert not (tmp_path / "cosim" / f"broken{SUFFIX}").exists()
+    assert record["pure"] is False and set(record["compilers"]) == {"c"}
+    good, broken = record["modules"]["cosim.good"], record["modules"]["cosim.broken"]
+    assert good["language"] == broken["language"] == "c"
+    assert broken["outcome"].startswith("CompileError") and not (tmp_path / "cosim" / f"broken{SUFFIX}").exists()
+    if record["compilers"]["c"]:
+        assert good["outcome"] == "built" and (tmp_path / "cosim" / f"good{SUFFIX}.sha256").exists()
+    else:  # no working C compiler here: neither compiles, and the record says why that is no broken build
+        assert good["outcome"].startswith("CompileError")
 
 
 def _plain(name: str):
