@@ -56,8 +56,13 @@ def test_where_the_compiler_works_the_install_built_every_module_it_tried_and_th
     if record["pure"]:
         assert built_modules() == set()
         return
+    assert "compilers" in record, f"{path} is of an older setup.py: pip install -e . again"
     modules, compilers = record["modules"], record["compilers"]
-    failed = {name: m["outcome"] for name, m in modules.items() if m["outcome"] != "built" and compilers[m["language"]]}
+    failed = {
+        name: m["outcome"]
+        for name, m in modules.items()
+        if m["outcome"] != "built" and compilers.get(m["language"], False)
+    }
     assert not failed, f"modules that failed to compile with a working compiler (pip install -e . again): {failed}"
     if compilers.get("c"):
         assert set(LISTED) <= {name.removeprefix("cosim.") for name in modules}  # every tick module was tried
