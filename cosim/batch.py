@@ -97,6 +97,11 @@ def execute(
         report.atomic_write(folder / "obstacles.json", lambda tmp: tmp.write_text(obstacles, encoding="utf-8"))
         report.write_run(folder, rec, tab.timeseries, tab.actors, row, figures=options.figures)
         return row
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM in this process (cosim run): a failed run's folder, then stop
+        with contextlib.suppress(Exception):
+            bridge.close()
+            clean_failed_run(folder)
+        raise
     except RunTimeout as e:
         status = f"timeout: {e}"
     except (InputError, SumoError, ValueError, OSError) as e:
@@ -308,9 +313,13 @@ def run_batch(
 ) -> tuple[list[dict], bool]:  # fmt: skip
     """Every scenario x controller of ``files`` into ``out`` on the engine; writes ``out/summary.csv``
     (also when interrupted: the runs that did not finish say so). Returns the summary rows in task
-    order and whether the batch was interrupted."""
-    remove_stale_parts(out)
+    order and whether the batch was interrupted. A file that does not load is its row (the others run);
+    when none loads, :class:`InputError` before anything is written."""
     tasks, rows = plan(files, out, only, options, overrides)
+    if all(r is not None for r in rows):  # no file loads (or takes the overrides): bad input, nothing written
+        more = f" (none of the {len(rows)} scenario files loads)" if len(rows) > 1 else ""
+        raise InputError(str(rows[0]["status"]).removeprefix("error: ") + more)
+    remove_stale_parts(out)
     todo = [i for i, r in enumerate(rows) if r is None]
     outcome = engine.run([tasks[i] for i in todo], settings)
     for j, i in enumerate(todo):

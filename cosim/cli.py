@@ -54,6 +54,7 @@ def _run_with_progress(sn, controller: str, out: Path, bridge, options) -> dict:
 def cmd_run(args: argparse.Namespace) -> int:
     from cosim import batch, scene
     from cosim.config import CONTROLLERS
+    from cosim.engine import sigterm_interrupts
     from cosim.sumo_bridge import SumoBridge
 
     if args.controller is not None and args.controller not in CONTROLLERS:
@@ -67,7 +68,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     # --gui: the same run through TraCI, live in sumo-gui at the scenario's step (real time)
     bridge = SumoBridge("traci", "sumo-gui", 1000.0 * sc.dt_s) if args.gui else SumoBridge()
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
-    rows = [_run_with_progress(sn, c, Path(args.out), bridge, options) for c in controllers]
+    rows: list[dict] = []
+    interrupted = False
+    with sigterm_interrupts():  # SIGTERM (a batch system's stop) ends the run as Ctrl-C does
+        try:
+            for c in controllers:
+                rows.append(_run_with_progress(sn, c, Path(args.out), bridge, options))
+        except KeyboardInterrupt:  # the run under way cleaned its folder (batch.execute); its row says so
+            interrupted = True
+    rows += [batch.status_row(sc.name, c, "interrupted") for c in controllers[len(rows) :]]
     _print_rows(rows)
     out = Path(args.out)
     if out.is_dir():  # (not when --out names a file: the run's error row says so)
@@ -75,8 +84,14 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         with batch.folder_lock(out):  # another cosim run into the folder merges before or after, not during
             batch.merge_summary(out, rows)  # the folder's summary and report stay consistent
+            if interrupted:  # as a batch: the summary of what finished, no report (it draws figures)
+                print(f"cosim: interrupted; wrote {out / 'summary.csv'}", file=sys.stderr)
+                return 130
             _, md = write_report(out)
         print(f"wrote {out / sc.name}/, {out / 'summary.csv'} and {md}")
+    elif interrupted:
+        print("cosim: interrupted", file=sys.stderr)
+        return 130
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 

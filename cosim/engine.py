@@ -240,7 +240,7 @@ class _Starts:
 
 
 @contextlib.contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
+def sigterm_interrupts() -> Iterator[None]:
     """SIGTERM stops the runs like Ctrl-C (what a batch system sends before it kills)."""
 
     def handler(signum, frame):
@@ -275,7 +275,7 @@ def run(
             on_row(i, row)
 
     start_s, workers, run_s = 0.0, 0, 0.0
-    with _sigterm_interrupts():
+    with sigterm_interrupts():
         try:
             with connect(settings) as client:
                 start_s = time.perf_counter() - t0

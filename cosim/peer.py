@@ -44,6 +44,7 @@ from cosim import batch, frames, scene, simulate
 from cosim.barriers import Terms
 from cosim.config import Gains, Limits
 from cosim.controller import DESIGNS, LEFT_TIE_BREAK, RELAXED_TRACKING_WEIGHT, Command, max_margin_steer
+from cosim.errors import InputError
 from cosim.scripts import ScriptRunner
 from cosim.sumo_bridge import Actor, RunFiles, SumoBridge, write_routes
 from cosim.tracking import ClfRow, Tracker, Tracking
@@ -337,10 +338,13 @@ def compare(scenario_path: str, kind: str = "hoclf-hocbf", ticks: int = 0, repea
     its FCD output in every run (False: in none).
     """
     if kind not in PEER_CONTROLLERS:
-        raise ValueError(f"--peer compares the steer-only controllers {PEER_CONTROLLERS}, got {kind!r}")
+        raise InputError(f"--controller: --peer compares the steer-only {', '.join(PEER_CONTROLLERS)}, got {kind!r}")
+    installed = _cvxpy().installed_solvers()
+    if solver is not None and solver.upper() not in installed:
+        raise InputError(f"--peer-solver: {solver!r} is not installed for cvxpy; installed: {', '.join(installed)}")
     sc = batch.prepare(scenario_path)
     sn = scene.build(sc)
-    solver = solver or pick_solver()
+    solver = solver.upper() if solver else pick_solver()
     result: dict = {"scenario": sc.name, "controller": kind, "dt_s": sc.dt_s, "cvxpy_solver": solver, "fcd": fcd}
     with tempfile.TemporaryDirectory(prefix="cosim-peer-") as tmp:
 

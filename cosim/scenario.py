@@ -64,6 +64,7 @@ MAX_ACTOR_SPEED_MPS = 50.0
 MAX_HEADING_OFFSET_DEG = 45.0
 MAX_NAME_LENGTH = 100
 MAX_OBSTACLE_RADIUS_M = 5.0
+EGO_ID = "ego"  # the ego's SUMO vehicle id (cosim.sumo_bridge.EGO): no actor or obstacle may take it
 MAX_LATERAL_M = 50.0  # a static obstacle or goal point beside its lane: at most this far from its centre
 CURVE_WINDOW_M = 5.0  # the route's curvature is measured over this much arc length
 # SUMO's default footprint of each vehicle class a scenario may use (length, width) [m]
@@ -147,6 +148,8 @@ class ObstacleSpec:
 
     def __post_init__(self) -> None:
         check_name(self, "id", "a SUMO id")
+        if self.id == EGO_ID:  # its rows in actors.csv would read as the ego's
+            raise ConfigError("id", f"{EGO_ID!r} is the reserved id of the ego vehicle")
         check_number(self, "radius_m", high=MAX_OBSTACLE_RADIUS_M)
         check_number(self, "lat_m", low=-MAX_LATERAL_M, allow_low=True, high=MAX_LATERAL_M)
 
@@ -222,8 +225,8 @@ class ActorSpec:
                 raise ConfigError("depart_speed_mps", "meet needs the actor at speed_mps from its departure: omit it")
             if self.depart_s != 0.0:
                 raise ConfigError("depart_s", "meet sets the departure: omit it")
-        if self.id == "ego":
-            raise ConfigError("id", "'ego' is the reserved id of the ego vehicle")
+        if self.id == EGO_ID:
+            raise ConfigError("id", f"{EGO_ID!r} is the reserved id of the ego vehicle")
         if self.vclass not in VCLASSES:
             raise ConfigError("vclass", f"unknown vclass {self.vclass!r}, expected one of {', '.join(VCLASSES)}")
         check_number(self, "speed_mps", high=MAX_ACTOR_SPEED_MPS)
@@ -422,13 +425,13 @@ def load(path: str | Path, overrides: tuple[Override, ...] | list[Override] = ()
 
 def read_overridden(src: Path, overrides: tuple[Override, ...] | list[Override] = ()) -> dict:
     """The TOML table of a scenario file with ``overrides`` set, not yet validated; a bad path is an
-    :class:`InputError` naming the ``--set``."""
+    :class:`InputError` naming the file and the ``--set``."""
     raw = read_raw(src)
     for p, v in overrides:
         try:
             raw = apply_overrides(raw, [(p, v)])
         except PathError as e:
-            raise InputError(f"--set {p}={tomlfile.value(v)}: {e}") from None
+            raise InputError(f"{src}: --set {p}={tomlfile.value(v)}: {e}") from None
     return raw
 
 

@@ -341,7 +341,7 @@ class SumoBridge:
         )
 
     def read_static(self) -> None:
-        """Every polygon of type ``cosim.obstacle`` (the scenario's and any from additional files)."""
+        """Every polygon of type ``cosim.obstacle``: the scenario's obstacles (no additional files are loaded)."""
         self.static = []
         for pid in self._s.polygon.getIDList():
             if self._s.polygon.getType(pid) != OBSTACLE_POLYGON_TYPE:

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
+import time
 import tomllib
 from pathlib import Path
 
@@ -48,6 +51,55 @@ def test_a_failing_run_is_isolated(workspace, capsys):
     assert df.status[0].startswith("error: ") and "bogus: unknown key" in df.status[0]
     assert (df.status[1:] == "ok").all() and (out / "path_tracking" / "hoclf" / "timeseries.csv").exists()
     assert not (out / "broken").exists()
+
+
+@pytest.mark.parametrize("case", ["broken file", "override no file takes"])
+def test_a_batch_where_nothing_loads_is_bad_input(workspace, capsys, case):
+    """Every file fails to load (or to take ``--set``): exit 2, one line naming the file and field, no output."""
+    good = workspace / "scenarios" / "path_tracking.toml"
+    if case == "broken file":
+        bad = workspace / "scenarios" / "broken.toml"
+        bad.write_text(good.read_text() + "\nbogus = 1\n")
+        args, where = [str(bad)], f"{bad}: reference.bogus: unknown key"
+    else:
+        static = workspace / "scenarios" / "static_obstacle.toml"
+        args, where = [str(good), str(static), "--set", "actors.bik.speed_mps=3"], f"{good}: --set actors.bik"
+    out = workspace / "nothing"
+    assert cli.main(["batch", *args, "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"cosim: error: {where}"), err
+    assert ("none of the 2 scenario files loads" in err[0]) == (case != "broken file")
+    assert not out.exists()
+
+
+def test_cosim_run_stopped_by_sigterm_writes_what_finished(workspace, monkeypatch, capsys):
+    """SIGTERM during the second of three runs: exit 130, the first run's row and files, the others
+    ``interrupted``, the stopped run's folder cleaned (its sumo.log kept, no temporary files)."""
+    real, calls = batch.simulate.run, []
+
+    def run(scene, controller, bridge, files, deadline=None, on_ticks=None):
+        calls.append(controller)
+
+        def ticks(k: int) -> None:
+            if len(calls) == 2 and k >= 100:  # well inside the second run: SUMO is writing its files
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(5)  # the handler raises here
+
+        return real(scene, controller, bridge, files, deadline, on_ticks=ticks)
+
+    monkeypatch.setattr(batch.simulate, "run", run)
+    before = signal.getsignal(signal.SIGTERM)
+    out = workspace / "out"
+    f = workspace / "scenarios" / "dynamic_obstacle.toml"
+    assert cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd"]) == 130
+    assert signal.getsignal(signal.SIGTERM) == before and len(calls) == 2
+    assert "interrupted" in capsys.readouterr().err
+    df = pd.read_csv(out / "summary.csv")
+    assert list(df.status) == ["ok", "interrupted", "interrupted"]
+    first, second = (out / "dynamic_obstacle" / c for c in df.controller[:2])
+    assert (first / "timeseries.csv").exists() and (first / "summary.csv").exists()
+    assert sorted(p.name for p in second.iterdir()) == ["sumo.log"]
+    assert not list(out.rglob(".*.part")) and not (out / "report.md").exists()
 
 
 def test_rerun_replaces_old_results(workspace):

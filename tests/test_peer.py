@@ -30,9 +30,17 @@ def test_peer_steers_as_cosim(compared: dict, variant: str) -> None:
     assert r["qp_mismatch_ticks"] <= 1  # a barely (in)feasible tick may go either way within tolerance
 
 
-def test_peer_rejects_the_braking_controller() -> None:
-    with pytest.raises(ValueError, match="steer-only"):
-        peer.compare("scenarios/dynamic_obstacle.toml", "hoclf-hocbf-brake", ticks=5, repeat=1)
+@pytest.mark.parametrize(
+    ("args", "option"),
+    [(["--controller", "hoclf-hocbf-brake"], "--controller"), (["--peer-solver", "NO_SUCH_QP"], "--peer-solver")],
+)
+def test_peer_rejects_bad_options_as_input_errors(capsys, args: list[str], option: str) -> None:
+    """Bad input, exit 2 with one line naming the option, before anything runs (no SUMO, no cvxpy solve)."""
+    from cosim import cli
+
+    assert cli.main(["bench", "--peer", "--peer-ticks", "5", "--repeat", "1", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"cosim: error: {option}:"), err
 
 
 def test_peer_without_fcd_runs_every_sumo_without_it(monkeypatch) -> None:

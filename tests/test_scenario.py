@@ -229,6 +229,11 @@ CASES = [
         "obstacles[0].lat_m: expected at least -50 and at most 50",
     ),
     (
+        "obstacle named as the ego",
+        lambda t: t + '[[obstacles]]\nid = "ego"\nedge = "E0"\nlane = 2\npos_m = 60.0\nradius_m = 0.5\n',
+        "obstacles[0].id: 'ego' is the reserved id of the ego vehicle",
+    ),
+    (
         "script lane",
         lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 7\n",
         "actors[0].script[0].lane: the route's edges have lanes 0..3, got 7",
