@@ -230,12 +230,15 @@ def scenario_files(paths: list[str]) -> list[Path]:
     """Scenario files named by ``paths``: files as given, folders by their ``*.toml`` in name order."""
     files: list[Path] = []
     for p in map(Path, paths):
-        if p.is_dir():
-            files.extend(sorted(p.glob("*.toml")))
-        elif p.exists():
-            files.append(p)
-        else:
-            raise InputError(f"{p}: no such scenario file or folder")
+        try:
+            if p.is_dir():
+                files.extend(sorted(p.glob("*.toml")))
+            elif p.exists():
+                files.append(p)
+            else:
+                raise InputError(f"{p}: no such scenario file or folder")
+        except OSError as e:  # a name too long, a loop of links
+            raise InputError(f"{p}: cannot read ({e.strerror or e})") from None
     return files
 
 
@@ -295,7 +298,7 @@ def merge_summary(out: Path, rows: list[dict]) -> None:
     if path.exists():
         try:
             old = pd.read_csv(path)
-        except (pd.errors.ParserError, pd.errors.EmptyDataError):
+        except ValueError:  # not a CSV (pandas' parser errors), not UTF-8: replaced by the new rows
             old = new.iloc[0:0]
         if set(tables.SUMMARY_COLUMNS) <= set(old.columns):
             keys = set(zip(new["scenario"], new["controller"], strict=True))

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from cosim.errors import InputError
 
@@ -25,6 +27,9 @@ SUMMARY_VIEW = [
     "qp_failed_ticks",
     "status",
 ]
+
+
+MAX_BENCH_ROAD_USERS = 1000  # bench --actors: 20x the issue's 50; SUMO's step alone is about 0.5 ms a tick there
 
 
 def _print_rows(rows: list[dict]) -> None:
@@ -62,6 +67,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"--controller: unknown controller {args.controller!r}, expected one of {', '.join(CONTROLLERS)}"
         )
     overrides = _overrides(args)
+    out = _out_folder(args.out)
+    if args.gui:
+        _check_display()
     sc = batch.prepare(args.scenario, overrides)
     controllers = [args.controller] if args.controller else list(sc.controllers)
     sn = scene.build(sc)
@@ -73,13 +81,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     with sigterm_interrupts():  # SIGTERM (a batch system's stop) ends the run as Ctrl-C does
         try:
             for c in controllers:
-                rows.append(_run_with_progress(sn, c, Path(args.out), bridge, options))
+                rows.append(_run_with_progress(sn, c, out, bridge, options))
         except KeyboardInterrupt:  # the run under way cleaned its folder (batch.execute); its row says so
             interrupted = True
     rows += [batch.status_row(sc.name, c, "interrupted") for c in controllers[len(rows) :]]
     _print_rows(rows)
-    out = Path(args.out)
-    if out.is_dir():  # (not when --out names a file: the run's error row says so)
+    if out.is_dir():  # (not when the runs could not make it: their error rows say so)
         from cosim.report import write_report
 
         with batch.folder_lock(out):  # another cosim run into the folder merges before or after, not during
@@ -93,6 +100,30 @@ def cmd_run(args: argparse.Namespace) -> int:
         print("cosim: interrupted", file=sys.stderr)
         return 130
     return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+def _out_folder(text: str) -> Path:
+    """``--out``: a folder that exists or can be made; bad input before anything runs."""
+    if not text.strip():
+        raise InputError("--out: an empty path (give a folder, e.g. --out results)")
+    out = Path(text)
+    try:
+        if out.is_symlink() and not out.exists():
+            raise InputError(f"--out {out}: a symbolic link to nothing")
+        for p in (out, *out.parents):  # the first that exists must be a folder
+            if p.exists():
+                if not p.is_dir():
+                    raise InputError(f"--out {out}: {p} is a file, not a folder")
+                break
+    except OSError as e:  # a name too long
+        raise InputError(f"--out {out}: not a usable folder ({e.strerror or e})") from None
+    return out
+
+
+def _check_display() -> None:
+    """``--gui`` opens sumo-gui's window: on Linux it needs a display (else SUMO retries for a minute)."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise InputError("--gui: no display (DISPLAY and WAYLAND_DISPLAY are unset): sumo-gui cannot open its window")
 
 
 def _overrides(args: argparse.Namespace) -> tuple:
@@ -121,17 +152,18 @@ def cmd_batch(args: argparse.Namespace) -> int:
     files = batch.scenario_files(args.paths or ["scenarios"])
     if not files:
         raise InputError(f"{', '.join(args.paths or ['scenarios'])}: no scenario files (*.toml)")
+    out = _out_folder(args.out)
     settings = _settings(args)
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
-    rows, interrupted = batch.run_batch(files, Path(args.out), settings, options=options, overrides=_overrides(args))
+    rows, interrupted = batch.run_batch(files, out, settings, options=options, overrides=_overrides(args))
     _print_rows(rows)
     if interrupted:  # the summary of what finished is written; no report (it draws figures)
-        print(f"cosim: interrupted; wrote {Path(args.out) / 'summary.csv'}", file=sys.stderr)
+        print(f"cosim: interrupted; wrote {out / 'summary.csv'}", file=sys.stderr)
         return 130
     from cosim.report import write_report
 
-    _, md = write_report(Path(args.out))
-    print(f"wrote {Path(args.out) / 'summary.csv'} and {md}")
+    _, md = write_report(out)
+    print(f"wrote {out / 'summary.csv'} and {md}")
     return 0 if all(r["status"] == "ok" for r in rows) else 1
 
 
@@ -142,7 +174,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from cosim import engine, sweep, sweep_report
 
     spec = sweep.load_spec(args.spec)
-    out = Path(args.out) if args.out else sweep.default_out(spec.path)
+    out = _out_folder(args.out) if args.out is not None else sweep.default_out(spec.path)
     settings = _settings(args)
     if args.time_budget_s is None and spec.time_budget_s is not None:
         settings = engine.Settings(settings.workers, settings.scheduler, spec.time_budget_s, settings.memory_limit,
@@ -181,6 +213,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     folder = Path(args.run_dir)
     if not folder.is_dir():
         raise InputError(f"{folder}: no such run folder")
+    if args.gui:
+        _check_display()
     bridge = SumoBridge("traci", "sumo-gui", args.delay_ms) if args.gui else SumoBridge()
     worst = replay(folder, bridge)
     print(f"replayed {folder}: every vehicle within {worst:.3f} m of fcd.xml")
@@ -277,8 +311,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         actors = [int(n) for n in args.actors.split(",")] if args.actors else []
     except ValueError:
         raise InputError(f"--actors: expected counts like 0,10,20, got {args.actors!r}") from None
-    if any(n < 0 for n in actors):
-        raise InputError(f"--actors: counts must be >= 0, got {args.actors!r}")
+    if any(not 0 <= n <= MAX_BENCH_ROAD_USERS for n in actors):
+        raise InputError(f"--actors: counts must be 0..{MAX_BENCH_ROAD_USERS}, got {args.actors!r}")
     if args.peer and args.set:
         raise InputError("--set: not with --peer (the peer runs the scenario file as it is)")
     if args.peer and actors:
@@ -450,8 +484,16 @@ def _bench_command(sub: argparse._SubParsersAction) -> None:
     m.set_defaults(func=cmd_bench)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a usage mistake as one line on stderr, exit 2 (as every bad input); ``--help``
+    still shows the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"cosim: error: {message} (see {self.prog} --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="cosim", description="SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle")
+    p = _Parser(prog="cosim", description="SUMO co-simulation of a HOCLF-HOCBF-QP ego vehicle")
     sub = p.add_subparsers(dest="command", required=True)
     _run_command(sub)
     _batch_command(sub)

@@ -89,10 +89,12 @@ class Settings:
 
         try:
             limit = parse_bytes(self.memory_limit)
-        except (ValueError, TypeError):
+        except (ValueError, TypeError, OverflowError):
             raise InputError(
                 f"--memory-limit: expected a size such as 2GiB or 800MB, got {self.memory_limit!r}"
             ) from None
+        if self.scheduler and Path(self.scheduler).is_file():  # before a sweep writes its variant files
+            _check_scheduler_file(Path(self.scheduler))
         if limit < MIN_MEMORY_LIMIT:
             raise InputError(
                 f"--memory-limit: expected at least 512MiB (a worker with SUMO loaded uses about 250 MB), "
@@ -142,6 +144,19 @@ def _tune_scheduler(dask_scheduler) -> None:
     """On a cluster cosim joins: the allowed failures and saturation of :data:`DASK_CONFIG`."""
     dask_scheduler.allowed_failures = 0
     dask_scheduler.WORKER_SATURATION = 1.0
+
+
+def _check_scheduler_file(path: Path) -> None:
+    """A scheduler file (what ``dask scheduler --scheduler-file`` writes) is JSON with the address;
+    Dask itself asserts on anything else."""
+    import json
+
+    try:
+        address = json.loads(path.read_text(encoding="utf-8")).get("address")
+    except (ValueError, AttributeError):  # not JSON (or not UTF-8), or JSON that is no object
+        address = None
+    if not isinstance(address, str):
+        raise InputError(f"--scheduler {path}: not a scheduler file (JSON with an 'address', as Dask writes it)")
 
 
 @contextlib.contextmanager

@@ -45,15 +45,24 @@ def parse_assignment(text: str) -> Override:
     path = path.strip()
     if not sep or not path:
         raise InputError(f"--set {text}: expected PATH=VALUE, e.g. ego.speed_mps=12")
-    check_path(path)
+    try:
+        check_path(path)
+    except PathError as e:
+        raise InputError(f"--set {text}: {e}") from None
     return path, parse_value(value.strip())
 
 
+MAX_PATH_PARTS = 16  # deeper than any scenario table (actors.bike.script.1.at_s has 5)
+
+
 def check_path(path: str) -> list[str]:
-    """The parts of a dotted path; raises :class:`PathError` for an empty part."""
+    """The parts of a dotted path; raises :class:`PathError` for an empty part or a path deeper than
+    :data:`MAX_PATH_PARTS` (it could address nothing, and the copy it builds would recurse that deep)."""
     parts = path.split(".")
     if any(not p for p in parts):
         raise PathError(f"{path!r} is not a dotted path (an empty part)")
+    if len(parts) > MAX_PATH_PARTS:
+        raise PathError(f"a path of {len(parts)} parts addresses nothing (at most {MAX_PATH_PARTS})")
     return parts
 
 

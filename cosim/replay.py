@@ -15,14 +15,16 @@ import math
 import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import NamedTuple
 
 import pandas as pd
 
 from cosim.config import VehicleParams
 from cosim.errors import InputError
-from cosim.sumo_bridge import EGO, SumoBridge
+from cosim.sumo_bridge import EGO, SumoBridge, SumoError
 
 OBSTACLES_FILE = "obstacles.json"
+MIN_STEP_S = 0.001  # SUMO's smallest step length
 
 
 def read_fcd(path: Path) -> list[tuple[float, dict[str, tuple[float, float, float]]]]:
@@ -34,36 +36,100 @@ def read_fcd(path: Path) -> list[tuple[float, dict[str, tuple[float, float, floa
     return steps
 
 
-def _sizes(folder: Path) -> dict[str, tuple[float, float, str]]:
-    """(length, width [m], vClass) of the ego and of every road user of the run."""
-    scenario = tomllib.loads((folder / "scenario.toml").read_text(encoding="utf-8"))
+def _ego_size(path: Path) -> tuple[float, float, str]:
+    """The ego's (length, width [m], vClass) from the run's ``scenario.toml``."""
+    scenario = tomllib.loads(path.read_text(encoding="utf-8"))
     known = {f.name for f in VehicleParams.__dataclass_fields__.values()}
     p = VehicleParams(**{k: v for k, v in scenario.get("vehicle", {}).items() if k in known})
-    sizes = {EGO: (p.length_m, p.width_m, "passenger")}
-    ac = pd.read_csv(folder / "actors.csv")
-    for row in ac[ac["kind"] != "static"].drop_duplicates("actor").itertuples():
-        sizes[str(row.actor)] = (float(row.length_m), float(row.width_m), str(row.kind))
-    return sizes
+    return p.length_m, p.width_m, "passenger"
 
 
-def replay(folder: Path, bridge: SumoBridge) -> float:
-    """Replay the run in ``folder`` through ``bridge``; the largest replay-to-FCD distance [m]."""
+def _road_user_sizes(path: Path) -> dict[str, tuple[float, float, str]]:
+    """(length, width [m], vClass) of every road user of the run's ``actors.csv``."""
+    ac = pd.read_csv(path)
+    return {
+        str(row.actor): (float(row.length_m), float(row.width_m), str(row.kind))
+        for row in ac[ac["kind"] != "static"].drop_duplicates("actor").itertuples()
+    }
+
+
+class Records(NamedTuple):
+    """What a replay reads from a run folder, checked before SUMO starts."""
+
+    steps: list[tuple[float, dict[str, tuple[float, float, float]]]]  # read_fcd's
+    sizes: dict[str, tuple[float, float, str]]  # _sizes'
+    net_file: str  # the network the run ran on (provenance.json)
+    obstacles: dict[str, list[tuple[float, float]]]  # static obstacles' polygons [m]
+
+
+# what reading a damaged record raises (parsers, missing keys and columns, wrong types, a bad vehicle size)
+RECORD_ERRORS = (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError, ET.ParseError)
+
+
+def _record(folder: Path, name: str, read):
+    """``read(folder / name)``; a damaged file is an :class:`InputError` naming it."""
+    try:
+        return read(folder / name)
+    except RECORD_ERRORS as e:
+        first = str(e).splitlines()[0] if str(e) else ""
+        raise InputError(f"{folder / name}: a damaged record ({type(e).__name__}: {first})") from None
+
+
+def _net_file(path: Path) -> str:
+    net = json.loads(path.read_text(encoding="utf-8"))["net_file"]
+    if not isinstance(net, str) or not Path(net).is_file():
+        raise ValueError(f"net_file {net!r} is no file here (a results folder moved from where it ran?)")
+    _, root = next(ET.iterparse(net, events=("start",)))  # the first element, before SUMO reads it all
+    if root.tag != "net":
+        raise ValueError(f"net_file {net!r} is not a SUMO network (its root is <{root.tag}>)")
+    return net
+
+
+def _obstacles(path: Path) -> dict[str, list[tuple[float, float]]]:
+    raw = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+    out = {str(oid): [(float(x), float(y)) for x, y in shape] for oid, shape in raw.items()}
+    if any(len(shape) < 3 or not all(map(math.isfinite, sum(shape, ()))) for shape in out.values()):
+        raise ValueError("an obstacle's polygon needs 3 or more finite points")
+    return out
+
+
+def _steps(path: Path) -> list[tuple[float, dict[str, tuple[float, float, float]]]]:
+    steps = read_fcd(path)
+    times = [t for t, _ in steps]
+    if not steps or any(b - a < MIN_STEP_S for a, b in zip(times, times[1:], strict=False)):
+        raise ValueError(f"expected time steps in increasing time, {MIN_STEP_S} s apart or more (SUMO's grid)")
+    if not all(math.isfinite(c) for _, veh in steps for xya in veh.values() for c in xya):
+        raise ValueError("a vehicle's x, y or angle is not a finite number")
+    return steps
+
+
+def read_records(folder: Path) -> Records:
+    """The run folder's records (module docstring); raises :class:`InputError` naming a missing or
+    damaged file."""
     needed = ("fcd.xml", "actors.csv", "provenance.json", "scenario.toml")
     missing = [n for n in needed if not (folder / n).exists()]
     if missing:
         raise InputError(
             f"{folder}: not a run folder with its records (missing {', '.join(missing)}; rerun without --no-fcd)"
         )
-    steps = read_fcd(folder / "fcd.xml")
-    sizes = _sizes(folder)
+    steps = _record(folder, "fcd.xml", _steps)
+    sizes = {EGO: _record(folder, "scenario.toml", _ego_size), **_record(folder, "actors.csv", _road_user_sizes)}
+    return Records(steps, sizes, _record(folder, "provenance.json", _net_file),
+                   _record(folder, OBSTACLES_FILE, _obstacles))  # fmt: skip
+
+
+def replay(folder: Path, bridge: SumoBridge) -> float:
+    """Replay the run in ``folder`` through ``bridge``; the largest replay-to-FCD distance [m]."""
+    steps, sizes, net_file, obstacles = read_records(folder)
     dt = round(steps[1][0] - steps[0][0], 6) if len(steps) > 1 else 0.01
-    net_file = json.loads((folder / "provenance.json").read_text())["net_file"]
-    bridge.start_replay(net_file, dt, str(folder / ".replay.log"))
     worst = 0.0
     try:
-        obstacles = folder / OBSTACLES_FILE
-        for oid, shape in (json.loads(obstacles.read_text()) if obstacles.exists() else {}).items():
-            bridge.add_obstacle(oid, [tuple(p) for p in shape])
+        try:
+            bridge.start_replay(net_file, dt, str(folder / ".replay.log"))
+        except SumoError as e:
+            raise InputError(f"{folder / 'provenance.json'}: net_file {net_file}: {e}") from None
+        for oid, shape in obstacles.items():
+            bridge.add_obstacle(oid, shape)
         present: set[str] = set()
         for k, (_, vehicles) in enumerate(steps):
             for vid in present - vehicles.keys():

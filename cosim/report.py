@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import shapely
 
+from cosim.errors import InputError
 from cosim.network import NetworkData
 from cosim.simulate import Record
 from cosim.ssm import footprints
@@ -1041,11 +1042,24 @@ def load_summary(folder: Path) -> pd.DataFrame:
     """``folder/summary.csv`` of a batch, or the per-run summaries below ``folder`` when there is none."""
     top = folder / "summary.csv"
     if top.exists():
-        return pd.read_csv(top)
+        return _read_summary(top)
     runs = sorted(folder.glob("*/*/summary.csv"))
     if not runs:
         raise FileNotFoundError(f"{folder}: no summary.csv (run `cosim batch --out {folder}` first)")
-    return pd.concat([pd.read_csv(p) for p in runs], ignore_index=True)
+    return pd.concat([_read_summary(p) for p in runs], ignore_index=True)
+
+
+def _read_summary(path: Path) -> pd.DataFrame:
+    """A summary.csv with a row or more and every summary column; else :class:`InputError` naming it."""
+    try:
+        df = pd.read_csv(path)
+    except (ValueError, OSError) as e:  # pandas' parser errors, not UTF-8, a folder
+        first = (str(e).strip().splitlines() or [""])[0]
+        raise InputError(f"{path}: not a cosim summary ({type(e).__name__}: {first})") from None
+    missing = [c for c in ("scenario", "controller", "status") if c not in df.columns]  # what every row has
+    if missing or df.empty:
+        raise InputError(f"{path}: not a cosim summary ({f'no {missing[0]} column' if missing else 'no rows'})")
+    return df
 
 
 def _bars(ax: plt.Axes, x: np.ndarray, bottom: np.ndarray, height: np.ndarray, width: float, colours) -> None:

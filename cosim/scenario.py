@@ -439,6 +439,8 @@ def from_raw(raw: dict, src: Path, overrides: tuple[Override, ...] = ()) -> Scen
     """Validate the TOML table ``raw`` of a scenario read from (or written to) ``src``: the network is
     looked for from ``src`` (:func:`_network_search`); errors name ``src`` and the field."""
     raw = dict(raw)
+    if "base" in raw and "network" not in raw:
+        raise InputError(f"{src}: a sweep file (it has a base), not a scenario file: cosim sweep runs it")
     raw.setdefault("name", src.stem)
     if "network" in raw and not isinstance(raw["network"], str):
         raise InputError(f"{src}: network: expected a string, got {raw['network']!r}")

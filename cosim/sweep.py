@@ -136,11 +136,21 @@ def _range(src: Path, where: str, table: dict) -> tuple:
     start, stop, step = (_number(src, f"{where}.{k}", table[k]) for k in ("start", "stop", "step"))
     if step <= 0 or stop < start:
         raise InputError(f"{src}: {where}: expected step > 0 and stop >= start, got {start}, {stop}, {step}")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
-    if n > MAX_VARIANTS:
-        raise InputError(f"{src}: {where}: {n} values, more than {MAX_VARIANTS}")
+    steps = (stop - start) / step  # inf when the span overflows or the step is tiny
+    if not steps < MAX_VARIANTS:
+        raise InputError(f"{src}: {where}: more than {MAX_VARIANTS} values (start {start}, stop {stop}, step {step})")
+    n = int(math.floor(steps + 1e-9)) + 1
     ints = all(isinstance(table[k], int) for k in ("start", "stop", "step"))
     return tuple(int(start + i * step) if ints else round(start + i * step, 10) for i in range(n))
+
+
+def _writable(src: Path, where: str, value: object) -> object:
+    """An axis value that a variant file can hold (TOML's dates and times are not scenario values)."""
+    try:
+        tomlfile.value(value)
+    except (TypeError, ValueError) as e:
+        raise InputError(f"{src}: {where}: not a scenario value: {e}") from None
+    return value
 
 
 def _draw(src: Path, where: str, table: object) -> Draw:
@@ -151,12 +161,14 @@ def _draw(src: Path, where: str, table: object) -> Draw:
     if not isinstance(args, list) or not args:
         raise InputError(f"{src}: {where}.{kind}: expected a non-empty list, got {args!r}")
     if kind == "choice":
-        return Draw(kind, tuple(args))
+        return Draw(kind, tuple(_writable(src, f"{where}.choice[{i}]", x) for i, x in enumerate(args)))
     if len(args) != 2:
         raise InputError(f"{src}: {where}.{kind}: expected two numbers, got {args!r}")
     a, b = (_number(src, f"{where}.{kind}[{i}]", x) for i, x in enumerate(args))
     if kind == "uniform" and b < a:
         raise InputError(f"{src}: {where}.uniform: expected a <= b, got {args!r}")
+    if kind == "uniform" and not math.isfinite(b - a):  # numpy draws from a finite width only
+        raise InputError(f"{src}: {where}.uniform: the width b - a overflows, got {args!r}")
     if kind == "normal" and b < 0:
         raise InputError(f"{src}: {where}.normal: expected sd >= 0, got {b}")
     return Draw(kind, (a, b))
@@ -166,6 +178,8 @@ def load_spec(path: str | Path) -> Spec:
     """Read and check a sweep file; raises :class:`InputError` naming the file and the field."""
     src = Path(path)
     raw = tomlfile.read(src, "sweep file")
+    if "network" in raw and "base" not in raw:
+        raise InputError(f"{src}: a scenario file (it has a network), not a sweep file: cosim run runs it")
     for k in raw:
         if k not in KEYS:
             raise InputError(f"{src}: {k}: unknown key (expected one of: {', '.join(KEYS)})")
@@ -193,8 +207,12 @@ def _base(src: Path, raw: dict) -> Path:
     """``base``: the scenario file, relative to the sweep file, resolved."""
     if not isinstance(raw.get("base"), str):
         raise InputError(f"{src}: base: {'missing required key' if 'base' not in raw else 'expected a file name'}")
-    base = (src.parent / raw["base"]).resolve()
-    if not base.is_file():
+    try:
+        base = (src.parent / raw["base"]).resolve()
+        found = base.is_file()
+    except (OSError, ValueError) as e:  # a name too long, a NUL byte
+        raise InputError(f"{src}: base: not a usable file name ({e})") from None
+    if not found:
         raise InputError(f"{src}: base: no scenario file {raw['base']!r} (looked for {base})")
     return base
 
@@ -225,7 +243,7 @@ def _grid(src: Path, raw: dict) -> tuple[tuple[str, tuple], ...]:
         if isinstance(v, dict):
             values = _range(src, where, v)
         elif isinstance(v, list) and v:
-            values = tuple(v)
+            values = tuple(_writable(src, f"{where}[{i}]", x) for i, x in enumerate(v))
         else:
             raise InputError(f"{src}: {where}: expected a non-empty list or {{ start, stop, step }}, got {v!r}")
         grid.append((p, values))

@@ -24,6 +24,8 @@ def read(path: str | Path, what: str) -> dict:
     :class:`InputError` naming the file when it is missing, unreadable, not UTF-8 or not TOML."""
     src = Path(path)
     try:
+        if src.exists() and not src.is_dir() and not src.is_file():  # a FIFO or a device: reading could block
+            raise InputError(f"{src}: not a regular file (a {what} is one)")
         return tomllib.loads(src.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"{src}: no such {what}") from None

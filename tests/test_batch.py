@@ -212,11 +212,61 @@ def test_duplicate_scenario_names_do_not_overwrite_each_other(workspace):
     assert list(df.status[:2]) == ["ok", "ok"] and "is also the name of" in df.status[2]
 
 
-def test_out_naming_a_file_is_a_failed_row_not_a_traceback(workspace):
+@pytest.mark.parametrize("command", ["run", "batch", "sweep"])
+@pytest.mark.parametrize("out", ["file", "below a file", "empty", "dangling link"])
+def test_a_bad_out_is_bad_input_before_anything_runs(workspace, capsys, command, out):
     f = workspace / "plain_file"
     f.write_text("x")
-    code = cli.main(["run", str(workspace / "scenarios" / "path_tracking.toml"), "--out", str(f)])
-    assert code == 1
+    (workspace / "link").symlink_to(workspace / "nowhere")
+    target = {"file": str(f), "below a file": str(f / "sub"), "empty": "", "dangling link": str(workspace / "link")}
+    path = workspace / "scenarios" / "path_tracking.toml"
+    if command == "sweep":
+        path = workspace / "scenarios" / "sweep.toml"
+        path.write_text('base = "path_tracking.toml"\n[grid]\n"ego.speed_mps" = [8.0]\n')
+    assert cli.main([command, str(path), "--out", target[out]]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("cosim: error: --out"), err
+    assert f.read_text() == "x" and not (workspace / "nowhere").exists() and not (workspace / "summary.csv").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["batch", "--workers", "abc"], "argument --workers/--jobs: invalid int value: 'abc' (see cosim batch --help)"),
+        (["run"], "the following arguments are required: scenario (see cosim run --help)"),
+        (["run", "{f}", "--set", ".ego=3"], "--set .ego=3: '.ego' is not a dotted path"),
+        (["run", "{f}", "--set", "gains" + ".a" * 600 + "=1", "--set", "duration_s=1"], "addresses nothing"),
+        (["check", "{fifo}"], "not a regular file"),
+        (["check", "/tmp/" + "y" * 300 + ".toml"], "File name too long"),
+        (["bench", "--actors", "0,99999999999"], "--actors: counts must be 0..1000"),
+        (["sweep", "{sweep}", "--memory-limit", "1e400"], "--memory-limit: expected a size"),
+        (["sweep", "{sweep}", "--scheduler", "{f}", "--quiet"], "not a scheduler file"),
+    ],
+)
+def test_odd_command_lines_are_one_line_and_exit_2(workspace, capsys, monkeypatch, args, message):
+    """What a bad-input campaign found giving tracebacks, hangs or usage blocks: one line, exit 2."""
+    f, fifo, sweep_file = workspace / "scenarios" / "path_tracking.toml", workspace / "fifo.toml", workspace / "s.toml"
+    os.mkfifo(fifo)  # reading it would block: no writer
+    sweep_file.write_text('base = "scenarios/path_tracking.toml"\n[grid]\n"ego.speed_mps" = [8.0]\n')
+    monkeypatch.chdir(workspace)
+    argv = [a.format(f=f, fifo=fifo, sweep=sweep_file) for a in args]
+    try:
+        code = cli.main(argv)
+    except SystemExit as e:  # argparse's own errors exit from parse_args
+        code = e.code
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("cosim: error: ") and message in err[0], err
+    assert not (workspace / "results").exists()
+
+
+def test_gui_without_a_display_is_bad_input(workspace, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    f = workspace / "scenarios" / "path_tracking.toml"
+    assert cli.main(["run", str(f), "--gui", "--out", str(workspace / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--gui: no display" in err[0] and not (workspace / "out").exists()
 
 
 def test_a_worker_parses_a_shared_network_once(workspace):
@@ -322,3 +372,29 @@ def test_runs_into_one_folder_take_turns_merging_the_summary(tmp_path):
         batch.merge_summary(out, [batch.status_row("a", "hoclf", "error: first")])
     assert other_process_sees() == "free"
     assert list(pd.read_csv(out / "summary.csv")["scenario"]) == ["a"]
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("scenario,controller,status\n", "not a cosim summary (no rows)"),
+        (b"\xff\xfe\x00garbage", "not a cosim summary (UnicodeDecodeError"),
+        ("a,b\n1,2\n3\n", "not a cosim summary (no scenario column)"),
+        ('x\n"unterminated\n', "not a cosim summary"),
+        (None, "not a cosim summary (IsADirectoryError"),
+    ],
+)
+def test_report_of_a_damaged_summary_is_one_line(workspace, capsys, content, message):
+    folder = workspace / "results"
+    folder.mkdir()
+    summary = folder / "summary.csv"
+    if content is None:
+        summary.mkdir()
+    elif isinstance(content, bytes):
+        summary.write_bytes(content)
+    else:
+        summary.write_text(content)
+    assert cli.main(["report", str(folder)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"cosim: error: {summary}: {message}"), err
+    assert not (folder / "report.md").exists() and not (folder / "comparison.png").exists()

@@ -3,6 +3,7 @@ every bicyclist of the shipped scenarios moves continuously at the speed SUMO re
 
 from __future__ import annotations
 
+import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -185,3 +186,35 @@ def test_replay_puts_every_vehicle_where_fcd_has_it(tmp_path, capsys):
     assert float(line.split("within ")[1].split(" m")[0]) <= 0.01
     assert not list(folder.glob(".*"))  # the replay leaves nothing behind
     assert cli.main(["replay", str(tmp_path)]) == 2  # not a run folder
+
+
+DAMAGED_RECORDS = {  # file: (what is written into it, what the one line says)
+    "fcd.xml": [("", "ParseError"), ('<fcd-export><timestep time="0.00"><vehicle id="ego" x="1"/>', "ParseError"),
+                ('<fcd-export><timestep time="0.00"><vehicle id="ego" x="1" angle="0"/></timestep></fcd-export>',
+                 "TypeError"),
+                ('<fcd-export><timestep time="1.00"/><timestep time="1.00"/></fcd-export>', "increasing time")],
+    "actors.csv": [("", "EmptyDataError"), ("a,b\n1,2\n", "KeyError: 'kind'")],
+    "scenario.toml": [("[vehicle]\nwidth_m = -1.0\n", "width_m: expected a positive value"),
+                      ("vehicle = 3\n", "AttributeError")],
+    "provenance.json": [("{}", "KeyError: 'net_file'"), ('{"net_file": "/nowhere/x.net.xml"}', "is no file here"),
+                        ("[]", "TypeError")],
+    "obstacles.json": [('{"o1": [1, 2]}', "TypeError"), ("[1]", "AttributeError"), ("{bad", "JSONDecodeError")],
+}  # fmt: skip
+
+
+def test_replay_of_damaged_records_names_the_file(tmp_path, capsys):
+    """Every damaged record is one line naming its file, exit 2, before SUMO starts; nothing left behind."""
+    out = tmp_path / "out"
+    assert cli.main(["run", str(SCENARIOS / "static_obstacle.toml"), "--controller", "hoclf", "--out", str(out)]) == 0
+    good = out / "static_obstacle" / "hoclf"
+    for name, cases in DAMAGED_RECORDS.items():
+        for text, message in cases:
+            folder = tmp_path / "damaged"
+            shutil.rmtree(folder, ignore_errors=True)
+            shutil.copytree(good, folder)
+            (folder / name).write_text(text)
+            capsys.readouterr()
+            assert cli.main(["replay", str(folder)]) == 2, (name, text)
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and err[0].startswith(f"cosim: error: {folder / name}: ") and message in err[0], err
+            assert not list(folder.glob(".*"))

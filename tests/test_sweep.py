@@ -175,6 +175,12 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
         '[grid]\n"ego.speed_mps" = { start = 5.0, stop = 1.0, step = 1.0 }\n': "grid.ego.speed_mps: expected step > 0",
         '[random]\nn = 2\n"gains.cbf_a3" = { gamma = [1, 2] }\n': "random.gains.cbf_a3: expected one of",
         'heatmap = ["ego.speed_mps", "x"]\n[grid]\n"ego.speed_mps" = [5.0]\n': "heatmap[1]: 'x' is not an axis",
+        # spans and widths beyond a float, values no variant file can hold, file names the OS refuses
+        '[grid]\n"ego.speed_mps" = { start = -1e308, stop = 1e308, step = 1.0 }\n': "more than 100000 values",
+        '[grid]\n"ego.speed_mps" = { start = 1.0, stop = 2.0, step = 5e-324 }\n': "more than 100000 values",
+        '[grid]\n"ego.speed_mps" = [1979-05-27]\n': "grid.ego.speed_mps[0]: not a scenario value",
+        '[random]\nn = 2\n"ego.speed_mps" = { choice = [07:32:00] }\n': "choice[0]: not a scenario value",
+        '[random]\nn = 2\n"ego.speed_mps" = { uniform = [-1e308, 1e308] }\n': "uniform: the width b - a overflows",
     }
     for i, (text, message) in enumerate(cases.items()):
         bad = project / "sweeps" / f"bad{i}.toml"
@@ -182,6 +188,25 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
         assert cli.main(["check", str(bad)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and str(bad) in err[0] and message in err[0], err
+    for i, (base, message) in enumerate({"x" * 5000: "not a usable file name", "a\\u0000b": "embedded null"}.items()):
+        bad = project / "sweeps" / f"bad_base{i}.toml"
+        bad.write_text(f'base = "{base}"\n')
+        assert cli.main(["sweep", str(bad), "--out", str(project / "results" / "never")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"{bad}: base: " in err[0] and message in err[0], err
+    assert not (project / "results" / "never").exists()
+
+
+def test_a_scenario_and_a_sweep_file_each_name_the_other_command(project, capsys):
+    scenario_file, sweep_file = project / "scenarios" / "ncap_cbna.toml", project / "sweeps" / "short.toml"
+    for command, path, message in [
+        (["run", str(sweep_file)], sweep_file, "a sweep file (it has a base), not a scenario file: cosim sweep"),
+        (["sweep", str(scenario_file)], scenario_file, "a scenario file (it has a network), not a sweep file"),
+    ]:
+        assert cli.main([*command, "--out", str(project / "results" / "never")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"cosim: error: {path}: {message}"), err
+    assert not (project / "results" / "never").exists()
 
 
 def test_set_goes_into_every_variant_file(project, capsys):
