@@ -76,6 +76,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     # --gui: the same run through TraCI, live in sumo-gui at the scenario's step (real time)
     bridge = SumoBridge("traci", "sumo-gui", 1000.0 * sc.dt_s) if args.gui else SumoBridge()
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
+    for c in controllers:  # what a killed cosim run of these left (batch and sweep do this for their folder)
+        batch.remove_stale_parts(batch.run_folder(out, sc.name, c))
     rows: list[dict] = []
     interrupted = False
     with sigterm_interrupts():  # SIGTERM (a batch system's stop) ends the run as Ctrl-C does
@@ -278,6 +280,8 @@ def cmd_networks(args: argparse.Namespace) -> int:
     base = Path(args.dir)
     if not base.is_dir():
         raise InputError(f"{base}: no such networks folder")
+    if args.name is not None and (Path(args.name).name != args.name or args.name in ("", ".", "..")):
+        raise InputError(f"networks {args.action} {args.name}: NAME is a folder of {base}, not a path (see --dir)")
     nets = [Network(args.name, base / args.name)] if args.name else all_networks(base)
     for n in nets:
         if not n.folder.is_dir():
@@ -516,6 +520,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("cosim: interrupted", file=sys.stderr)
         return 130
+    except OSError as e:  # the file system refused a write (a folder where a file goes, a full disk): not a bug
+        target = e.filename2 or e.filename or ""  # a rename names the file it was to replace second
+        print(f"cosim: error: {target}: {e.strerror or e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

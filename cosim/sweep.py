@@ -49,7 +49,7 @@ DRAWS = ("uniform", "normal", "choice")
 MAX_VARIANTS = 100_000
 RANDOM_DECIMALS = 6  # drawn numbers are rounded to this many decimals (readable files and columns)
 WRITE_EVERY_S = 1.0  # runs.csv is rewritten (atomically) at most this often while the sweep runs
-RERUN_STATUSES = ("interrupted", "worker died", "timeout")  # a rerun runs these again (may be transient)
+FINAL_STATUSES = ("ok", "error")  # the rows a rerun keeps; the rest (interrupted, worker died, timeout) run again
 
 
 @dataclass(frozen=True)
@@ -285,6 +285,8 @@ def _heatmap(src: Path, raw: dict, axes: list[str]) -> tuple[str, str] | None:
     for i, h in enumerate(heat):
         if h not in axes:
             raise InputError(f"{src}: heatmap[{i}]: {h!r} is not an axis of [grid] or [random]")
+    if heat[0] == heat[1]:
+        raise InputError(f"{src}: heatmap[1]: {heat[1]!r} is also heatmap[0] (a heatmap has two axes)")
     return tuple(heat)  # type: ignore[return-value]
 
 
@@ -414,7 +416,7 @@ def previous_rows(pl: Plan) -> dict[tuple[str, str], dict]:
         vid, c, sha = str(rec["variant"]), str(rec["controller"]), str(rec["variant_sha256"])
         if pl.sha.get(vid) != sha or c not in pl.controllers.get(vid, ()):
             continue
-        if str(rec["status"]).startswith(RERUN_STATUSES):
+        if str(rec["status"]).split(":")[0] not in FINAL_STATUSES:  # also a row whose status was edited away
             continue
         if (
             pl.keep_runs

@@ -108,6 +108,7 @@ def test_rerun_replaces_old_results(workspace):
     assert cli.main(["run", f, "--out", str(out)]) == 0
     ts = out / "path_tracking" / "hoclf" / "timeseries.csv"
     ts.write_text("stale\n")
+    (ts.parent / ".fcd.xml.123.part").write_text("what a killed run left")
     assert cli.main(["run", f, "--out", str(out)]) == 0
     assert ts.read_text().startswith("t_s,")
     assert not list(out.rglob(".*.part"))
@@ -241,6 +242,7 @@ def test_a_bad_out_is_bad_input_before_anything_runs(workspace, capsys, command,
         (["bench", "--actors", "0,99999999999"], "--actors: counts must be 0..1000"),
         (["sweep", "{sweep}", "--memory-limit", "1e400"], "--memory-limit: expected a size"),
         (["sweep", "{sweep}", "--scheduler", "{f}", "--quiet"], "not a scheduler file"),
+        (["networks", "list", "../elsewhere"], "NAME is a folder of networks, not a path"),
     ],
 )
 def test_odd_command_lines_are_one_line_and_exit_2(workspace, capsys, monkeypatch, args, message):
@@ -398,3 +400,14 @@ def test_report_of_a_damaged_summary_is_one_line(workspace, capsys, content, mes
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"cosim: error: {summary}: {message}"), err
     assert not (folder / "report.md").exists() and not (folder / "comparison.png").exists()
+
+
+def test_a_write_the_file_system_refuses_is_one_line(workspace, capsys):
+    """``report.md`` is a folder in the out folder: the runs finish, then one line naming it, exit 1."""
+    out = workspace / "out"
+    (out / "report.md").mkdir(parents=True)
+    f = workspace / "scenarios" / "path_tracking.toml"
+    assert cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"cosim: error: {out / 'report.md'}: Is a directory"], err
+    assert (pd.read_csv(out / "summary.csv").status == "ok").all()

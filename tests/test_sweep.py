@@ -164,6 +164,18 @@ def test_a_rerun_runs_only_what_is_missing_or_changed(project, local_sweep, caps
     assert len(df) == 8 and set(df["ego.speed_mps"]) == {9.0, 11.5}
 
 
+def test_a_rerun_runs_again_a_row_whose_status_is_not_final(project, local_sweep, capsys):
+    """A row of runs.csv whose status is neither ok nor error (here: emptied by hand) is run again."""
+    out = project / "results" / "edited"
+    shutil.copytree(local_sweep, out)
+    df = pd.read_csv(out / "runs.csv", keep_default_na=False)
+    df.loc[1, "status"] = ""
+    df.to_csv(out / "runs.csv", index=False)
+    assert cli.main(["sweep", str(project / "sweeps" / "short.toml"), "--out", str(out), "--quiet"]) == 0
+    assert "(1 now, 7 from before)" in capsys.readouterr().out
+    assert (pd.read_csv(out / "runs.csv").status == "ok").all()
+
+
 def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
     spec = project / "sweeps" / "short.toml"
     assert cli.main(["check", str(spec)]) == 0
@@ -175,6 +187,7 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
         '[grid]\n"ego.speed_mps" = { start = 5.0, stop = 1.0, step = 1.0 }\n': "grid.ego.speed_mps: expected step > 0",
         '[random]\nn = 2\n"gains.cbf_a3" = { gamma = [1, 2] }\n': "random.gains.cbf_a3: expected one of",
         'heatmap = ["ego.speed_mps", "x"]\n[grid]\n"ego.speed_mps" = [5.0]\n': "heatmap[1]: 'x' is not an axis",
+        'heatmap = ["ego.speed_mps", "ego.speed_mps"]\n[grid]\n"ego.speed_mps" = [5.0]\n': "is also heatmap[0]",
         # spans and widths beyond a float, values no variant file can hold, file names the OS refuses
         '[grid]\n"ego.speed_mps" = { start = -1e308, stop = 1e308, step = 1.0 }\n': "more than 100000 values",
         '[grid]\n"ego.speed_mps" = { start = 1.0, stop = 2.0, step = 5e-324 }\n': "more than 100000 values",
