@@ -131,7 +131,8 @@ def clean_failed_run(folder: Path) -> None:
             (folder / name).unlink(missing_ok=True)
     logs = sorted(folder.glob(".sumo.log.*.part"), key=lambda p: p.stat().st_mtime)
     if logs:
-        os.replace(logs[-1], folder / "sumo.log")
+        with contextlib.suppress(OSError):  # (sumo.log a folder: the log goes with the other parts)
+            os.replace(logs[-1], folder / "sumo.log")
     for tmp in folder.glob(".*.part"):
         tmp.unlink(missing_ok=True)
 
@@ -146,6 +147,15 @@ def _remove_empty(folder: Path, out: Path) -> None:
         except OSError:  # not empty (another run's folder, a kept log)
             return
         p = p.parent
+
+
+def make_out(out: Path) -> None:
+    """Make the output folder ``out`` (``--out``) once the input is known to be good; :class:`InputError`
+    when the file system refuses (a parent that cannot hold a folder, no permission)."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"--out {out}: cannot make the folder ({e.strerror or e})") from None
 
 
 def remove_stale_parts(out: Path) -> int:
@@ -295,18 +305,17 @@ def merge_summary(out: Path, rows: list[dict]) -> None:
 
     new = report.summary_frame(rows)
     path = out / "summary.csv"
-    if path.exists():
-        try:
-            old = pd.read_csv(path)
-        except ValueError:  # not a CSV (pandas' parser errors), not UTF-8: replaced by the new rows
-            old = new.iloc[0:0]
-        if set(tables.SUMMARY_COLUMNS) <= set(old.columns):
-            keys = set(zip(new["scenario"], new["controller"], strict=True))
-            keep = [
-                (s, c) not in keys and (str(st) != "ok" or (run_folder(out, s, c) / "summary.csv").exists())
-                for s, c, st in zip(old["scenario"], old["controller"], old["status"], strict=True)
-            ]
-            new = pd.concat([old[keep][list(tables.SUMMARY_COLUMNS)], new], ignore_index=True)
+    try:
+        old = pd.read_csv(path) if path.exists() else None
+    except ValueError:  # not a CSV (pandas' parser errors), not UTF-8: replaced by the new rows
+        old = None
+    if old is not None and len(old) and set(tables.SUMMARY_COLUMNS) <= set(old.columns):
+        keys = set(zip(new["scenario"], new["controller"], strict=True))
+        keep = [
+            (s, c) not in keys and (str(st) != "ok" or (run_folder(out, s, c) / "summary.csv").exists())
+            for s, c, st in zip(old["scenario"], old["controller"], old["status"], strict=True)
+        ]
+        new = pd.concat([old.loc[keep, list(tables.SUMMARY_COLUMNS)], new], ignore_index=True)
     report.write_csv(path, new)
 
 
@@ -322,6 +331,7 @@ def run_batch(
     if all(r is not None for r in rows):  # no file loads (or takes the overrides): bad input, nothing written
         more = f" (none of the {len(rows)} scenario files loads)" if len(rows) > 1 else ""
         raise InputError(str(rows[0]["status"]).removeprefix("error: ") + more)
+    make_out(out)
     remove_stale_parts(out)
     todo = [i for i, r in enumerate(rows) if r is None]
     outcome = engine.run([tasks[i] for i in todo], settings)

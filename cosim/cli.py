@@ -29,6 +29,7 @@ SUMMARY_VIEW = [
 ]
 
 
+MAX_DELAY_MS = 60_000.0  # replay --delay-ms: a minute between steps at most
 MAX_BENCH_ROAD_USERS = 1000  # bench --actors: 20x the issue's 50; SUMO's step alone is about 0.5 ms a tick there
 
 
@@ -76,6 +77,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     # --gui: the same run through TraCI, live in sumo-gui at the scenario's step (real time)
     bridge = SumoBridge("traci", "sumo-gui", 1000.0 * sc.dt_s) if args.gui else SumoBridge()
     options = batch.RunOptions(fcd=not args.no_fcd, figures=not args.no_figures)
+    batch.make_out(out)
     for c in controllers:  # what a killed cosim run of these left (batch and sweep do this for their folder)
         batch.remove_stale_parts(batch.run_folder(out, sc.name, c))
     rows: list[dict] = []
@@ -101,7 +103,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     elif interrupted:
         print("cosim: interrupted", file=sys.stderr)
         return 130
-    return 0 if all(r["status"] == "ok" for r in rows) else 1
+    return _failed_runs(rows, out)
 
 
 def _out_folder(text: str) -> Path:
@@ -126,6 +128,16 @@ def _check_display() -> None:
     """``--gui`` opens sumo-gui's window: on Linux it needs a display (else SUMO retries for a minute)."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise InputError("--gui: no display (DISPLAY and WAYLAND_DISPLAY are unset): sumo-gui cannot open its window")
+
+
+def _failed_runs(rows: list[dict], out: Path) -> int:
+    """Exit status 1 and a line on stderr when a run did not finish ok (its row says why), else 0."""
+    failed = [r for r in rows if r["status"] != "ok"]
+    if failed:
+        first = f"{failed[0]['scenario']}/{failed[0]['controller']}: {failed[0]['status']}"
+        print(f"cosim: {len(failed)} of {len(rows)} runs failed (first {first}; every status in {out / 'summary.csv'})",
+              file=sys.stderr)  # fmt: skip
+    return 1 if failed else 0
 
 
 def _overrides(args: argparse.Namespace) -> tuple:
@@ -166,7 +178,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
 
     _, md = write_report(out)
     print(f"wrote {out / 'summary.csv'} and {md}")
-    return 0 if all(r["status"] == "ok" for r in rows) else 1
+    return _failed_runs(rows, out)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -215,6 +227,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     folder = Path(args.run_dir)
     if not folder.is_dir():
         raise InputError(f"{folder}: no such run folder")
+    if not 0.0 <= args.delay_ms <= MAX_DELAY_MS:  # also NaN
+        raise InputError(f"--delay-ms: expected 0 to {MAX_DELAY_MS:g} ms between steps, got {args.delay_ms}")
     if args.gui:
         _check_display()
     bridge = SumoBridge("traci", "sumo-gui", args.delay_ms) if args.gui else SumoBridge()

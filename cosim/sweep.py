@@ -441,7 +441,7 @@ class Result:
 def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
     """Run what is missing of the sweep into ``pl.out``; ``runs.csv`` is kept up to date as runs finish."""
     t0 = time.perf_counter()
-    pl.out.mkdir(parents=True, exist_ok=True)
+    batch.make_out(pl.out)
     batch.remove_stale_parts(pl.out)
     pl.keep_runs = keep_runs
     write_variants(pl)

@@ -243,6 +243,8 @@ def test_a_bad_out_is_bad_input_before_anything_runs(workspace, capsys, command,
         (["sweep", "{sweep}", "--memory-limit", "1e400"], "--memory-limit: expected a size"),
         (["sweep", "{sweep}", "--scheduler", "{f}", "--quiet"], "not a scheduler file"),
         (["networks", "list", "../elsewhere"], "NAME is a folder of networks, not a path"),
+        (["run", "{f}", "--out", "/proc/cosim-nowhere"], "--out /proc/cosim-nowhere: cannot make the folder"),
+        (["replay", "{ws}", "--delay-ms", "nan"], "--delay-ms: expected 0 to 60000 ms"),
     ],
 )
 def test_odd_command_lines_are_one_line_and_exit_2(workspace, capsys, monkeypatch, args, message):
@@ -251,7 +253,7 @@ def test_odd_command_lines_are_one_line_and_exit_2(workspace, capsys, monkeypatc
     os.mkfifo(fifo)  # reading it would block: no writer
     sweep_file.write_text('base = "scenarios/path_tracking.toml"\n[grid]\n"ego.speed_mps" = [8.0]\n')
     monkeypatch.chdir(workspace)
-    argv = [a.format(f=f, fifo=fifo, sweep=sweep_file) for a in args]
+    argv = [a.format(f=f, fifo=fifo, sweep=sweep_file, ws=workspace) for a in args]
     try:
         code = cli.main(argv)
     except SystemExit as e:  # argparse's own errors exit from parse_args
@@ -411,3 +413,26 @@ def test_a_write_the_file_system_refuses_is_one_line(workspace, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"cosim: error: {out / 'report.md'}: Is a directory"], err
     assert (pd.read_csv(out / "summary.csv").status == "ok").all()
+
+
+@pytest.mark.parametrize("content", [b'garbage\n"unterminated\n', b"\xff\xfe\x00x", b"scenario,controller,status\n"])
+def test_a_run_replaces_a_damaged_summary(workspace, content):
+    out = workspace / "out"
+    out.mkdir()
+    (out / "summary.csv").write_bytes(content)
+    f = workspace / "scenarios" / "path_tracking.toml"
+    assert cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd", "--controller", "hoclf"]) == 0
+    assert list(pd.read_csv(out / "summary.csv").status) == ["ok"]
+
+
+def test_a_run_whose_log_cannot_be_kept_leaves_no_temporary_files(workspace, capsys):
+    """``sumo.log`` is a folder in the run folder: that run fails (exit 1, one line on stderr naming it),
+    and its temporary files go; the other controller's run is ok."""
+    out = workspace / "out"
+    (out / "path_tracking" / "hoclf" / "sumo.log").mkdir(parents=True)
+    f = workspace / "scenarios" / "path_tracking.toml"
+    assert cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("cosim: 1 of 2 runs failed (first path_tracking/hoclf: error: "), err
+    assert not list(out.rglob(".*.part"))
+    assert list(pd.read_csv(out / "summary.csv").status.str[:5]) == ["error", "ok"]
