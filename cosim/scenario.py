@@ -637,6 +637,12 @@ class _NetworkChecks:
                 self.fail(f"{where}.script[{j}].lane", f"the route's edges have lanes 0..{most - 1}, got {st.lane}")
             if st.route is not None:
                 self.script_route(f"{where}.script[{j}].route", a, st.route)
+        edges = dict.fromkeys([*a.route, *(e for st in a.script if st.route for e in st.route)])
+        for j, st in enumerate(a.script):  # SUMO would move the actor to another lane, silently
+            lanes = [self.net.getEdge(e).getLanes() for e in edges]
+            if st.lane is not None and not any(st.lane < len(ls) and ls[st.lane].allows(a.vclass) for ls in lanes):
+                self.fail(f"{where}.script[{j}].lane", f"lane {st.lane} allows vclass {a.vclass!r} on none of its "
+                          f"route's edges ({', '.join(edges)})")  # fmt: skip
 
     def script_route(self, where: str, a: ActorSpec, route: tuple[str, ...]) -> None:
         """A new route: known edges, each connected to the next, starting on the actor's route."""

@@ -234,6 +234,11 @@ CASES = [
         "obstacles[0].id: 'ego' is the reserved id of the ego vehicle",
     ),
     (
+        "script lane the actor may not use",
+        lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 0\n",
+        "actors[0].script[0].lane: lane 0 allows vclass",
+    ),
+    (
         "script lane",
         lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 7\n",
         "actors[0].script[0].lane: the route's edges have lanes 0..3, got 7",
