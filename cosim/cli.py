@@ -90,19 +90,15 @@ def cmd_run(args: argparse.Namespace) -> int:
             interrupted = True
     rows += [batch.status_row(sc.name, c, "interrupted") for c in controllers[len(rows) :]]
     _print_rows(rows)
-    if out.is_dir():  # (not when the runs could not make it: their error rows say so)
-        from cosim.report import write_report
+    from cosim.report import write_report
 
-        with batch.folder_lock(out):  # another cosim run into the folder merges before or after, not during
-            batch.merge_summary(out, rows)  # the folder's summary and report stay consistent
-            if interrupted:  # as a batch: the summary of what finished, no report (it draws figures)
-                print(f"cosim: interrupted; wrote {out / 'summary.csv'}", file=sys.stderr)
-                return 130
-            _, md = write_report(out)
-        print(f"wrote {out / sc.name}/, {out / 'summary.csv'} and {md}")
-    elif interrupted:
-        print("cosim: interrupted", file=sys.stderr)
-        return 130
+    with batch.folder_lock(out):  # another cosim run into the folder merges before or after, not during
+        batch.merge_summary(out, rows)  # the folder's summary and report stay consistent
+        if interrupted:  # as a batch: the summary of what finished, no report (it draws figures)
+            print(f"cosim: interrupted; wrote {out / 'summary.csv'}", file=sys.stderr)
+            return 130
+        _, md = write_report(out)
+    print(f"wrote {out / sc.name}/, {out / 'summary.csv'} and {md}")
     return _failed_runs(rows, out)
 
 
