@@ -1050,7 +1050,8 @@ def load_summary(folder: Path) -> pd.DataFrame:
 
 
 def _read_summary(path: Path) -> pd.DataFrame:
-    """A summary.csv with a row or more and every summary column; else :class:`InputError` naming it."""
+    """A summary.csv with a row or more and the scenario, controller and status columns (an older
+    summary may lack newer columns); else :class:`InputError` naming it."""
     try:
         df = pd.read_csv(path)
     except (ValueError, OSError) as e:  # pandas' parser errors, not UTF-8, a folder

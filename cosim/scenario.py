@@ -638,8 +638,8 @@ class _NetworkChecks:
             if st.route is not None:
                 self.script_route(f"{where}.script[{j}].route", a, st.route)
         edges = dict.fromkeys([*a.route, *(e for st in a.script if st.route for e in st.route)])
+        lanes = [self.net.getEdge(e).getLanes() for e in edges]
         for j, st in enumerate(a.script):  # SUMO would move the actor to another lane, silently
-            lanes = [self.net.getEdge(e).getLanes() for e in edges]
             if st.lane is not None and not any(st.lane < len(ls) and ls[st.lane].allows(a.vclass) for ls in lanes):
                 self.fail(f"{where}.script[{j}].lane", f"lane {st.lane} allows vclass {a.vclass!r} on none of its "
                           f"route's edges ({', '.join(edges)})")  # fmt: skip
