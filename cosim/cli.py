@@ -189,7 +189,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.time_budget_s is None and spec.time_budget_s is not None:
         settings = engine.Settings(settings.workers, settings.scheduler, spec.time_budget_s, settings.memory_limit,
                                    settings.progress)  # fmt: skip
-    pl = sweep.plan(spec, out, _overrides(args))
+    pl = sweep.plan(spec, out, _overrides(args), progress=settings.progress)
     res = sweep.run(pl, settings, keep_runs=args.keep_runs)
     df = pd.DataFrame(res.rows, columns=sweep.columns(spec))
     ok = int((df["status"] == "ok").sum())
@@ -246,7 +246,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         try:
             if sweep.is_sweep_file(f):  # the spec and every variant, as `cosim sweep` would write them
                 spec = sweep.load_spec(f)
-                pl = sweep.plan(spec, None)
+                pl = sweep.plan(spec, None, progress=True)
                 print(f"ok     {f} (a sweep: {len(pl.variants)} variants)")
                 continue
             scene.build(batch.prepare(f))

@@ -61,13 +61,20 @@ class Network:
     def sources(self) -> list[Path]:
         return [p for suf in SOURCE_SUFFIXES if (p := self.folder / f"{self.name}{suf}").exists()]
 
-    def source_hash(self) -> str:
-        """SHA-256 of the source files and of this module's netconvert options."""
-        h = hashlib.sha256(" ".join(NETCONVERT_OPTIONS).encode())
-        for p in self.sources():
-            h.update(p.name.encode())
-            h.update(p.read_bytes())
-        return h.hexdigest()
+    def source_hash(self, files: list[Path] | None = None) -> str:
+        """SHA-256 of the source files (``files``: :meth:`sources`, when the caller has them) and of this
+        module's netconvert options. Sources whose paths, inodes, time stamps and sizes are unchanged are
+        not read again in this process (a sweep checks every variant)."""
+        files = self.sources() if files is None else files
+        key = tuple((str(p.absolute()), (st := p.stat()).st_ino, st.st_mtime_ns, st.st_size) for p in files)
+        digest = _source_hash_of.get(key)
+        if digest is None:
+            h = hashlib.sha256(" ".join(NETCONVERT_OPTIONS).encode())
+            for p in files:
+                h.update(p.name.encode())
+                h.update(p.read_bytes())
+            digest = _source_hash_of[key] = h.hexdigest()
+        return digest
 
     def file_hashes(self) -> dict[str, str]:
         """SHA-256 of each source file (by name) and of the netconvert options (``options``)."""
@@ -84,11 +91,12 @@ class Network:
     def is_stale(self) -> bool:
         """True when the net is missing or was built from other sources than those on disk. A folder with
         only a ``.net.xml`` (edited in netedit, say) has it as its source: never stale."""
-        if not self.sources():
+        files = self.sources()
+        if not files:
             return not self.net_file.exists()
         if not self.net_file.exists() or not self.hash_file.exists():
             return True
-        return self._recorded()[0] != self.source_hash()
+        return self._recorded()[0] != self.source_hash(files)
 
     def changed_files(self) -> list[str]:
         """The sources (or ``options``) that differ from the last build, added or removed ones included."""
@@ -181,6 +189,7 @@ class NetworkData:
 _CACHE_SIZE = 16
 _by_hash: collections.OrderedDict[str, NetworkData] = collections.OrderedDict()
 _hash_of: dict[tuple[str, int, int], str] = {}  # (path, mtime_ns, size) -> sha256, so a file is hashed once
+_source_hash_of: dict[tuple[tuple[str, int, int, int], ...], str] = {}  # (path, inode, mtime_ns, size) of each source
 PARSES: collections.Counter[str] = collections.Counter()  # net sha256 -> times parsed in this process
 
 
@@ -209,6 +218,7 @@ def clear_cache() -> None:
     """Forget every parsed network (and the parse counts) of this process."""
     _by_hash.clear()
     _hash_of.clear()
+    _source_hash_of.clear()
     PARSES.clear()
 
 

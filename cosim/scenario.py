@@ -28,11 +28,13 @@ the table to the message. What needs the network (edges, lanes, routes) is check
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import re
 import sys
 import types
 import typing
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -372,25 +374,48 @@ def _optional(tp: object) -> bool:
     return typing.get_origin(tp) in (typing.Union, types.UnionType) and type(None) in typing.get_args(tp)
 
 
+class _TomlField(typing.NamedTuple):
+    name: str
+    type: object  # the resolved annotation
+    omitted: str  # what a table without the key gives: "default", "none" (``X | None``) or "required"
+
+
+@functools.cache
+def _toml_fields(cls: type) -> tuple[_TomlField, ...]:
+    """The fields of dataclass ``cls`` that TOML sets, once per class: ``typing.get_type_hints`` evaluates
+    every annotation string on each call, and a sweep check builds every table of every variant."""
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        if not f.metadata.get("toml", True):
+            continue
+        tp, no_default = hints[f.name], f.default is dataclasses.MISSING
+        if _optional(tp) and no_default:
+            omitted = "none"  # ``X | None`` without a default: may be omitted (the type says when)
+        elif no_default and f.default_factory is dataclasses.MISSING:
+            omitted = "required"
+        else:
+            omitted = "default"
+        out.append(_TomlField(f.name, tp, omitted))
+    return tuple(out)
+
+
 def _build(cls: type, table: dict, where: str, src: Path, extra: dict | None = None) -> object:
     """An instance of dataclass ``cls`` from a TOML table; ``extra`` supplies fields not read from TOML."""
     extra = extra or {}
-    skip = tuple(extra)
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls) if f.metadata.get("toml", True)} - set(skip)
+    fields = [f for f in _toml_fields(cls) if f.name not in extra]
+    names = {f.name for f in fields}
     prefix = f"{where}." if where else ""
     for key in table:
         if key not in names:
             raise InputError(f"{src}: {prefix}{key}: unknown key (expected one of: {', '.join(sorted(names))})")
     kwargs = {}
-    for f in dataclasses.fields(cls):
-        if f.name in skip or f.name not in names:
-            continue
+    for f in fields:
         if f.name in table:
-            kwargs[f.name] = _convert(table[f.name], hints[f.name], prefix + f.name, src)
-        elif _optional(hints[f.name]) and f.default is dataclasses.MISSING:
-            kwargs[f.name] = None  # ``X | None`` without a default: may be omitted (the type says when)
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            kwargs[f.name] = _convert(table[f.name], f.type, prefix + f.name, src)
+        elif f.omitted == "none":
+            kwargs[f.name] = None
+        elif f.omitted == "required":
             raise InputError(f"{src}: {prefix}{f.name}: missing required key")
     try:
         return cls(**kwargs, **extra)
@@ -462,9 +487,10 @@ def _check_network(sc: Scenario) -> Scenario:
     """What needs the network: edges, lanes, positions, routes, lane classes, the route's curves; and the
     actors' meetings (:func:`resolve_meetings`). Returns the scenario with its meetings resolved."""
     src = sc.path
-    if sc.network.is_stale() and not sc.network.sources():
+    stale = sc.network.is_stale()
+    if stale and not sc.network.sources():
         raise InputError(f"{src}: network: {sc.network.folder} has neither sources nor a built net")
-    if sc.network.is_stale():
+    if stale:
         return sc  # built (and loaded again) by the runner; a failed build is reported there
     try:
         net = load_network(sc.network.net_file).net
@@ -553,6 +579,20 @@ def resolve_meetings(sc: Scenario, net) -> Scenario:
     return dataclasses.replace(sc, ego=ego, actors=tuple(actors))
 
 
+_RADII: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # sumolib net -> {(route, lane): radius [m]}
+
+
+def tightest_radius_m(net, route: tuple[str, ...], lane: int) -> float:
+    """The radius [m] of the tightest curve of lane ``lane`` along ``route`` in ``net`` (over
+    :data:`CURVE_WINDOW_M`), kept per net: the variants of a sweep share their routes."""
+    radii = _RADII.setdefault(net, {})
+    key = (tuple(route), lane)
+    if key not in radii:
+        pts = route_polyline(net, list(route), lane)
+        radii[key] = 1.0 / max(ReferencePath(pts).max_curvature(CURVE_WINDOW_M), 1e-9)
+    return radii[key]
+
+
 class _NetworkChecks:
     """The scenario's checks against its network; each raises :class:`InputError` naming file and field."""
 
@@ -615,8 +655,7 @@ class _NetworkChecks:
     def curves(self) -> None:
         """The reference path's tightest curve must be drivable at the ego's speed within friction."""
         sc = self.sc
-        pts = route_polyline(self.net, list(sc.ego.route), sc.ego.lane)
-        radius = 1.0 / max(ReferencePath(pts).max_curvature(CURVE_WINDOW_M), 1e-9)
+        radius = tightest_radius_m(self.net, sc.ego.route, sc.ego.lane)
         need = sc.ego.speed_mps**2 / radius
         if need > sc.limits.lat_accel_max_mps2:
             self.fail(

@@ -28,6 +28,7 @@ so a rerun into the same folder runs only what is missing or changed.
 from __future__ import annotations
 
 import contextlib
+import copy
 import functools
 import hashlib
 import itertools
@@ -42,7 +43,7 @@ import numpy as np
 from cosim import batch, engine, report, scenario, tables, tomlfile
 from cosim.config import CONTROLLERS
 from cosim.errors import InputError
-from cosim.overrides import Override, PathError, apply
+from cosim.overrides import Override, PathError, set_value
 
 KEYS = ("description", "base", "controllers", "grid", "random", "heatmap", "time_budget_s")
 DRAWS = ("uniform", "normal", "choice")
@@ -320,11 +321,14 @@ def default_out(spec_path: Path) -> Path:
     return Path("results") / "sweeps" / spec_path.stem
 
 
-def plan(spec: Spec, out: Path | None, overrides: tuple[Override, ...] = ()) -> Plan:
+def plan(spec: Spec, out: Path | None, overrides: tuple[Override, ...] = (), progress: bool = False) -> Plan:
     """The variants' scenario tables, checked by the scenario loader as files in ``out/variants/``
     (``None``: the default output folder of the project the base scenario belongs to, as ``cosim check``
     uses); raises :class:`InputError` naming the sweep file, the variant and the field. ``overrides``
-    (``cosim sweep --set``) are set in the base before any variant's values, so every variant file has them."""
+    (``cosim sweep --set``) are set in the base before any variant's values, so every variant file has them.
+    ``progress``: a bar on a terminal's stderr once the check takes over a second (about 1.5 ms a variant)."""
+    from tqdm import tqdm
+
     base_sc = batch.prepare(spec.base, overrides)  # rebuilds a stale network once, here
     if out is None:
         out = base_sc.network.folder.resolve().parent.parent / default_out(spec.path)
@@ -333,36 +337,41 @@ def plan(spec: Spec, out: Path | None, overrides: tuple[Override, ...] = ()) -> 
     fixed = "".join(f"; --set {p} = {tomlfile.value(x)}" for p, x in overrides if p not in swept)
     base_name = base_sc.name
     folder = out / "variants"
+    resolved = folder.resolve()  # once: every variant file lies in it
+    base_folder = base_sc.network.folder.resolve()
     pl = Plan(spec, out, variants(spec), {}, {}, {}, base_name)
-    for v in pl.variants:
-        raw = base_raw
-        for p, x in v.values:  # one at a time: the error names the axis
+    with tqdm(total=len(pl.variants), desc=f"checking {spec.path.name}", unit="variant", delay=1.0, leave=False,
+              disable=None if progress else True) as bar:  # fmt: skip
+        for v in pl.variants:
+            raw = copy.deepcopy(base_raw)
+            for p, x in v.values:  # one at a time: the error names the axis
+                try:
+                    set_value(raw, p, x)
+                except PathError as e:
+                    section = "grid" if any(p == q for q, _ in spec.grid) else "random"
+                    raise InputError(f"{spec.path}: {section}.{p}: {e}") from None
+            raw["name"] = f"{base_name}.{v.id}"
+            if spec.controllers:
+                raw["controllers"] = list(spec.controllers)
+            values = ", ".join(f"{p} = {tomlfile.value(x)}" for p, x in v.values)
+            raw["description"] = (f"sweep variant {v.id}: {values}" if values else f"sweep variant {v.id}") + fixed
+            raw = {k: raw[k] for k in ("name", "description", "network") if k in raw} | raw  # the header first
+            text = tomlfile.dumps(raw)
+            path = resolved / f"{v.id}.toml"
             try:
-                raw = apply(raw, [(p, x)])
-            except PathError as e:
-                section = "grid" if any(p == q for q, _ in spec.grid) else "random"
-                raise InputError(f"{spec.path}: {section}.{p}: {e}") from None
-        raw["name"] = f"{base_name}.{v.id}"
-        if spec.controllers:
-            raw["controllers"] = list(spec.controllers)
-        values = ", ".join(f"{p} = {tomlfile.value(x)}" for p, x in v.values)
-        raw["description"] = (f"sweep variant {v.id}: {values}" if values else f"sweep variant {v.id}") + fixed
-        raw = {k: raw[k] for k in ("name", "description", "network") if k in raw} | raw  # the header first
-        text = tomlfile.dumps(raw)
-        path = (folder / f"{v.id}.toml").resolve()
-        try:
-            sc = scenario.from_raw(tomllib.loads(text), path)
-        except InputError as e:
-            raise InputError(f"{spec.path}: variant {v.id} ({values}): {str(e).split(': ', 1)[-1]}") from None
-        if sc.network.folder.resolve() != base_sc.network.folder.resolve():
-            raise InputError(
-                f"{spec.path}: the variants in {folder} would find network {sc.network.name!r} in "
-                f"{sc.network.folder}, not {base_sc.network.folder} (put --out inside the project)"
-            )
-        pl.files[v.id] = path
-        pl.texts[v.id] = text
-        pl.sha[v.id] = hashlib.sha256(text.encode()).hexdigest()[:12]
-        pl.controllers[v.id] = sc.controllers
+                sc = scenario.from_raw(tomllib.loads(text), path)
+            except InputError as e:
+                raise InputError(f"{spec.path}: variant {v.id} ({values}): {str(e).split(': ', 1)[-1]}") from None
+            if sc.network.folder.resolve() != base_folder:
+                raise InputError(
+                    f"{spec.path}: the variants in {folder} would find network {sc.network.name!r} in "
+                    f"{sc.network.folder}, not {base_sc.network.folder} (put --out inside the project)"
+                )
+            pl.files[v.id] = path
+            pl.texts[v.id] = text
+            pl.sha[v.id] = hashlib.sha256(text.encode()).hexdigest()[:12]
+            pl.controllers[v.id] = sc.controllers
+            bar.update()
     return pl
 
 
