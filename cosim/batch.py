@@ -331,10 +331,13 @@ def run_batch(
     if all(r is not None for r in rows):  # no file loads (or takes the overrides): bad input, nothing written
         more = f" (none of the {len(rows)} scenario files loads)" if len(rows) > 1 else ""
         raise InputError(str(rows[0]["status"]).removeprefix("error: ") + more)
-    make_out(out)
-    remove_stale_parts(out)
     todo = [i for i, r in enumerate(rows) if r is None]
-    outcome = engine.run([tasks[i] for i in todo], settings)
+
+    def before_runs() -> None:  # once the cluster is reached: an unreachable one leaves no folder
+        make_out(out)
+        remove_stale_parts(out)
+
+    outcome = engine.run([tasks[i] for i in todo], settings, before_runs=before_runs)
     for j, i in enumerate(todo):
         rows[i] = outcome.rows[j]
     done = [r for r in rows if r is not None]

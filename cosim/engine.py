@@ -273,13 +273,20 @@ def sigterm_interrupts() -> Iterator[None]:
 
 
 def run(
-    tasks: list[Task], settings: Settings, on_row: Callable[[int, dict], None] | None = None, desc: str = "runs"
-) -> Outcome:
-    """Every task on the cluster; ``on_row(index, row)`` as each finishes (in the client's thread)."""
+    tasks: list[Task], settings: Settings, on_row: Callable[[int, dict], None] | None = None, desc: str = "runs",
+    before_runs: Callable[[], None] | None = None,
+) -> Outcome:  # fmt: skip
+    """Every task on the cluster; ``on_row(index, row)`` as each finishes (in the client's thread).
+
+    ``before_runs()`` is called once the cluster is up (or reached), before the first task is sent: what
+    the tasks read (a sweep's variant files, the output folder) is written only when they can run. With
+    no tasks it is called at once and no cluster starts."""
     rows: dict[int, dict] = {}
     if not tasks:  # nothing to run (a resumed sweep that is complete): no cluster
+        if before_runs is not None:
+            before_runs()
         return Outcome(rows, False, 0, 0.0, 0.0)
-    bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not settings.progress, file=sys.stderr)
+    bar = None
     t0 = time.perf_counter()
     interrupted = False
 
@@ -295,14 +302,18 @@ def run(
             with connect(settings) as client:
                 start_s = time.perf_counter() - t0
                 workers = worker_threads(client)
+                if before_runs is not None:
+                    before_runs()
+                # after connecting: a cluster that cannot be reached is one line, without a bar at 0
+                bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not settings.progress, file=sys.stderr)
                 t1 = time.perf_counter()
-                if tasks:
-                    _loop(client, tasks, settings, finish)
+                _loop(client, tasks, settings, finish)
                 run_s = time.perf_counter() - t1
                 bar.close()  # before the cluster's shut-down
         except KeyboardInterrupt:  # the local cluster's workers are killed on the way out (connect)
             interrupted = True
-    bar.close()
+    if bar is not None:
+        bar.close()
     for i, t in enumerate(tasks):
         if i not in rows:
             t.cleanup()

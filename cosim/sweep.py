@@ -450,10 +450,7 @@ class Result:
 def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
     """Run what is missing of the sweep into ``pl.out``; ``runs.csv`` is kept up to date as runs finish."""
     t0 = time.perf_counter()
-    batch.make_out(pl.out)
-    batch.remove_stale_parts(pl.out)
     pl.keep_runs = keep_runs
-    write_variants(pl)
     done = previous_rows(pl)
     order = [(v.id, c) for v in pl.variants for c in pl.controllers[v.id]]
     todo = [k for k in order if k not in done]
@@ -470,7 +467,12 @@ def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
             write_runs(pl, [rows[k] for k in order if k in rows])
             last[0] = time.monotonic()
 
-    outcome = engine.run(tasks, settings, on_row=on_row, desc=pl.spec.path.stem)
+    def before_runs() -> None:  # once the cluster is reached: an unreachable one leaves nothing written
+        batch.make_out(pl.out)
+        batch.remove_stale_parts(pl.out)
+        write_variants(pl)
+
+    outcome = engine.run(tasks, settings, on_row=on_row, desc=pl.spec.path.stem, before_runs=before_runs)
     for i, k in enumerate(todo):
         if k not in rows:
             rows[k] = _row(pl, *k, outcome.rows[i])

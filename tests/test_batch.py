@@ -436,3 +436,23 @@ def test_a_run_whose_log_cannot_be_kept_leaves_no_temporary_files(workspace, cap
     assert len(err) == 1 and err[0].startswith("cosim: 1 of 2 runs failed (first path_tracking/hoclf: error: "), err
     assert not list(out.rglob(".*.part"))
     assert list(pd.read_csv(out / "summary.csv").status.str[:5]) == ["error", "ok"]
+
+
+@pytest.mark.parametrize("command", ["batch", "sweep"])
+def test_an_unreachable_scheduler_leaves_nothing_written(workspace, capsys, monkeypatch, command):
+    """--scheduler at an address where nothing listens: one line, exit 2, no output folder (a sweep's
+    variant files are written only once the cluster is reached)."""
+    import socket
+
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    sweep_file = workspace / "s.toml"
+    sweep_file.write_text('base = "scenarios/path_tracking.toml"\n[grid]\n"ego.speed_mps" = [8.0, 9.0]\n')
+    monkeypatch.chdir(workspace)
+    target = str(sweep_file if command == "sweep" else workspace / "scenarios" / "path_tracking.toml")
+    out = workspace / "out"
+    assert cli.main([command, target, "--out", str(out), "--scheduler", f"tcp://127.0.0.1:{port}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot connect" in err[0], err
+    assert not out.exists()
