@@ -207,11 +207,23 @@ def load_network(net_file: str | Path) -> NetworkData:
     data = _by_hash.get(digest)
     if data is None:
         PARSES[digest] += 1
-        data = NetworkData(sumolib.net.readNet(str(path), withInternal=True), digest)
+        net = sumolib.net.readNet(str(path), withInternal=True)
+        _check_shapes(net, path)
+        data = NetworkData(net, digest)
         _by_hash[digest] = data
         if len(_by_hash) > _CACHE_SIZE:
             _by_hash.popitem(last=False)
     return data
+
+
+def _check_shapes(net: sumolib.net.Net, path: Path) -> None:
+    """Every lane's and junction's shape is finite numbers: sumolib reads ``nan`` and ``inf`` as floats,
+    and the geometry built on them (footprints, lane areas) would be silently empty."""
+    shapes = [(f"lane {ln.getID()}", ln.getShape()) for e in net.getEdges(withInternal=True) for ln in e.getLanes()]
+    shapes += [(f"junction {n.getID()}", n.getShape()) for n in net.getNodes()]
+    for what, shape in shapes:
+        if not all(math.isfinite(c) for point in shape for c in point):
+            raise InputError(f"{path}: {what}: shape has a coordinate that is not a finite number")
 
 
 def clear_cache() -> None:

@@ -494,6 +494,8 @@ def _check_network(sc: Scenario) -> Scenario:
         return sc  # built (and loaded again) by the runner; a failed build is reported there
     try:
         net = load_network(sc.network.net_file).net
+    except InputError:  # the net's own check, naming the file
+        raise
     except Exception as e:  # sumolib raises the XML parser's errors, a KeyError for a missing attribute
         why = f"no attribute {e} (not a SUMO network?)" if isinstance(e, KeyError) else f"{type(e).__name__}: {e}"
         raise InputError(f"{src}: network: cannot read {sc.network.net_file}: {why}") from None

@@ -103,3 +103,20 @@ def test_rebuilding_unchanged_sources_leaves_the_net_byte_identical(workspace):
     net.build()  # netconvert writes a new time stamp; the net is otherwise the same
     assert net.net_file.read_bytes() == before_net
     assert net.hash_file.read_bytes() == before_hash  # the shipped record is the current format
+
+
+def test_a_net_with_a_non_finite_shape_is_bad_input(workspace, capsys):
+    """sumolib reads `nan` as a float: the net's shapes are checked on reading, with the file and the lane."""
+    folder = workspace / "networks" / "urban_straight"
+    for p in folder.iterdir():  # the net as its only source (edited by hand), so no rebuild replaces it
+        if p.name != "urban_straight.net.xml":
+            p.unlink()
+    net = folder / "urban_straight.net.xml"
+    text = net.read_text()
+    lane = re.search(r'<lane id="(E0_1)"[^>]*shape="', text)
+    assert lane is not None
+    net.write_text(text[: lane.end()] + "nan,0.00 " + text[lane.end() :])
+    code = cli.main(["check", str(workspace / "scenarios" / "path_tracking.toml")])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"cosim: error: {net}: lane E0_1: shape has a coordinate that is not a finite number"]
