@@ -9,6 +9,7 @@ that fails becomes a summary row whose ``status`` says why (``error: ...``, ``ti
 from __future__ import annotations
 
 import contextlib
+import gc
 import json
 import os
 import sys
@@ -80,23 +81,24 @@ def execute(
         rec = simulate.run(scene, controller, bridge, files, deadline, on_ticks=on_ticks)
         if on_ticks is not None:
             on_ticks(sc.ticks)  # the tick loop is done: tables and figures next
-        tab = metrics.tables(rec)
-        row = metrics.summarize(rec, tab)
-        if options.lean:
-            for tmp in tmps:
-                tmp.unlink(missing_ok=True)
-            (folder / "sumo.log").unlink(missing_ok=True)  # of an earlier failed run of the same variant
-            _remove_empty(folder, out)
+        with older_objects_frozen():
+            tab = metrics.tables(rec)
+            row = metrics.summarize(rec, tab)
+            if options.lean:
+                for tmp in tmps:
+                    tmp.unlink(missing_ok=True)
+                (folder / "sumo.log").unlink(missing_ok=True)  # of an earlier failed run of the same variant
+                _remove_empty(folder, out)
+                return row
+            for tmp, final in zip(tmps, sumo_files, strict=True):
+                os.replace(tmp, final)
+            for stale in {"fcd.xml", SSM_FILE} - set(names.values()):  # not written this time: not left from before
+                (folder / stale).unlink(missing_ok=True)
+            write_provenance(folder, scene, controller, bridge.sumo_version())
+            obstacles = json.dumps({k: [list(p) for p in v] for k, v in rec.static_shapes.items()})
+            report.atomic_write(folder / "obstacles.json", lambda tmp: tmp.write_text(obstacles, encoding="utf-8"))
+            report.write_run(folder, rec, tab.timeseries, tab.actors, row, figures=options.figures)
             return row
-        for tmp, final in zip(tmps, sumo_files, strict=True):
-            os.replace(tmp, final)
-        for stale in {"fcd.xml", SSM_FILE} - set(names.values()):  # not written this time: not left from before
-            (folder / stale).unlink(missing_ok=True)
-        write_provenance(folder, scene, controller, bridge.sumo_version())
-        obstacles = json.dumps({k: [list(p) for p in v] for k, v in rec.static_shapes.items()})
-        report.atomic_write(folder / "obstacles.json", lambda tmp: tmp.write_text(obstacles, encoding="utf-8"))
-        report.write_run(folder, rec, tab.timeseries, tab.actors, row, figures=options.figures)
-        return row
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM in this process (cosim run): a failed run's folder, then stop
         with contextlib.suppress(Exception):
             bridge.close()
@@ -114,6 +116,19 @@ def execute(
     except Exception:  # the error row matters more than the clean-up (e.g. --out names a file)
         pass
     return status_row(sc.name, controller, status)
+
+
+@contextlib.contextmanager
+def older_objects_frozen() -> Iterator[None]:
+    """Python's cyclic garbage collector leaves alone the objects that exist on entry (the run's record,
+    the parsed networks, the imported modules) until the exit: the tables and figures make many
+    short-lived cycles, and every full collection among them would traverse those tens of thousands of
+    objects again. Cycles made inside are collected as usual."""
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def status_row(scenario_name: str, controller: str, status: str) -> dict:
