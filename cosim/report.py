@@ -13,6 +13,7 @@ per polygon) and without a layout pass, at :data:`DPI`: a batch writes three per
 
 from __future__ import annotations
 
+import csv
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -109,24 +110,31 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def _formatted(df: pd.DataFrame) -> pd.DataFrame:
-    """``df`` with its float columns as ``%.6g`` strings ("" for NaN): the text ``to_csv(float_format=
-    "%.6g")`` writes, in 0.6 of its time (pandas formats every value through a Python call)."""
-    cols = {}
-    for name in df.columns:
-        col = df[name]
-        if col.dtype.kind == "f":
-            values = col.to_numpy()
-            text = np.array([f"{x:.6g}" for x in values.tolist()], dtype=object)
-            text[np.isnan(values)] = ""
-            cols[name] = text
-        else:
-            cols[name] = col
-    return pd.DataFrame(cols, columns=df.columns)
+def _cells(col: pd.Series) -> list[str]:
+    """The CSV text of each value of ``col``: floats as ``%.6g``, missing values as "", the rest as ``str``
+    (what pandas' ``to_csv(float_format="%.6g", na_rep="")`` writes)."""
+    if col.dtype.kind == "f":
+        values = col.to_numpy()
+        text = [f"{x:.6g}" for x in values.tolist()]
+        for i in np.flatnonzero(np.isnan(values)).tolist():
+            text[i] = ""
+        return text
+    missing = col.isna().to_numpy().tolist()
+    return ["" if m else str(v) for v, m in zip(col.tolist(), missing, strict=True)]
 
 
 def write_csv(path: Path, df: pd.DataFrame) -> None:
-    atomic_write(path, lambda tmp: _formatted(df).to_csv(tmp, index=False))
+    """``df`` as CSV without its index, the bytes pandas' ``to_csv`` writes (the same ``csv`` module and
+    quoting), in about a third of its time: pandas formats every value through a Python call of its own."""
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            out = csv.writer(f, lineterminator="\n")
+            out.writerow([str(c) for c in df.columns])
+            if len(df.columns):
+                out.writerows(zip(*(_cells(df.iloc[:, j]) for j in range(df.shape[1])), strict=True))
+
+    atomic_write(path, write)
 
 
 def write_figure(path: Path, fig: plt.Figure) -> None:

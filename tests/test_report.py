@@ -242,3 +242,29 @@ def test_report_has_the_columns_and_inline_figures(runs, capsys):
     assert cli.main(["report", str(out)]) == 0
     md = (out / "report.md").read_text()
     assert "min_ttc_s" not in md and "fallback_ticks" not in md and "min_gap_m" in md
+
+
+def test_csv_files_are_the_bytes_pandas_writes(runs, tmp_path):
+    """write_csv formats itself: the same bytes as pandas' to_csv(float_format="%.6g") on the run's tables
+    and on odd values (quoting, missing values of every kind, -0, inf, booleans, nullable integers)."""
+    _, seen = runs
+    rec, ts, ac, row = seen[AVOIDS]
+    odd = pd.DataFrame({
+        "x": [1.0, np.nan, -0.0, 1e300, 5e-324, np.inf, 0.1 + 0.2],
+        "text": ["a,b", 'say "hi"', None, "", "two\nlines", " pad ", "nan"],
+        "flag": [True, False, True, False, True, True, False],
+        "n": pd.array([1, None, 3, 4, 5, 6, 7], dtype="Int64"),
+        "mixed": [0.1, "s", 3, None, np.nan, True, -0.0],
+    })  # fmt: skip
+    frames = {
+        "timeseries": ts,
+        "actors": ac,
+        "summary": report.summary_frame([row]),
+        "odd": odd,
+        "one empty column": pd.DataFrame({"only": ["", "x", ""]}),
+        "no rows": pd.DataFrame(columns=["a", "b"]),
+    }
+    for name, df in frames.items():
+        report.write_csv(tmp_path / "ours.csv", df)
+        df.to_csv(tmp_path / "pandas.csv", index=False, float_format="%.6g", na_rep="")
+        assert (tmp_path / "ours.csv").read_bytes() == (tmp_path / "pandas.csv").read_bytes(), name
