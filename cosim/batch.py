@@ -36,11 +36,11 @@ class RunOptions:
 
 def prepare(path: str | Path, overrides: tuple[Override, ...] = ()) -> scenario.Scenario:
     """Load a scenario (with ``overrides``), rebuilding its network first when the network's sources
-    changed (said on stderr)."""
+    changed (said on stderr once it is rebuilt: a netconvert error is the only line)."""
     sc = scenario.load(path, overrides)
     if sc.network.is_stale():
-        print(f"cosim: network {sc.network.name}: sources changed, rebuilding {sc.network.net_file}", file=sys.stderr)
         sc.network.build()
+        print(f"cosim: network {sc.network.name}: sources changed, rebuilt {sc.network.net_file}", file=sys.stderr)
         sc = scenario.load(path, overrides)
     return sc
 

@@ -32,13 +32,13 @@ def test_edit_marks_stale_and_run_rebuilds(workspace, capsys):
     assert net.is_stale()
     code = cli.main(["run", str(workspace / "scenarios" / "path_tracking.toml"), "--out", str(workspace / "out")])
     assert code == 0
-    assert "network urban_straight: sources changed, rebuilding" in capsys.readouterr().err
+    assert "network urban_straight: sources changed, rebuilt" in capsys.readouterr().err
     assert not net.is_stale()
     lane = load_network(net.net_file).net.getEdge("E0").getLane(2)
     assert lane.getSpeed() == pytest.approx(11.11)
 
 
-def test_netconvert_error_is_reported(workspace):
+def test_netconvert_error_is_reported(workspace, capsys):
     net = Network("urban_straight", workspace / "networks" / "urban_straight")
     edg = net.folder / "urban_straight.edg.xml"
     edg.write_text(re.sub(r'from="west"', 'from="nowhere"', edg.read_text()))
@@ -46,6 +46,11 @@ def test_netconvert_error_is_reported(workspace):
     with pytest.raises(InputError, match="netconvert failed"):
         net.build()
     assert net.net_file.read_bytes() == before  # the old net stays whole
+    out = workspace / "out"
+    assert cli.main(["run", str(workspace / "scenarios" / "path_tracking.toml"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "netconvert failed" in err[0], err  # no "rebuilding" line before the error
+    assert not out.exists()
 
 
 def test_networks_command(workspace, capsys):
