@@ -118,17 +118,24 @@ def execute(
     return status_row(sc.name, controller, status)
 
 
+_frozen_depth = [0]  # older_objects_frozen contexts open in this process (freezing is process-wide)
+
+
 @contextlib.contextmanager
 def older_objects_frozen() -> Iterator[None]:
     """Python's cyclic garbage collector leaves alone the objects that exist on entry (the run's record,
     the parsed networks, the imported modules) until the exit: the tables and figures make many
     short-lived cycles, and every full collection among them would traverse those tens of thousands of
-    objects again. Cycles made inside are collected as usual."""
-    gc.freeze()
+    objects again. Cycles made inside are collected as usual. Nested uses freeze and unfreeze once."""
+    if _frozen_depth[0] == 0:
+        gc.freeze()
+    _frozen_depth[0] += 1
     try:
         yield
     finally:
-        gc.unfreeze()
+        _frozen_depth[0] -= 1
+        if _frozen_depth[0] == 0:
+            gc.unfreeze()
 
 
 def status_row(scenario_name: str, controller: str, status: str) -> dict:

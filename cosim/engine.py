@@ -280,7 +280,8 @@ def run(
 
     ``before_runs()`` is called once the cluster is up (or reached), before the first task is sent: what
     the tasks read (a sweep's variant files, the output folder) is written only when they can run. With
-    no tasks it is called at once and no cluster starts."""
+    no tasks it is called at once and no cluster starts. Ctrl-C or SIGTERM before it was called raises
+    KeyboardInterrupt: nothing was written, so there are no rows to report."""
     rows: dict[int, dict] = {}
     if not tasks:  # nothing to run (a resumed sweep that is complete): no cluster
         if before_runs is not None:
@@ -289,6 +290,7 @@ def run(
     bar = None
     t0 = time.perf_counter()
     interrupted = False
+    reached = before_runs is None  # whether before_runs has run (or there is none)
 
     def finish(i: int, row: dict) -> None:
         rows[i] = row
@@ -304,6 +306,7 @@ def run(
                 workers = worker_threads(client)
                 if before_runs is not None:
                     before_runs()
+                    reached = True
                 # after connecting: a cluster that cannot be reached is one line, without a bar at 0
                 bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=not settings.progress, file=sys.stderr)
                 t1 = time.perf_counter()
@@ -311,6 +314,8 @@ def run(
                 run_s = time.perf_counter() - t1
                 bar.close()  # before the cluster's shut-down
         except KeyboardInterrupt:  # the local cluster's workers are killed on the way out (connect)
+            if not reached:
+                raise
             interrupted = True
     if bar is not None:
         bar.close()

@@ -18,6 +18,7 @@ import math
 import os
 import re
 import subprocess
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,14 +67,18 @@ class Network:
         module's netconvert options. Sources whose paths, inodes, time stamps and sizes are unchanged are
         not read again in this process (a sweep checks every variant)."""
         files = self.sources() if files is None else files
-        key = tuple((str(p.absolute()), (st := p.stat()).st_ino, st.st_mtime_ns, st.st_size) for p in files)
+        stats = [p.stat() for p in files]
+        key = tuple((str(p.absolute()), s.st_ino, s.st_mtime_ns, s.st_size) for p, s in zip(files, stats, strict=True))
         digest = _source_hash_of.get(key)
         if digest is None:
             h = hashlib.sha256(" ".join(NETCONVERT_OPTIONS).encode())
             for p in files:
                 h.update(p.name.encode())
                 h.update(p.read_bytes())
-            digest = _source_hash_of[key] = h.hexdigest()
+            digest = h.hexdigest()
+            # a file changed within the file system's time-stamp granularity could change again unseen
+            if all(time.time_ns() - st.st_mtime_ns > RACY_NS for st in stats):
+                _source_hash_of[key] = digest
         return digest
 
     def file_hashes(self) -> dict[str, str]:
@@ -190,6 +195,7 @@ _CACHE_SIZE = 16
 _by_hash: collections.OrderedDict[str, NetworkData] = collections.OrderedDict()
 _hash_of: dict[tuple[str, int, int], str] = {}  # (path, mtime_ns, size) -> sha256, so a file is hashed once
 _source_hash_of: dict[tuple[tuple[str, int, int, int], ...], str] = {}  # (path, inode, mtime_ns, size) of each source
+RACY_NS = 2_000_000_000  # sources changed less than this long ago [ns] are hashed again on every call
 PARSES: collections.Counter[str] = collections.Counter()  # net sha256 -> times parsed in this process
 
 

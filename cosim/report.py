@@ -124,8 +124,9 @@ def _cells(col: pd.Series) -> list[str]:
 
 
 def write_csv(path: Path, df: pd.DataFrame) -> None:
-    """``df`` as CSV without its index, the bytes pandas' ``to_csv`` writes (the same ``csv`` module and
-    quoting), in about a third of its time: pandas formats every value through a Python call of its own."""
+    """``df`` as CSV without its index: for the frames cosim writes (string column names; numbers, booleans
+    and strings) the bytes of pandas' ``to_csv(index=False, float_format="%.6g", na_rep="")`` (the same
+    ``csv`` module and quoting), in about half its time: pandas formats every value through calls of its own."""
 
     def write(tmp: Path) -> None:
         with open(tmp, "w", newline="", encoding="utf-8") as f:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -455,4 +456,25 @@ def test_an_unreachable_scheduler_leaves_nothing_written(workspace, capsys, monk
     assert cli.main([command, target, "--out", str(out), "--scheduler", f"tcp://127.0.0.1:{port}"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot connect" in err[0], err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["batch", "sweep"])
+def test_an_interrupt_before_the_cluster_answers_leaves_nothing_written(workspace, capsys, monkeypatch, command):
+    """Ctrl-C (or SIGTERM) while the cluster starts: exit 130, no output folder, no runs.csv without its
+    variant files."""
+    from cosim import engine
+
+    @contextlib.contextmanager
+    def interrupted_start(settings):
+        raise KeyboardInterrupt
+        yield
+
+    monkeypatch.setattr(engine, "connect", interrupted_start)
+    sweep_file = workspace / "s.toml"
+    sweep_file.write_text('base = "scenarios/path_tracking.toml"\n[grid]\n"ego.speed_mps" = [8.0, 9.0]\n')
+    target = str(sweep_file if command == "sweep" else workspace / "scenarios" / "path_tracking.toml")
+    out = workspace / "out"
+    assert cli.main([command, target, "--out", str(out), "--quiet"]) == 130
+    assert capsys.readouterr().err.strip().splitlines() == ["cosim: interrupted"]
     assert not out.exists()

@@ -125,3 +125,15 @@ def test_a_net_with_a_non_finite_shape_is_bad_input(workspace, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"cosim: error: {net}: lane E0_1: shape has a coordinate that is not a finite number"]
+
+
+def test_an_edit_right_after_a_check_is_seen(workspace):
+    """The source hash is kept only for files that have not changed in the last seconds: same-size edits
+    within one time-stamp tick of the file system are all seen."""
+    net = Network("urban_straight", workspace / "networks" / "urban_straight")
+    edg = net.folder / "urban_straight.edg.xml"
+    text = edg.read_text()
+    assert 'speed="13.89"' in text
+    for speed in ("11.11", "13.89", "12.22"):  # the same length each time, no pause between
+        edg.write_text(text.replace('speed="13.89"', f'speed="{speed}"', 1))
+        assert net.is_stale() == (speed != "13.89"), speed
