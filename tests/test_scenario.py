@@ -322,3 +322,26 @@ def test_a_script_waiting_for_a_crossing_that_never_comes_is_an_input_error(work
     err = capsys.readouterr().err
     assert f"{path}: actors[0].script: actor bike: its route never crosses the ego's reference path" in err
     assert not (workspace / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (("depart_pos_m = 40.0", "depart_pos_m = 21.0\ndepart_lat_m = 0.0"),
+         "actors[0].depart_pos_m: 'bike' would start touching the ego"),
+        (("depart_pos_m = 40.0", "depart_pos_m = 21.0"), None),  # at the lane's right edge, beside the ego
+        (("depart_pos_m = 40.0", "depart_pos_m = 21.0\ndepart_lat_m = 0.0\ndepart_s = 0.5"), None),  # later
+        (("depart_pos_m = 40.0", "depart_pos_m = 14.0\ndepart_lat_m = 0.0"), None),  # behind the rear bumper
+        ((BASE, BASE + '[[obstacles]]\nid = "barrel"\nedge = "E0"\nlane = 2\npos_m = 18.0\nradius_m = 0.5\n'),
+         "obstacles[0].pos_m: 'barrel' touches the ego's footprint at its start"),
+    ],
+)  # fmt: skip
+def test_a_road_user_or_obstacle_on_the_ego_at_the_start_is_an_input_error(workspace, capsys, edit, message):
+    """The run would begin in contact and count it as the controller's collision."""
+    path = write(workspace, BASE.replace(*edit))
+    code = cli.main(["check", str(path)])
+    err = capsys.readouterr().err
+    if message is None:
+        assert code == 0, err
+    else:
+        assert code == 2 and f"{path}: {message}" in err, err
