@@ -439,10 +439,11 @@ def test_a_run_whose_log_cannot_be_kept_leaves_no_temporary_files(workspace, cap
     assert list(pd.read_csv(out / "summary.csv").status.str[:5]) == ["error", "ok"]
 
 
-@pytest.mark.parametrize("command", ["batch", "sweep"])
-def test_an_unreachable_scheduler_leaves_nothing_written(workspace, capsys, monkeypatch, command):
+def test_an_unreachable_scheduler_leaves_nothing_written(workspace, capsys, monkeypatch):
     """--scheduler at an address where nothing listens: one line, exit 2, no output folder (a sweep's
-    variant files are written only once the cluster is reached)."""
+    variant files are written only once the cluster is reached; a batch takes the same path, and the
+    interrupt test below checks both). Dask tries for 10 s."""
+    command = "sweep"
     import socket
 
     with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
