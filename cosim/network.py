@@ -193,9 +193,9 @@ class NetworkData:
 
 _CACHE_SIZE = 16
 _by_hash: collections.OrderedDict[str, NetworkData] = collections.OrderedDict()
-_hash_of: dict[tuple[str, int, int], str] = {}  # (path, mtime_ns, size) -> sha256, so a file is hashed once
+_hash_of: dict[tuple[str, int, int, int], str] = {}  # (path, inode, mtime_ns, size) -> sha256: a file hashed once
 _source_hash_of: dict[tuple[tuple[str, int, int, int], ...], str] = {}  # (path, inode, mtime_ns, size) of each source
-RACY_NS = 2_000_000_000  # sources changed less than this long ago [ns] are hashed again on every call
+RACY_NS = 2_000_000_000  # files (sources, nets) changed less than this long ago [ns] are hashed on every call
 PARSES: collections.Counter[str] = collections.Counter()  # net sha256 -> times parsed in this process
 
 
@@ -206,10 +206,12 @@ def load_network(net_file: str | Path) -> NetworkData:
     """
     path = Path(net_file)
     st = path.stat()
-    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    key = (str(path.resolve()), st.st_ino, st.st_mtime_ns, st.st_size)
     digest = _hash_of.get(key)
     if digest is None:
-        digest = _hash_of[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        if time.time_ns() - st.st_mtime_ns > RACY_NS:  # as for the sources (Network.source_hash)
+            _hash_of[key] = digest
     data = _by_hash.get(digest)
     if data is None:
         PARSES[digest] += 1
