@@ -52,8 +52,9 @@ from cosim.config import (
     check_number,
 )
 from cosim.errors import InputError
+from cosim.frames import center_from_front
 from cosim.meet import ActorMotion, EgoMotion, MeetError, Meeting, MeetSpec, solve
-from cosim.network import Network, find_network, load_network, route_polyline
+from cosim.network import Network, find_network, lane_position, load_network, route_polyline
 from cosim.overrides import Override, PathError
 from cosim.overrides import apply as apply_overrides
 from cosim.reference import ReferencePath, blend
@@ -512,6 +513,7 @@ def _check_network(sc: Scenario) -> Scenario:
         chk.lane(f"obstacles[{i}]", o.edge, o.lane, f"obstacles[{i}].pos_m", o.pos_m)
     for i, a in enumerate(sc.actors):
         chk.actor(i, a)
+    chk.clear_start()
     return sc
 
 
@@ -684,6 +686,41 @@ class _NetworkChecks:
             if st.lane is not None and not any(st.lane < len(ls) and ls[st.lane].allows(a.vclass) for ls in lanes):
                 self.fail(f"{where}.script[{j}].lane", f"lane {st.lane} allows vclass {a.vclass!r} on none of its "
                           f"route's edges ({', '.join(edges)})")  # fmt: skip
+
+    def clear_start(self) -> None:
+        """No road user that departs at t = 0 and no static obstacle touches the ego's footprint at its start:
+        the run would begin in contact, and its summary would count that as the controller's collision."""
+        import shapely
+
+        from cosim.ssm import footprints
+
+        sc, net, p, e = self.sc, self.net, self.sc.vehicle, self.sc.ego
+        xf, yf, yaw = lane_position(net, e.route[0], e.lane, e.depart_pos_m, e.lateral_offset_m)
+        psi = yaw + math.radians(e.heading_offset_deg)
+        ex, ey = center_from_front(xf, yf, psi, p.length_m)
+        reach = 0.5 * math.hypot(p.length_m, p.width_m)  # beyond it from (ex, ey) nothing touches the footprint
+
+        @functools.cache
+        def ego() -> shapely.Polygon:  # only for a road user within reach: usually never
+            return footprints(ex, ey, psi, p.length_m, p.width_m)[0]
+
+        for i, a in enumerate(sc.actors):
+            if a.depart_s > 0.0 or a.depart_pos_m is None:
+                continue
+            length, width = VCLASS_SIZE_M[a.vclass]
+            lane_width = net.getEdge(a.route[0]).getLane(a.lane).getWidth()
+            lat = default_lat_m(a.vclass, lane_width) if a.depart_lat_m is None else a.depart_lat_m
+            xa, ya, a_yaw = lane_position(net, a.route[0], a.lane, a.depart_pos_m, lat)
+            cx, cy = center_from_front(xa, ya, a_yaw, length)
+            if math.hypot(cx - ex, cy - ey) > reach + 0.5 * math.hypot(length, width):
+                continue  # the usual case, without the polygons
+            if ego().intersects(footprints(cx, cy, a_yaw, length, width)[0]):
+                self.fail(f"actors[{i}].depart_pos_m", f"{a.id!r} would start touching the ego's footprint (at t = 0, "
+                          f"{a.depart_pos_m:g} m along lane {a.route[0]}_{a.lane}): move it or the ego")  # fmt: skip
+        for i, o in enumerate(sc.obstacles):
+            x, y, _ = lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)
+            if math.hypot(x - ex, y - ey) <= reach + o.radius_m and ego().distance(shapely.Point(x, y)) <= o.radius_m:
+                self.fail(f"obstacles[{i}].pos_m", f"{o.id!r} touches the ego's footprint at its start")
 
     def script_route(self, where: str, a: ActorSpec, route: tuple[str, ...]) -> None:
         """A new route: known edges, each connected to the next, starting on the actor's route."""

@@ -23,7 +23,7 @@ from cosim.errors import InputError
 from cosim.lanes import LaneUse, close_slivers
 from cosim.network import NetworkData, lane_position, load_network, route_polyline
 from cosim.reference import ReferencePath, blend, lateral_bounds
-from cosim.scenario import VCLASS_SIZE_M, Scenario, default_lat_m
+from cosim.scenario import Scenario
 from cosim.sumo_bridge import ActorRoute
 from cosim.vehicle import State
 
@@ -130,11 +130,6 @@ def build(sc: Scenario) -> Scene:
         gp = sc.reference.goal
         goal = lane_position(net, gp.edge, gp.lane, gp.pos_m, gp.lat_m)[:2]
     actor_paths = {a.id: route_polyline(net, list(a.route), a.lane) for a in sc.actors}
-    start = start_state(sc, p, nd)
-    obstacle_shapes = {
-        o.id: circle_shape(*lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)[:2], o.radius_m) for o in sc.obstacles
-    }
-    check_clear_start(sc, net, start, obstacle_shapes)
     return Scene(
         scenario=sc,
         network=nd,
@@ -142,41 +137,15 @@ def build(sc: Scenario) -> Scene:
         reference_xy=ref,
         path=path,
         goal_xy=goal,
-        start=start,
+        start=start_state(sc, p, nd),
         actor_paths=actor_paths,
         actor_routes=tuple(actor_routes(sc, net)),
-        obstacle_shapes=obstacle_shapes,
+        obstacle_shapes={
+            o.id: circle_shape(*lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)[:2], o.radius_m)
+            for o in sc.obstacles
+        },  # fmt: skip
         conflict_s=_conflicts(sc, path, actor_paths),
     )
-
-
-def check_clear_start(
-    sc: Scenario, net: sumolib.net.Net, start: State, obstacle_shapes: dict[str, list[tuple[float, float]]]
-) -> None:
-    """No road user that departs at t = 0 and no static obstacle touches the ego's footprint at its start:
-    the run would begin in contact, and its summary would count that as the controller's collision.
-    Raises :class:`InputError` naming the file and the field."""
-    import shapely
-
-    from cosim.ssm import footprints
-
-    p = sc.vehicle
-    ego = footprints(*frames.center_from_cg(p, start.x, start.y, start.psi), start.psi, p.length_m, p.width_m)[0]
-    for i, a in enumerate(sc.actors):
-        if a.depart_s > 0.0 or a.depart_pos_m is None:
-            continue
-        length, width = VCLASS_SIZE_M[a.vclass]
-        lane_width = net.getEdge(a.route[0]).getLane(a.lane).getWidth()
-        lat = default_lat_m(a.vclass, lane_width) if a.depart_lat_m is None else a.depart_lat_m
-        xf, yf, yaw = lane_position(net, a.route[0], a.lane, a.depart_pos_m, lat)
-        if ego.intersects(footprints(*frames.center_from_front(xf, yf, yaw, length), yaw, length, width)[0]):
-            raise InputError(
-                f"{sc.path}: actors[{i}].depart_pos_m: {a.id!r} would start touching the ego's footprint "
-                f"(at t = 0, {a.depart_pos_m:g} m along lane {a.route[0]}_{a.lane}): move it or the ego"
-            )
-    for i, o in enumerate(sc.obstacles):
-        if ego.intersects(shapely.Polygon(obstacle_shapes[o.id])):
-            raise InputError(f"{sc.path}: obstacles[{i}].pos_m: {o.id!r} touches the ego's footprint at its start")
 
 
 def _conflicts(sc: Scenario, path: ReferencePath, actor_paths: dict[str, np.ndarray]) -> dict[str, float]:

@@ -345,3 +345,13 @@ def test_a_road_user_or_obstacle_on_the_ego_at_the_start_is_an_input_error(works
         assert code == 0, err
     else:
         assert code == 2 and f"{path}: {message}" in err, err
+
+
+def test_check_of_a_sweep_finds_the_variant_that_starts_in_contact(workspace, capsys):
+    """The start check is the loader's: `cosim check` of a sweep names the variant and the field."""
+    write(workspace, BASE.replace("depart_pos_m = 40.0", "depart_pos_m = 40.0\ndepart_lat_m = 0.0"), "base.toml")
+    spec = workspace / "scenarios" / "s.toml"
+    spec.write_text('base = "base.toml"\n[grid]\n"ego.depart_pos_m" = [20.0, 39.0]\n')
+    assert cli.main(["check", str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert f"{spec}: variant v0001 (ego.depart_pos_m = 39.0): actors[0].depart_pos_m: 'bike' would start" in err, err
