@@ -246,8 +246,9 @@ def cmd_check(args: argparse.Namespace) -> int:
         try:
             if sweep.is_sweep_file(f):  # the spec and every variant, as `cosim sweep` would write them
                 spec = sweep.load_spec(f)
-                pl = sweep.plan(spec, None, progress=True)
-                print(f"ok     {f} (a sweep: {len(pl.variants)} variants)")
+                pl = sweep.plan(spec, None, progress=True, scenes=True)
+                n = len(pl.variants)
+                print(f"ok     {f} (a sweep: {n} variant{'' if n == 1 else 's'})")
                 continue
             scene.build(batch.prepare(f))
             print(f"ok     {f}")

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim import batch, engine, report, scenario, tables, tomlfile
+from cosim import batch, engine, report, scenario, scene, tables, tomlfile
 from cosim.config import CONTROLLERS
 from cosim.errors import InputError
 from cosim.overrides import Override, PathError, set_value
@@ -321,20 +321,24 @@ def default_out(spec_path: Path) -> Path:
     return Path("results") / "sweeps" / spec_path.stem
 
 
-def plan(spec: Spec, out: Path | None, overrides: tuple[Override, ...] = (), progress: bool = False) -> Plan:
+def plan(
+    spec: Spec, out: Path | None, overrides: tuple[Override, ...] = (), progress: bool = False, scenes: bool = False
+) -> Plan:
     """The variants' scenario tables, checked by the scenario loader as files in ``out/variants/``
     (``None``: the default output folder of the project the base scenario belongs to, as ``cosim check``
     uses); raises :class:`InputError` naming the sweep file, the variant and the field. ``overrides``
     (``cosim sweep --set``) are set in the base before any variant's values, so every variant file has them.
-    ``progress``: a bar on a terminal's stderr once the check takes over a second (about 1.5 ms a variant)."""
+    ``progress``: a bar on a terminal's stderr once the check takes over a second (about 1.5 ms a variant).
+    ``scenes`` (``cosim check``): each variant's scene is built too, so the checks that only a scene makes
+    (the scripts' conflict points) fail here rather than in the variant's run (about 0.5 ms a variant)."""
     from tqdm import tqdm
 
+    _check_overrides(spec, overrides)
     base_sc = batch.prepare(spec.base, overrides)  # rebuilds a stale network once, here
     if out is None:
         out = base_sc.network.folder.resolve().parent.parent / default_out(spec.path)
     base_raw = scenario.read_overridden(spec.base, overrides)
-    swept = set(spec.axes)  # a variant's own value of a path wins over --set: its description says only that
-    fixed = "".join(f"; --set {p} = {tomlfile.value(x)}" for p, x in overrides if p not in swept)
+    fixed = "".join(f"; --set {p} = {tomlfile.value(x)}" for p, x in overrides)
     base_name = base_sc.name
     folder = out / "variants"
     resolved = folder.resolve()  # once: every variant file lies in it
@@ -360,6 +364,8 @@ def plan(spec: Spec, out: Path | None, overrides: tuple[Override, ...] = (), pro
             path = resolved / f"{v.id}.toml"
             try:
                 sc = scenario.from_raw(tomllib.loads(text), path)
+                if scenes:
+                    scene.build(sc)
             except InputError as e:
                 raise InputError(f"{spec.path}: variant {v.id} ({values}): {str(e).split(': ', 1)[-1]}") from None
             if sc.network.folder.resolve() != base_folder:
@@ -373,6 +379,24 @@ def plan(spec: Spec, out: Path | None, overrides: tuple[Override, ...] = (), pro
             pl.controllers[v.id] = sc.controllers
             bar.update()
     return pl
+
+
+def _overlap(a: str, b: str) -> bool:
+    """Whether dotted paths ``a`` and ``b`` name the same value, or one lies inside the other."""
+    return a == b or a.startswith(b + ".") or b.startswith(a + ".")
+
+
+def _check_overrides(spec: Spec, overrides: tuple[Override, ...]) -> None:
+    """A ``--set`` path that a sweep axis also sets is bad input: every variant's own value would replace
+    it, so the sweep would not run what was asked for."""
+    for p, _ in overrides:
+        for section, axes in (("grid", spec.grid), ("random", spec.random)):
+            hit = next((q for q, _ in axes if _overlap(p, q)), None)
+            if hit is not None:
+                raise InputError(
+                    f"{spec.path}: {section}.{hit}: the sweep varies it, so --set {p} would be replaced in every "
+                    "variant (change the sweep file, or drop the --set)"
+                )
 
 
 def write_variants(pl: Plan) -> None:

@@ -201,6 +201,15 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
         assert cli.main(["check", str(bad)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and str(bad) in err[0] and message in err[0], err
+    # a check that only a scene makes: the bicyclist of this variant rides west on the far side, never
+    # crossing the ego's path, so its ego_time_to_conflict_s step could never fire
+    bad = project / "sweeps" / "no_crossing.toml"
+    bad.write_text('base = "../scenarios/fars310.toml"\n[grid]\n"actors.bike.route" = [["E2M", "M2W"]]\n'
+                   '"actors.bike.lane" = [1]\n')  # fmt: skip
+    assert cli.main(["check", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{bad}: variant v0000 (" in err[0], err
+    assert "actors[0].script: actor bike: its route never crosses the ego's reference path" in err[0], err
     for i, (base, message) in enumerate({"x" * 5000: "not a usable file name", "a\\u0000b": "embedded null"}.items()):
         bad = project / "sweeps" / f"bad_base{i}.toml"
         bad.write_text(f'base = "{base}"\n')
@@ -241,6 +250,12 @@ def test_set_goes_into_every_variant_file(project, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "gains.bogus" in err[0], err
     assert not out.exists()  # nothing half-written
+    # a path the sweep varies (or one inside or around it): each variant's value would replace the --set
+    for path, axis in [("ego.speed_mps", "grid.ego.speed_mps"), ("actors.bike", "random.actors.bike.speed_mps")]:
+        assert cli.main([*bad[:4], "--set", f"{path}=10"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"cosim: error: {spec.path}: {axis}: the sweep varies it"), err
+        assert f"--set {path}" in err[0] and not out.exists()
 
 
 def test_wilson_interval():
