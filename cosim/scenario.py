@@ -99,6 +99,12 @@ class EgoSpec:
             self, "heading_offset_deg", low=-MAX_HEADING_OFFSET_DEG, allow_low=True, high=MAX_HEADING_OFFSET_DEG
         )
 
+    def start_front(self, net) -> tuple[float, float, float]:
+        """The ego's front bumper at its start in ``net`` (a sumolib net): x, y [m] and heading [rad], with
+        the lateral and heading offsets (``depart_pos_m`` must be set: after the loader's meetings it is)."""
+        xf, yf, yaw = lane_position(net, self.route[0], self.lane, self.depart_pos_m, self.lateral_offset_m)
+        return xf, yf, yaw + math.radians(self.heading_offset_deg)
+
 
 @dataclass(frozen=True)
 class LaneChange:
@@ -695,8 +701,7 @@ class _NetworkChecks:
         from cosim.ssm import footprints
 
         sc, net, p, e = self.sc, self.net, self.sc.vehicle, self.sc.ego
-        xf, yf, yaw = lane_position(net, e.route[0], e.lane, e.depart_pos_m, e.lateral_offset_m)
-        psi = yaw + math.radians(e.heading_offset_deg)
+        xf, yf, psi = e.start_front(net)
         ex, ey = center_from_front(xf, yf, psi, p.length_m)
         reach = 0.5 * math.hypot(p.length_m, p.width_m)  # beyond it from (ex, ey) nothing touches the footprint
 

@@ -159,9 +159,7 @@ def _conflicts(sc: Scenario, path: ReferencePath, actor_paths: dict[str, np.ndar
 
 def start_state(sc: Scenario, p: VehicleParams, nd: NetworkData) -> State:
     """The ego at rest in its lane: front bumper at ``depart_pos_m``, with the scenario's offsets."""
-    e = sc.ego
-    xf, yf, yaw = lane_position(nd.net, e.route[0], e.lane, e.depart_pos_m, e.lateral_offset_m)
-    psi = yaw + math.radians(e.heading_offset_deg)
+    xf, yf, psi = sc.ego.start_front(nd.net)
     x, y = frames.cg_from_front(p, xf, yf, psi)
     return State(0.0, 0.0, x, y, psi)
 
