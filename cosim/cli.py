@@ -297,7 +297,9 @@ def cmd_networks(args: argparse.Namespace) -> int:
     for n in nets:
         if not n.folder.is_dir():
             raise InputError(f"{n.folder}: no such network folder")
-        if args.action == "build":
+        if args.action == "build" and not n.sources() and n.net_file.exists():
+            print(f"{n.name}: a .net.xml only, its own source: nothing to build ({n.net_file})")
+        elif args.action == "build":
             n.build()
             print(f"built {n.net_file}")
         else:

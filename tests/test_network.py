@@ -70,7 +70,7 @@ def test_lane_geometry_from_sumolib():
     assert pts[0] == pytest.approx([0.0, -1.6]) and pts[-1] == pytest.approx([400.0, -1.6])
 
 
-def test_a_network_of_only_a_net_file_runs_without_a_rebuild(workspace):
+def test_a_network_of_only_a_net_file_runs_without_a_rebuild(workspace, capsys):
     """A folder holding only <name>.net.xml (edited in netedit, say): its net is the source."""
     import shutil
 
@@ -84,6 +84,16 @@ def test_a_network_of_only_a_net_file_runs_without_a_rebuild(workspace):
     assert cli.main(["run", str(f), "--controller", "hoclf", "--out", str(out), "--no-figures"]) == 0
     assert sorted(p.name for p in solo.iterdir()) == ["solo.net.xml"]  # no hash file, no rebuild
     assert (solo / "solo.net.xml").stat().st_mtime_ns == before
+    # `networks build` of all of them says so and goes on to the next network (it stopped there, exit 2)
+    nets = str(workspace / "networks")
+    assert cli.main(["networks", "build", "--dir", nets]) == 0
+    out = capsys.readouterr().out
+    assert "solo: a .net.xml only, its own source: nothing to build" in out and "urban_straight.net.xml" in out
+    assert cli.main(["networks", "build", "solo", "--dir", nets]) == 0
+    assert (
+        sorted(p.name for p in solo.iterdir()) == ["solo.net.xml"]
+        and (solo / "solo.net.xml").stat().st_mtime_ns == before
+    )
 
 
 def test_netccfg_is_a_source_and_list_names_the_changed_file(workspace, capsys):
