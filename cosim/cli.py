@@ -147,6 +147,8 @@ def _settings(args: argparse.Namespace):
     from cosim import engine
 
     budget = args.time_budget_s
+    if args.workers is not None and args.workers < 1:  # left out: one per core (the engine's 0)
+        raise InputError(f"--workers: expected at least 1, got {args.workers}")
     return engine.Settings(
         workers=args.workers or 0,
         scheduler=args.scheduler,
@@ -370,7 +372,7 @@ def _add_set(p: argparse.ArgumentParser) -> None:
 def _add_engine(p: argparse.ArgumentParser) -> None:
     from cosim.engine import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_BUDGET_S
 
-    p.add_argument("--workers", "--jobs", type=int, default=0, help="local worker processes (default: cores)")
+    p.add_argument("--workers", "--jobs", type=int, default=None, help="local worker processes (default: cores)")
     p.add_argument("--scheduler", default=None, help="an existing Dask cluster: its address or scheduler file")
     p.add_argument(
         "--time-budget-s", type=float, default=None,
@@ -526,13 +528,19 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # a reader that closed standard output shows here, not at the interpreter's exit
+        return code
     except InputError as e:
         print(f"cosim: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("cosim: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # standard output's reader closed it (`| head`): say so, and print nothing more
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        print("cosim: error: standard output: Broken pipe (its reader closed it)", file=sys.stderr)
+        return 1
     except OSError as e:  # the file system refused a write (a folder where a file goes, a full disk): not a bug
         target = e.filename2 or e.filename or ""  # a rename names the file it was to replace second
         print(f"cosim: error: {target}: {e.strerror or e}", file=sys.stderr)
