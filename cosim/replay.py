@@ -21,6 +21,7 @@ import pandas as pd
 
 from cosim.config import VehicleParams
 from cosim.errors import InputError
+from cosim.scenario import VCLASS_SIZE_M
 from cosim.sumo_bridge import EGO, SumoBridge, SumoError
 
 OBSTACLES_FILE = "obstacles.json"
@@ -42,6 +43,14 @@ def _ego_size(path: Path) -> tuple[float, float, str]:
     known = {f.name for f in VehicleParams.__dataclass_fields__.values()}
     p = VehicleParams(**{k: v for k, v in scenario.get("vehicle", {}).items() if k in known})
     return p.length_m, p.width_m, "passenger"
+
+
+def _scenario_road_user_sizes(path: Path) -> dict[str, tuple[float, float, str]]:
+    """(length, width [m], vClass) of every road user of the run's ``scenario.toml``, by its class: what
+    SUMO gives a vehicle of that class (``actors.csv`` has SUMO's own, but only of those that came within
+    sensing range)."""
+    scenario = tomllib.loads(path.read_text(encoding="utf-8"))
+    return {str(a["id"]): (*VCLASS_SIZE_M[a["vclass"]], a["vclass"]) for a in scenario.get("actors", [])}
 
 
 def _road_user_sizes(path: Path) -> dict[str, tuple[float, float, str]]:
@@ -108,12 +117,22 @@ def read_records(folder: Path) -> Records:
     damaged file."""
     needed = ("fcd.xml", "actors.csv", "provenance.json", "scenario.toml")
     missing = [n for n in needed if not (folder / n).exists()]
-    if missing:
+    if len(missing) == len(needed):
         raise InputError(
-            f"{folder}: not a run folder with its records (missing {', '.join(missing)}; rerun without --no-fcd)"
+            f"{folder}: not a run folder (cosim run and batch write one a run: <out>/<scenario>/<controller>/)"
         )
+    if missing:
+        hint = "; rerun without --no-fcd" if missing == ["fcd.xml"] else ""
+        raise InputError(f"{folder}: not a run folder with its records (missing {', '.join(missing)}{hint})")
     steps = _record(folder, "fcd.xml", _steps)
-    sizes = {EGO: _record(folder, "scenario.toml", _ego_size), **_record(folder, "actors.csv", _road_user_sizes)}
+    sizes = {
+        EGO: _record(folder, "scenario.toml", _ego_size),
+        **_record(folder, "scenario.toml", _scenario_road_user_sizes),
+        **_record(folder, "actors.csv", _road_user_sizes),
+    }
+    unknown = sorted({vid for _, veh in steps for vid in veh} - sizes.keys())
+    if unknown:
+        raise InputError(f"{folder / 'fcd.xml'}: a damaged record (vehicle {unknown[0]!r} is not in scenario.toml)")
     return Records(steps, sizes, _record(folder, "provenance.json", _net_file),
                    _record(folder, OBSTACLES_FILE, _obstacles))  # fmt: skip
 
@@ -135,7 +154,7 @@ def replay(folder: Path, bridge: SumoBridge) -> float:
             for vid in present - vehicles.keys():
                 bridge.remove_recorded(vid)
             for vid, (x, y, angle) in vehicles.items():
-                bridge.place_recorded(vid, x, y, angle, sizes.get(vid, (5.0, 1.8, "passenger")))
+                bridge.place_recorded(vid, x, y, angle, sizes[vid])
             present = set(vehicles)
             bridge.step()
             if k == 0:

@@ -186,13 +186,27 @@ def test_replay_puts_every_vehicle_where_fcd_has_it(tmp_path, capsys):
     assert float(line.split("within ")[1].split(" m")[0]) <= 0.01
     assert not list(folder.glob(".*"))  # the replay leaves nothing behind
     assert cli.main(["replay", str(tmp_path)]) == 2  # not a run folder
+    err = capsys.readouterr().err
+    assert err == f"cosim: error: {tmp_path}: not a run folder (cosim run and batch write one a run: " + (
+        "<out>/<scenario>/<controller>/)\n"
+    )
+    # a road user without rows in actors.csv (it never came within sensing range) gets its class's size
+    from cosim import replay
+
+    sizes = replay.read_records(folder).sizes
+    assert sizes["bike"] == (1.6, 0.65, "bicycle")  # as SUMO had it
+    (folder / "actors.csv").write_text((folder / "actors.csv").read_text().splitlines()[0] + "\n")
+    assert replay.read_records(folder).sizes == sizes
 
 
 DAMAGED_RECORDS = {  # file: (what is written into it, what the one line says)
     "fcd.xml": [("", "ParseError"), ('<fcd-export><timestep time="0.00"><vehicle id="ego" x="1"/>', "ParseError"),
                 ('<fcd-export><timestep time="0.00"><vehicle id="ego" x="1" angle="0"/></timestep></fcd-export>',
                  "TypeError"),
-                ('<fcd-export><timestep time="1.00"/><timestep time="1.00"/></fcd-export>', "increasing time")],
+                ('<fcd-export><timestep time="1.00"/><timestep time="1.00"/></fcd-export>', "increasing time"),
+                ('<fcd-export><timestep time="0.00"><vehicle id="ghost" x="1" y="1" angle="0"/></timestep>'
+                 '</fcd-export>',
+                 "vehicle 'ghost' is not in scenario.toml")],
     "actors.csv": [("", "EmptyDataError"), ("a,b\n1,2\n", "KeyError: 'kind'")],
     "scenario.toml": [("[vehicle]\nwidth_m = -1.0\n", "width_m: expected a positive value"),
                       ("vehicle = 3\n", "AttributeError")],
