@@ -36,8 +36,11 @@ MAX_BENCH_ROAD_USERS = 1000  # bench --actors: 20x the issue's 50; SUMO's step a
 def _print_rows(rows: list[dict]) -> None:
     import pandas as pd
 
+    from cosim.tables import for_display
+
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.max_colwidth", 60):
-        print(pd.DataFrame(rows)[SUMMARY_VIEW].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        table = for_display(pd.DataFrame(rows)[SUMMARY_VIEW])
+        print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep=""))
 
 
 def _run_with_progress(sn, controller: str, out: Path, bridge, options) -> dict:
@@ -212,7 +215,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         cols = ["controller", "runs", "failed", "collisions", "collision_rate", "collision_ci_low", "collision_ci_high",
                 "min_gap_p05", "min_gap_p50"]  # fmt: skip
-        print(rt[rt["axis"] == "all"][cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        print(rt[rt["axis"] == "all"][cols].to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep=""))
     print(f"wrote {out / 'runs.csv'}, {out / 'rates.csv'} and {out / 'report.md'}")
     return 0 if ok == len(df) else 1
 
@@ -265,6 +268,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from cosim.report import report_columns, write_report
+    from cosim.tables import for_display
 
     folder = Path(args.dir)
     try:
@@ -280,9 +284,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         return 0
     cols = ["controller", *report_columns(df)]
     with pd.option_context("display.width", 250, "display.max_columns", len(cols)):
-        for name, g in df.groupby("scenario", sort=False):
+        for name, g in for_display(df).groupby("scenario", sort=False):
             print(f"== {name}")
-            print(g[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+            print(g[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep=""))
     print(f"wrote {out} and {folder / 'comparison.png'}")
     return 0
 

@@ -27,7 +27,7 @@ from cosim.errors import InputError
 from cosim.network import NetworkData
 from cosim.simulate import Record
 from cosim.ssm import footprints
-from cosim.tables import SUMMARY_COLUMNS
+from cosim.tables import SUMMARY_COLUMNS, for_display
 
 
 def _load_matplotlib() -> None:
@@ -1181,7 +1181,7 @@ def _fmt(v: object) -> str:
 
 def markdown_table(df: pd.DataFrame, cols: list[str]) -> str:
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(_fmt(r[c]) for c in cols) + " |" for _, r in df.iterrows()]
+    lines += ["| " + " | ".join(_fmt(r[c]) for c in cols) + " |" for _, r in for_display(df).iterrows()]
     return "\n".join(lines)
 
 

@@ -143,3 +143,14 @@ class SummaryRow:
 
 SUMMARY_COLUMNS = tuple(f.name for f in dataclasses.fields(SummaryRow))
 TIMING_COLUMNS = ("median_solve_us", "median_controller_us")  # differ between runs of the same input
+SUMMARY_INT_COLUMNS = tuple(f.name for f in dataclasses.fields(SummaryRow) if f.type == "int")  # counts
+
+
+def for_display(df):
+    """A copy of summary rows ``df`` (a DataFrame) for printed and Markdown tables: the integer columns as
+    integers where a failed or interrupted run left them empty (reading makes such a column float)."""
+    out = df.copy()
+    for c in SUMMARY_INT_COLUMNS:
+        if c in out.columns and out[c].dtype.kind == "f" and (out[c].dropna() % 1 == 0).all():
+            out[c] = ["" if math.isnan(v) else int(v) for v in out[c]]
+    return out

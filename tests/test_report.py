@@ -17,7 +17,7 @@ import pytest
 from conftest import SCENARIOS
 from matplotlib.collections import PolyCollection
 
-from cosim import cli, report
+from cosim import cli, report, tables
 
 COLLIDES, AVOIDS = "hoclf", "hoclf-hocbf-brake"
 
@@ -242,6 +242,27 @@ def test_report_has_the_columns_and_inline_figures(runs, capsys):
     assert cli.main(["report", str(out)]) == 0
     md = (out / "report.md").read_text()
     assert "min_ttc_s" not in md and "fallback_ticks" not in md and "min_gap_m" in md
+
+
+def test_tables_of_an_interrupted_run_show_counts_and_empty_cells(runs, tmp_path, capsys):
+    """A run that did not finish leaves its metrics empty: the printed and Markdown tables show empty
+    cells (not NaN) and the other runs' counts as whole numbers (the empty cells make the column float)."""
+    out, seen = runs
+    df = pd.read_csv(out / "summary.csv")
+    stopped = {"scenario": "fars310", "controller": "hoclf-hocbf", "status": "interrupted"}
+    pd.concat([df, pd.DataFrame([stopped])]).to_csv(tmp_path / "summary.csv", index=False)
+    assert cli.main(["report", str(tmp_path)]) == 0
+    printed, md = capsys.readouterr().out, (tmp_path / "report.md").read_text()
+    assert "NaN" not in printed and "nan" not in md and "<NA>" not in printed
+    cols = ["controller", *report.report_columns(df), "status"]
+    cells = {r.split(" | ")[0].strip("| "): r.strip("|").split("|") for r in md.splitlines() if r.startswith("| ")}
+    row = dict(zip(cols, (c.strip() for c in cells[AVOIDS]), strict=True))
+    ints = [c for c in cols if c in tables.SUMMARY_INT_COLUMNS]
+    assert len(ints) >= 5 and all(row[c] == str(seen[AVOIDS][3][c]) for c in ints), row
+    stopped_row = dict(zip(cols, (c.strip() for c in cells["hoclf-hocbf"]), strict=True))
+    assert stopped_row["status"] == "interrupted" and all(stopped_row[c] == "" for c in cols[1:-1]), stopped_row
+    printed_row = next(ln for ln in printed.splitlines() if ln.strip().startswith(AVOIDS)).split()
+    assert ".000" not in " ".join(printed_row[cols.index(c)] for c in ints)  # whole numbers there too
 
 
 def test_csv_files_are_the_bytes_pandas_writes(runs, tmp_path):
