@@ -34,6 +34,8 @@ Each run ends with ``close()``, which flushes SUMO's output files.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from math import hypot
@@ -279,7 +281,10 @@ class SumoBridge:
         """libsumo: start once per process, then load; TraCI: a SUMO program per run."""
         if self.client == "traci":
             gui = ["--start", "--quit-on-end", "--delay", repr(self.gui_delay_ms)] if self.program == "sumo-gui" else []
-            self._s.start([sumo_binary(self.program), *args, *gui])
+            # traci prints each retry of its connection to the starting SUMO ("Retrying in 1 seconds") to
+            # standard output, where bench's JSON goes; a connection that fails raises all the same
+            with contextlib.redirect_stdout(io.StringIO()):
+                self._s.start([sumo_binary(self.program), *args, *gui])
         elif SumoBridge._started_once:
             libsumo.load(args)
         else:
