@@ -322,22 +322,27 @@ def folder_lock(folder: Path) -> Iterator[None]:
 
 def merge_summary(out: Path, rows: list[dict]) -> None:
     """Merge ``rows`` into ``out/summary.csv``: they replace the rows of the same scenario and controller;
-    rows whose run folder no longer holds a summary (and is not a failed run's row) are dropped."""
+    rows whose run folder no longer holds a summary (and is not a failed run's row) are dropped. A file
+    that is not a cosim summary is replaced, with a line on stderr saying so."""
     import pandas as pd
 
     new = report.summary_frame(rows)
     path = out / "summary.csv"
-    try:
-        old = pd.read_csv(path) if path.exists() else None
-    except ValueError:  # not a CSV (pandas' parser errors), not UTF-8: replaced by the new rows
-        old = None
-    if old is not None and len(old) and set(tables.SUMMARY_COLUMNS) <= set(old.columns):
+    old = None
+    if path.exists():
+        try:
+            old = report.read_summary(path)
+        except InputError as e:  # not a CSV, not UTF-8, no rows or no key columns: said, then replaced
+            print(f"cosim: {e}: replaced by the new rows", file=sys.stderr)
+    if old is not None:
+        # a summary of an older cosim lacks the newer columns: its rows stay, those cells empty
+        old = old.reindex(columns=list(tables.SUMMARY_COLUMNS))
         keys = set(zip(new["scenario"], new["controller"], strict=True))
         keep = [
             (s, c) not in keys and (str(st) != "ok" or (run_folder(out, s, c) / "summary.csv").exists())
             for s, c, st in zip(old["scenario"], old["controller"], old["status"], strict=True)
         ]
-        new = pd.concat([old.loc[keep, list(tables.SUMMARY_COLUMNS)], new], ignore_index=True)
+        new = pd.concat([old.loc[keep], new], ignore_index=True)
     report.write_csv(path, new)
 
 

@@ -1051,14 +1051,14 @@ def load_summary(folder: Path) -> pd.DataFrame:
     """``folder/summary.csv`` of a batch, or the per-run summaries below ``folder`` when there is none."""
     top = folder / "summary.csv"
     if top.exists():
-        return _read_summary(top)
+        return read_summary(top)
     runs = sorted(folder.glob("*/*/summary.csv"))
     if not runs:
         raise FileNotFoundError(f"{folder}: no summary.csv (run `cosim batch --out {folder}` first)")
-    return pd.concat([_read_summary(p) for p in runs], ignore_index=True)
+    return pd.concat([read_summary(p) for p in runs], ignore_index=True)
 
 
-def _read_summary(path: Path) -> pd.DataFrame:
+def read_summary(path: Path) -> pd.DataFrame:
     """A summary.csv with a row or more and the scenario, controller and status columns (an older
     summary may lack newer columns); else :class:`InputError` naming it."""
     try:

@@ -324,6 +324,32 @@ def test_run_keeps_the_folder_summary_and_report_consistent(workspace):
     assert f"{new.min_gap_m:.3f}" in md and f"{old.min_gap_m:.3f}" not in md
 
 
+def test_merge_keeps_an_older_summary_and_says_when_it_replaces_one(tmp_path, capsys):
+    """A summary.csv of an older cosim (without the newer columns) keeps its rows, those cells empty; a
+    file that is no cosim summary is replaced with a line on stderr (its rows were dropped silently)."""
+    from cosim import tables
+
+    (tmp_path / "a" / "hoclf").mkdir(parents=True)
+    (tmp_path / "a" / "hoclf" / "summary.csv").write_text("x\n")  # the ok row's run folder still holds one
+    ok = {"scenario": "a", "controller": "hoclf", "collided": False, "min_gap_m": 1.5, "status": "ok"}
+    older = pd.DataFrame([ok, {"scenario": "b", "controller": "hoclf", "status": "error: x"}])
+    older.to_csv(tmp_path / "summary.csv", index=False)
+    batch.merge_summary(tmp_path, [batch.status_row("c", "hoclf", "error: new")])
+    merged = pd.read_csv(tmp_path / "summary.csv")
+    assert list(merged.columns) == list(tables.SUMMARY_COLUMNS)
+    assert list(zip(merged.scenario, merged.status, strict=True)) == [
+        ("a", "ok"),
+        ("b", "error: x"),
+        ("c", "error: new"),
+    ]
+    assert merged.min_gap_m[0] == 1.5 and merged.min_ttc_s.isna().all() and capsys.readouterr().err == ""
+    (tmp_path / "summary.csv").write_bytes(b"\xff\xfe\x00garbage")
+    batch.merge_summary(tmp_path, [batch.status_row("c", "hoclf", "error: new")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"cosim: {tmp_path / 'summary.csv'}: not a cosim summary"), err
+    assert err[0].endswith(": replaced by the new rows") and len(pd.read_csv(tmp_path / "summary.csv")) == 1
+
+
 def test_bench_scaling_takes_the_best_of_interleaved_rounds(monkeypatch, tmp_path):
     """``--actors``: every count once a round, rounds interleaved, per count the best round, then the slope:
     one disturbed run (here N = 10 in round 1, +40 us) does not move the slope."""
