@@ -124,8 +124,8 @@ def isolated_sumo(case: Case, fcd: bool, bridge: SumoBridge) -> float:
 
 def traced_qps(case: Case, bridge: SumoBridge) -> list[list[TracedQP]]:
     """The QPs of one run of the case, tick by tick, their workspaces no longer recording (to be solved
-    again). A tick whose steer interval came out empty in ``Controller.step``'s test has none, as in the
-    loop (where its ``piqp_us`` is 0)."""
+    again). A tick whose steer interval came out empty in ``Controller.step``'s test has no hard QP, only
+    the relaxed one; a tick with non-finite QP data has none, as in the loop (where its ``piqp_us`` is 0)."""
     trace: list[list[TracedQP]] = []
     simulate.run(case.scene, case.controller, bridge, _files(case.tmp, "trace", False), qp_trace=trace)
     for tick in trace:

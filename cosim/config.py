@@ -163,8 +163,9 @@ class Gains:
 
     The class-K functions of eq. (19) and (24) are linear gains. For the barrier, ``a3 = p1 + p2`` and
     ``a4 = p1 p2`` of the cascaded form ``psi1 = h' + p1 h``; a3 = 3, a4 = 2.25 puts both roots at 1.5 1/s.
-    For the cross-track HOCLF, ``V'' + a1 V' + a2 V = 2 e'^2 + 2 e (e'' + a1 e' + a2/2 e)``: a1 = 2 w and
-    a2 = 2 w^2 give critically damped error dynamics of natural frequency w (here w = 2.5 rad/s).
+    For the cross-track HOCLF, ``V'' + a1 V' + a2 V = 2 e'^2 + 2 e (e'' + a1 e' + a2/2 e)``: the error
+    dynamics are ``e'' + a1 e' + a2/2 e``, so a1 = 2 w and a2 = 2 w^2 would make them critically damped at
+    w; the defaults (a1 = 6, a2 = 4) give ``e'' + 6 e' + 2 e``, overdamped (roots -0.35 and -5.65 1/s).
     """
 
     clf_a1: float = 6.0  # [1/s]

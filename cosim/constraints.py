@@ -60,14 +60,9 @@ def frozen(actor: Actor) -> Circle:
     return Circle(actor.x, actor.y)
 
 
-def wholly_behind(s: State, cg_to_rear_m: float, actor: Actor) -> bool:
-    """The road user's footprint lies behind the ego's rear bumper, along the ego's heading."""
-    return not ahead_of_rear(s, cg_to_rear_m, [actor])[0]
-
-
 def ahead_of_rear(s: State, cg_to_rear_m: float, actors: list[Actor]) -> list[bool]:
     """For each road user, whether any of its footprint lies ahead of the ego's rear bumper, along the ego's
-    heading (not :func:`wholly_behind`); the heading's cosine and sine computed once for all."""
+    heading; the heading's cosine and sine computed once for all."""
     c, sn = cos(s.psi), sin(s.psi)
     return [(a.x - s.x) * c + (a.y - s.y) * sn > -(cg_to_rear_m + 0.5 * a.length) for a in actors]
 

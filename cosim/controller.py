@@ -90,9 +90,11 @@ class Command(NamedTuple):
     steer_rad: float
     accel_mps2: float  # 0 for the constant-speed controllers
     slack: float  # tracking slack (NaN on a last-resort tick)
-    status: str  # "solved", "relaxed", "relaxed_retry", the failed relaxed solve's status name, or "nonfinite_data"
+    # "solved", "relaxed", "relaxed_retry", or on a last-resort tick the failed relaxed solve's status name
+    # ("nonfinite" when it solved to non-finite values), or "nonfinite_data" (non-finite QP data, no solve)
+    status: str
     solve_us: float  # PIQP setup + solve wall time [us], all solves of the tick
-    relaxed: bool  # the hard QP was infeasible: the input is the relaxed QP's
+    relaxed: bool  # the hard QP's solution was not applied: the relaxed QP's, or the last resort's (fallback)
     fallback: bool  # PIQP failed on the relaxed QP and its retry too: the input is the max-margin steer
 
 

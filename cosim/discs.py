@@ -1,7 +1,7 @@
 """Footprint-tight barriers: each footprint covered by discs along its axis, one HOCBF per disc pair.
 
 The circle of the paper's eq. (20)-(23) about the ego's CG, of radius ego circumradius + road-user
-circumradius + margin, is 4.1 m for a bicyclist and 5.7 m for a car: wider than a lane. Here a
+circumradius + margin, is 3.9 m for a bicyclist and 5.7 m for a car: wider than a lane. Here a
 rectangle of length ``L`` and width ``W`` is cut into ``n`` equal pieces along its axis; piece ``i``
 (length ``L/n``) lies inside the disc of radius ``hypot(L/(2n), W/2)`` about its centre, so the ``n``
 discs cover the rectangle. If every pair (ego disc ``i``, road-user disc ``j``) keeps

@@ -55,7 +55,8 @@ class LaneArea(NamedTuple):
 
 
 def lane_kind(lane: sumolib.net.lane.Lane) -> str | None:
-    """car, bike or sidewalk from the classes the lane allows; None for other lanes (rail, ...)."""
+    """junction for a junction's internal lane; else car, bike or sidewalk from the classes the lane
+    allows; None for other lanes (rail, ...)."""
     if lane.getEdge().getFunction() == "internal":
         return "junction"
     if lane.allows("passenger"):

@@ -120,16 +120,3 @@ def _child(node: object, part: str, where: list[str]) -> object:
             raise PathError(f"{here} has no script")
         node[part] = {}  # a table the file leaves out (its defaults apply); the loader checks the key
     return node[part]
-
-
-def get_value(raw: dict, path: str) -> object:
-    """The value at ``path`` in ``raw``; raises :class:`PathError` (no tables are created)."""
-    parts = check_path(path)
-    node: object = copy.deepcopy(raw)  # _child creates missing tables: work on a copy
-    where: list[str] = []
-    for part in parts:
-        if isinstance(node, dict) and part not in node and part not in BY_ID and part not in BY_INDEX:
-            raise PathError(f"{'.'.join([*where, part])} is not set")
-        node = _child(node, part, where)
-        where.append(part)
-    return node

@@ -23,8 +23,8 @@ The difference from cosim's own QP is what cvxpy cannot know: cosim solves the s
 an interval (an exact feasibility test, three rows for PIQP; :meth:`Controller.hard_interval`),
 the peer hands the solver every row, as one writes it first. Both have the same optimum.
 
-Needs the ``peer`` extra (``pip install -e ".[peer]"``: cvxpy and traci); nothing else in cosim imports
-this module or cvxpy.
+Needs the ``peer`` extra (``pip install -e ".[peer]"``: cvxpy and traci); only ``cosim bench --peer``
+imports this module (when it runs), and nothing else in cosim imports cvxpy.
 """
 
 from __future__ import annotations

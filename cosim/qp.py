@@ -129,7 +129,7 @@ class Rows(NamedTuple):
 
 class Solution(NamedTuple):
     status: int  # PIQP's status code
-    x: list[float]  # z, in the layout's column order (``Layout.index`` of a single-column block)
+    x: list[float]  # z, in the layout's column order (``Layout.col_index`` of a block)
     solve_us: float  # setup + solve wall time [us]
 
 

@@ -1,8 +1,10 @@
 """``cosim replay``: a finished run again in SUMO, from its records, every vehicle where fcd.xml has it.
 
-The run folder holds the records: ``fcd.xml`` (every vehicle's front bumper and angle at every step),
-``actors.csv`` (each road user's size and class), ``provenance.json`` (the network's file),
-``scenario.toml`` (the ego's size, the tick) and ``obstacles.json`` (the static obstacles' polygons).
+The run folder holds the records: ``fcd.xml`` (every vehicle's front bumper and angle at every step;
+its time steps give the step length), ``actors.csv`` (the size and class SUMO gave each road user that
+came within sensing range), ``provenance.json`` (the network's file), ``scenario.toml`` (the ego's size,
+and every road user's class, whose size stands in where ``actors.csv`` has none) and ``obstacles.json``
+(the static obstacles' polygons).
 Each step places every vehicle of that step's FCD record (``moveToXY``, exact position), then lets
 SUMO step; in sumo-gui the view follows the ego. :func:`replay` returns the largest distance between
 where SUMO then has a vehicle and where fcd.xml has it.
@@ -66,7 +68,7 @@ class Records(NamedTuple):
     """What a replay reads from a run folder, checked before SUMO starts."""
 
     steps: list[tuple[float, dict[str, tuple[float, float, float]]]]  # read_fcd's
-    sizes: dict[str, tuple[float, float, str]]  # _sizes'
+    sizes: dict[str, tuple[float, float, str]]  # vehicle id -> (length, width [m], vClass)
     net_file: str  # the network the run ran on (provenance.json)
     obstacles: dict[str, list[tuple[float, float]]]  # static obstacles' polygons [m]
 

@@ -158,7 +158,8 @@ def _conflicts(sc: Scenario, path: ReferencePath, actor_paths: dict[str, np.ndar
 
 
 def start_state(sc: Scenario, p: VehicleParams, nd: NetworkData) -> State:
-    """The ego at rest in its lane: front bumper at ``depart_pos_m``, with the scenario's offsets."""
+    """The ego's start state in its lane: front bumper at ``depart_pos_m``, with the scenario's offsets, no
+    side slip and no yaw rate (its speed, the scenario's, is not part of the state)."""
     xf, yf, psi = sc.ego.start_front(nd.net)
     x, y = frames.cg_from_front(p, xf, yf, psi)
     return State(0.0, 0.0, x, y, psi)

@@ -195,7 +195,7 @@ def run_measures(
     ``ts`` and ``ac`` are the data frames :func:`cosim.metrics.tables` returns; ``static_shapes``
     (obstacle id -> polygon, ``Record.static_shapes``) replaces the static obstacles' squares for PET;
     ``footprints_of``: the footprints (ego per ``ts`` row, road user per ``ac`` row, static obstacles as their
-    polygons) when the caller has them already, else they are built here (``static_shapes`` is then not read).
+    polygons) when the caller has them already (``static_shapes`` is then not read), else they are built here.
     Returns the TTC [s] of every ``ac`` row, shape (len(ac),), in its order, and per run:
 
     - ``min_ttc_s``: the smallest TTC over every row (every road user, every tick);

@@ -416,9 +416,6 @@ def write_variants(pl: Plan) -> None:
 # --- running ---------------------------------------------------------------------------------------
 
 
-RUN_KEYS = ("variant", "controller", "variant_sha256")
-
-
 def columns(spec: Spec) -> list[str]:
     """runs.csv: the variant, one column per swept path, the controller, every summary column, the key."""
     summary = [c for c in tables.SUMMARY_COLUMNS if c != "controller"]

@@ -30,7 +30,9 @@ class TickRow(NamedTuple):
     slack: float  # tracking slack of the QP (NaN on a last-resort tick: no QP solution)
     lateral_error_m: float  # signed offset from the reference path, left positive
     goal_distance_m: float  # distance of the CG to the goal point (the path's end unless a goal is set)
-    qp_status: str  # "solved", "relaxed", "relaxed_retry", or the status of the failed solve of a last-resort tick
+    # "solved", "relaxed", "relaxed_retry", or on a last-resort tick the failed relaxed solve's status
+    # ("nonfinite": it solved to non-finite values), or "nonfinite_data" (non-finite QP data, no solve)
+    qp_status: str
     fallback: bool  # the last-resort steer and braking ran
     solve_us: float  # PIQP setup + solve wall time [us], all solves of the tick
     controller_us: float  # tracking + barrier terms + QP assembly + PIQP [us]
@@ -38,7 +40,7 @@ class TickRow(NamedTuple):
     sumo_step_us: float  # SUMO's step alone (SumoBridge.step) [us]
     accel_mps2: float  # longitudinal acceleration applied (0 for the constant-speed plant)
     lat_accel_mps2: float  # v theta' at the applied inputs
-    relaxed: bool  # the relaxed QP ran (the hard one was infeasible or unsolved)
+    relaxed: bool  # the hard QP's solution was not applied: the relaxed QP's, or the last resort's (fallback)
     kinematic: bool  # the plant integrated the kinematic single-track model this tick
     yield_to: str  # the road user the ego waits for at a turn this tick (cosim.passing yield rule), else ""
 
@@ -69,8 +71,11 @@ class ActorRow(NamedTuple):
     speed_mps: float
     vx_mps: float
     vy_mps: float
-    barrier_radius_m: float  # radius of its barrier circle about the ego's CG
-    h: float  # barrier value at the true positions: |p_ego - p_actor|^2 - radius^2 [m^2]
+    # barrier_shape = "circle": the radius of its circle about the ego's CG, and h = |p_ego - p_actor|^2 -
+    # radius^2 [m^2] at the true positions; "discs": the disc pairs' radius and the smallest h over the
+    # pairs (in m with disc_barrier = "distance")
+    barrier_radius_m: float
+    h: float
 
 
 ACTORS_DERIVED = ("center_distance_m", "gap_m")  # ego to actor: centres, footprints (0 on overlap) [m]
@@ -121,7 +126,7 @@ class SummaryRow:
     end_reason: str  # duration | goal | end_of_path
     ego_length_m: float
     ego_width_m: float
-    status: str  # "ok" or "error: <one line>"
+    status: str  # "ok", "error: <one line>", "timeout: ...", "worker died: ..." or "interrupted"
     # surrogate safety measures (cosim.ssm); empty where undefined (no meeting, no conflict, no contact)
     min_ttc_s: float  # smallest time to collision over every road user and tick
     pet_s: float  # smallest post-encroachment time at the conflict area of the two paths

@@ -84,7 +84,7 @@ def _fiala_forces(axle: FialaAxle, alpha: np.ndarray) -> np.ndarray:
 
 
 class Tyres:
-    """The tyre model of one vehicle on one road: ``model`` (linear | fiala) and friction ``mu``."""
+    """The tyre model of one vehicle on one road: ``p.tyre`` (linear | fiala) and friction ``mu``."""
 
     def __init__(self, p: VehicleParams, mu: float):
         self.params, self.mu = p, mu
