@@ -135,10 +135,14 @@ def traced_qps(case: Case, bridge: SumoBridge) -> list[list[TracedQP]]:
 
 
 def _solve_tick(qps: list[TracedQP]) -> float:
-    """PIQP's setup + solve of one tick's QPs again [us]."""
+    """PIQP's setup + solve of one tick's QPs again [us]; a solve that ends otherwise than the traced one
+    raises (its time would be of another path through PIQP)."""
     us = 0.0
     for traced in qps:
-        us += traced.solve_again().solve_us
+        sol = traced.solve_again()
+        if sol.status != traced.status:
+            raise RuntimeError(f"a traced QP solved again gave PIQP status {sol.status}, not {traced.status}")
+        us += sol.solve_us
     return us
 
 

@@ -281,13 +281,14 @@ class Workspace:
     @cython.cfunc
     @cython.locals(retry=cython.bint)
     def _solve(self, P: np.ndarray, c: np.ndarray, retry: bool) -> Solution:
-        if self.trace is not None:
-            self.trace[-1].append(TracedQP(self, self.G.copy(order="F"), self.h_u.copy(), retry))
         t0 = perf_counter_ns()
         # positional (P, c, A, b, G, h_l, h_u): pybind11's keyword matching costs 0.7 us a call
         self._setup(P, c, None, None, self.G, None, self.h_u)
         status = self._run().value
-        return new_tuple(Solution, (status, self._result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
+        sol = new_tuple(Solution, (status, self._result.x.tolist(), (perf_counter_ns() - t0) * 1e-3))
+        if self.trace is not None:  # after the timed part; PIQP reads G and h_u, it does not change them
+            self.trace[-1].append(TracedQP(self, self.G.copy(order="F"), self.h_u.copy(), retry, status))
+        return sol
 
 
 _STEER, _ACCEL, _BOUND = (Rows._fields.index(f) for f in ("steer", "accel", "bound"))  # Rows' fields by position
@@ -316,6 +317,7 @@ class TracedQP(NamedTuple):
     G: np.ndarray
     h_u: np.ndarray
     retry: bool  # solved with the retry's cost (:meth:`Workspace.solve_retry`)
+    status: int  # PIQP's status code of that solve
 
     def solve_again(self) -> Solution:
         """The same QP in the same workspace (its matrices overwritten with the copies)."""

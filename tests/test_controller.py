@@ -272,6 +272,7 @@ def test_traced_qps_solve_again_to_the_same_input():
             traced = qps[-1]  # the QP whose solution the tick applied
             sol = traced.solve_again()
             assert sol.x[traced.workspace.layout.steer_col] == pytest.approx(cmd.steer_rad, abs=1e-12)
+            assert sol.status == traced.status == qp.SOLVED
 
 
 def test_workspace_passes_piqp_the_matrices_in_their_places():
