@@ -126,7 +126,12 @@ def older_objects_frozen() -> Iterator[None]:
     """Python's cyclic garbage collector leaves alone the objects that exist on entry (the run's record,
     the parsed networks, the imported modules) until the exit: the tables and figures make many
     short-lived cycles, and every full collection among them would traverse those tens of thousands of
-    objects again. Cycles made inside are collected as usual. Nested uses freeze and unfreeze once."""
+    objects again. Nested uses freeze and unfreeze once.
+
+    On the way out, one full collection of what was made inside (the frozen objects are not traversed)
+    frees every cycle left: the figures' cycles outlive the young generations and die in the oldest,
+    whose collections Python runs rarely. Left there, the next freeze would move them out of the
+    collector's reach with the rest, and a worker's memory grew by about 12 MB a run with figures."""
     if _frozen_depth[0] == 0:
         gc.freeze()
     _frozen_depth[0] += 1
@@ -135,6 +140,7 @@ def older_objects_frozen() -> Iterator[None]:
     finally:
         _frozen_depth[0] -= 1
         if _frozen_depth[0] == 0:
+            gc.collect()
             gc.unfreeze()
 
 

@@ -505,3 +505,24 @@ def test_an_interrupt_before_the_cluster_answers_leaves_nothing_written(workspac
     assert cli.main([command, target, "--out", str(out), "--quiet"]) == 130
     assert capsys.readouterr().err.strip().splitlines() == ["cosim: interrupted"]
     assert not out.exists()
+
+
+def test_frozen_collector_frees_the_cycles_made_inside():
+    """``batch.older_objects_frozen``: a cycle made inside that outlives the young generations and dies
+    there is freed on the way out. Left in the oldest generation, the next run's freeze hid it from the
+    collector, and a batch worker grew by about 12 MB a run with figures until its memory limit killed it."""
+    import gc
+    import weakref
+
+    class Node:
+        pass
+
+    with batch.older_objects_frozen():
+        with batch.older_objects_frozen():  # nested: frozen and released once
+            node = Node()
+            node.self = node
+            alive = weakref.ref(node)
+            gc.collect(1)  # survives the young generations: now in the oldest
+            del node
+        assert gc.get_freeze_count() > 0  # still frozen: the outer use holds it
+    assert alive() is None and gc.get_freeze_count() == 0
