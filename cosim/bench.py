@@ -17,6 +17,9 @@ caches and is included):
   controller and nothing sent (:func:`cosim.simulate.sumo_alone`);
 - ``isolated_piqp_us_median``: every QP of one run solved again in a tight loop, per tick;
 - ``tick_over_isolated``: ``step_us_median`` over the sum of the two isolated medians;
+- ``isolated_bridge_us_median``: the tick's other calls into SUMO, replayed alone on the loop's own ego
+  trajectory (:func:`isolated_bridge`): reading the road users and placing the ego, SUMO's own work
+  (getters, ``moveToXY``'s map matching) and the bridge's, which ``python_us_median`` counts;
 - ``interleaved_sumo_step_us_median``, ``interleaved_piqp_us_median``: SUMO and PIQP taking turns with only
   a minimal loop between them (no sensing, rows, plant or recording), SUMO's step then the tick's QPs
   (:func:`interleaved`): what each costs when the other has just run on the same core (caches, branch
@@ -38,17 +41,20 @@ comparisons={"name": fn})`` with ``fn(case: Case) -> dict``.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import os
 import platform
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from time import perf_counter_ns
 from typing import NamedTuple
 
 import numpy as np
 
 import cosim
 from cosim import batch, scene, simulate
+from cosim.frames import front_from_cg
 from cosim.overrides import Override
 from cosim.qp import TracedQP
 from cosim.scene import Scene
@@ -122,16 +128,30 @@ def isolated_sumo(case: Case, fcd: bool, bridge: SumoBridge) -> float:
     return float(np.median(steps))
 
 
-def traced_qps(case: Case, bridge: SumoBridge) -> list[list[TracedQP]]:
+class Traced(NamedTuple):
+    """One run of a case, kept to be replayed piece by piece."""
+
+    qps: list[list[TracedQP]]  # per tick, the QPs it solved
+    placements: list[tuple[float, float, float, float, float]]  # per tick, place_ego's arguments
+
+
+def traced_run(case: Case, bridge: SumoBridge) -> Traced:
     """The QPs of one run of the case, tick by tick, their workspaces no longer recording (to be solved
-    again). A tick whose steer interval came out empty in ``Controller.step``'s test has no hard QP, only
-    the relaxed one; a tick with non-finite QP data has none, as in the loop (where its ``piqp_us`` is 0)."""
+    again), and where each tick placed the ego (its next state's front bumper [m], yaw [rad], speed
+    [m/s] and the acceleration [m/s^2] that took it there). A tick whose steer interval came out empty in
+    ``Controller.step``'s test has no hard QP, only the relaxed one; a tick with non-finite QP data has
+    none, as in the loop (where its ``piqp_us`` is 0)."""
     trace: list[list[TracedQP]] = []
-    simulate.run(case.scene, case.controller, bridge, _files(case.tmp, "trace", False), qp_trace=trace)
+    rec = simulate.run(case.scene, case.controller, bridge, _files(case.tmp, "trace", False), qp_trace=trace)
     for tick in trace:
         for traced in tick:
             traced.workspace.trace = None
-    return trace
+    p, ticks = case.scene.params, rec.ticks
+    placements = [
+        (*front_from_cg(p, nxt.ego_x_m, nxt.ego_y_m, nxt.ego_psi_rad), nxt.ego_psi_rad, nxt.ego_v_mps, now.accel_mps2)
+        for now, nxt in itertools.pairwise(ticks)
+    ]
+    return Traced(trace, placements)
 
 
 def _solve_tick(qps: list[TracedQP]) -> float:
@@ -150,6 +170,27 @@ def isolated_piqp(case: Case, trace: list[list[TracedQP]]) -> float:
     """Median per tick [us] of PIQP solving the QPs of one run again, one after another in a tight loop
     (each QP ``repeat`` times; the same workspaces, so the same setup + solve as in the loop)."""
     return float(np.median([_solve_tick(qps) for _ in range(case.repeat) for qps in trace]))
+
+
+def isolated_bridge(case: Case, fcd: bool, bridge: SumoBridge, placements: list[tuple]) -> float:
+    """Median per tick [us] of the tick's calls into SUMO besides its step, replayed with nothing else
+    between them: the scene in SUMO alone, as :func:`isolated_sumo` steps it, and after step ``k`` the
+    road users read (``SumoBridge.actors``) and the ego placed where the loop's run placed it at tick
+    ``k`` (``SumoBridge.place_ego``), these two timed, over ``repeat`` runs. Past the run's last placement
+    the ego is left to SUMO."""
+    calls: list[float] = []
+
+    def sense_and_place(k: int) -> None:
+        if k < len(placements):
+            t0 = perf_counter_ns()
+            bridge.actors()
+            bridge.place_ego(*placements[k])
+            calls.append((perf_counter_ns() - t0) * 1e-3)
+
+    for i in range(case.repeat):
+        files = _files(case.tmp, f"bridge{i}", fcd)
+        simulate.sumo_alone(case.scene, bridge, files, case.scene.scenario.ticks, after_step=sense_and_place)
+    return float(np.median(calls))
 
 
 def interleaved(case: Case, fcd: bool, bridge: SumoBridge, trace: list[list[TracedQP]]) -> tuple[float, float]:
@@ -244,7 +285,8 @@ def bench(
     result: dict = {"scenario": sc.name, "controller": controller, "dt_s": sc.dt_s, "runs": repeat}
     with tempfile.TemporaryDirectory(prefix="cosim-bench-") as tmp:
         case = Case(scene.build(sc), controller, repeat, Path(tmp))
-        trace = traced_qps(case, bridge)
+        traced = traced_run(case, bridge)
+        trace = traced.qps
         piqp_alone = isolated_piqp(case, trace)
         for mode in modes:
             fcd = FCD_MODES[mode]
@@ -253,6 +295,7 @@ def bench(
             stats["isolated_sumo_step_us_median"] = _r(sumo_alone)
             stats["isolated_piqp_us_median"] = _r(piqp_alone)
             stats["tick_over_isolated"] = round(stats["step_us_median"] / (sumo_alone + piqp_alone), 2)
+            stats["isolated_bridge_us_median"] = _r(isolated_bridge(case, fcd, bridge, traced.placements))
             sumo_mixed, piqp_mixed = interleaved(case, fcd, bridge, trace)
             stats["interleaved_sumo_step_us_median"] = _r(sumo_mixed)
             stats["interleaved_piqp_us_median"] = _r(piqp_mixed)

@@ -130,8 +130,10 @@ def test_bench_prints_one_json_object(workspace, capsys):
         sumo, piqp = run[f"{parts}_sumo_step_us_median"], run[f"{parts}_piqp_us_median"]
         # the printed parts are rounded to 0.01 us, the ratio to 0.01: within 0.015 of the ratio of the printed
         assert run[f"tick_over_{parts}"] == pytest.approx(run["step_us_median"] / (sumo + piqp), abs=0.015)
-    # the Python rest is what the tick spends outside SUMO's step and PIQP
+    # the Python rest is what the tick spends outside SUMO's step and PIQP; of it, the calls into SUMO
+    # (reading the road users, placing the ego) replayed alone take only a part
     assert 0 < run["python_us_median"] < run["step_us_median"]
+    assert 0 < run["isolated_bridge_us_median"] < run["python_us_median"]
     scaling = data["actors"]["no_fcd"]
     assert scaling["added_road_users"] == [0, 4]
     assert set(scaling["slope_us_per_road_user"]) >= {"step_us", "sumo_step_us", "controller_us"}
