@@ -83,6 +83,7 @@ def execute(
             on_ticks(sc.ticks)  # the tick loop is done: tables and figures next
         with older_objects_frozen():
             tab = metrics.tables(rec)
+            metrics.check_insertions(rec, tab.actors)
             row = metrics.summarize(rec, tab)
             if options.lean:
                 for tmp in tmps:

@@ -15,12 +15,14 @@ import pandas as pd
 import shapely
 
 from cosim import ssm, unsafe_entry
+from cosim.errors import InputError
 from cosim.simulate import Record
 from cosim.ssm import footprints
 from cosim.tables import ACTORS_COLUMNS, AXLE_COLUMNS, TIMESERIES_COLUMNS, ActorRow, SummaryRow, TickRow
 from cosim.tyres import Tyres
 
 STANDING_MPS = 0.1  # the ego stands below this speed [m/s]: SUMO's own halting threshold (its detectors, queues)
+INSERTION_TICKS = 2  # a road user first seen at most this many ticks after its depart_s was seen as SUMO inserted it
 
 
 def ego_footprints(rec: Record, ts: pd.DataFrame) -> np.ndarray:
@@ -83,6 +85,29 @@ def tables(rec: Record) -> RunTables:
         ts, ac, p.length_m, p.width_m, static_shapes=rec.static_shapes, footprints_of=(ego_poly, act_poly)
     )
     return RunTables(ts, ac[list(ACTORS_COLUMNS)], measures)
+
+
+def check_insertions(rec: Record, ac: pd.DataFrame) -> None:
+    """Raise :class:`InputError` when SUMO inserted a road user touching the ego: its first row in ``ac``
+    (the actors table), at most :data:`INSERTION_TICKS` ticks after its ``depart_s``, has a footprint gap
+    of 0. The summary would count that contact as the controller's collision. The loader rejects it for
+    a departure at t = 0 from the scenario alone (``clear_start``); at a later departure the ego is where
+    its run took it, which only the run knows."""
+    if not len(ac):
+        return
+    sc = rec.scene.scenario
+    first = ac.drop_duplicates("actor")  # the rows are in tick order
+    seen = dict(zip(first["actor"], zip(first["t_s"], first["gap_m"], strict=True), strict=True))
+    for i, a in enumerate(sc.actors):
+        if a.id not in seen:
+            continue
+        t, gap = seen[a.id]
+        if gap <= 0.0 and t <= a.depart_s + (INSERTION_TICKS + 0.5) * sc.dt_s:
+            raise InputError(
+                f"{sc.path}: actors[{i}]: SUMO inserted {a.id!r} touching the ego at t = {t:g} s (depart_s = "
+                f"{a.depart_s:g} s), a contact the summary would count as the controller's collision: "
+                "move it (depart_pos_m, lane) or change its depart_s"
+            )
 
 
 def status_counts(status: pd.Series) -> str:
