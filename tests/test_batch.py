@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import ROOT
+from conftest import MINIMAL_SCENARIO, ROOT
 
 import cosim
 from cosim import batch, cli, network
@@ -530,30 +530,6 @@ def test_frozen_collector_frees_the_cycles_made_inside():
     assert alive() is None and gc.get_freeze_count() == 0
 
 
-LATE_CAR = """
-description = "a car on the ego's lane departing at 2 s"
-network = "urban_straight"
-duration_s = 3.0
-dt_s = 0.01
-controllers = ["hoclf-hocbf-brake"]
-
-[ego]
-route = ["E0"]
-lane = 2
-depart_pos_m = 20.0
-speed_mps = 10.0
-
-[[actors]]
-id = "car"
-vclass = "passenger"
-route = ["E0"]
-lane = 2
-depart_pos_m = {front_m}
-depart_s = 2.0
-speed_mps = 10.0
-"""
-
-
 @pytest.mark.parametrize("front_m, inserted_on_ego", [(42.0, True), (70.0, False)])
 def test_a_road_user_inserted_onto_the_ego_fails_its_run(workspace, capsys, front_m, inserted_on_ego):
     """At 10 m/s from 20 m the ego's front is near 40 m at t = 2 s: a 5 m car departing then with its front
@@ -561,13 +537,18 @@ def test_a_road_user_inserted_onto_the_ego_fails_its_run(workspace, capsys, fron
     controller's: the run fails naming the actor (no tables written), rather than reporting a collision.
     The same car 28 m further on departs ahead of the ego, and its run is ok."""
     f = workspace / "scenarios" / "late_car.toml"
-    f.write_text(LATE_CAR.format(front_m=front_m))
+    f.write_text(MINIMAL_SCENARIO)
+    car = [f"actors.bike.{k}={v}" for k, v in
+           (("vclass", '"passenger"'), ("depart_pos_m", front_m), ("depart_s", 2.0), ("speed_mps", 10.0))]  # fmt: skip
+    sets = [a for s in [*car, "duration_s=3.0"] for a in ("--set", s)]
     out = workspace / "out"
-    code = cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd"])
+    code = cli.main(
+        ["run", str(f), "--out", str(out), "--no-figures", "--no-fcd", "--controller", "hoclf-hocbf-brake", *sets]
+    )
     row = pd.read_csv(out / "summary.csv").iloc[0]
     if inserted_on_ego:
         assert code == 1
-        assert row.status.startswith(f"error: {f}: actors[0]: SUMO inserted 'car' touching the ego at t = 2 s")
+        assert row.status.startswith(f"error: {f}: actors[0]: SUMO inserted 'bike' touching the ego at t = 2 s")
         assert not (out / "late_car" / "hoclf-hocbf-brake" / "timeseries.csv").exists()
     else:
         assert code == 0, capsys.readouterr().err

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from conftest import MINIMAL_SCENARIO
 
 from cosim import cli, scenario
 
@@ -15,23 +16,7 @@ def write(ws: Path, text: str, name: str = "bad.toml") -> Path:
     return p
 
 
-BASE = """
-network = "urban_straight"
-duration_s = 2.0
-dt_s = 0.01
-controllers = ["hoclf", "hoclf-hocbf"]
-[ego]
-route = ["E0"]
-lane = 2
-depart_pos_m = 20.0
-speed_mps = 10.0
-[[actors]]
-id = "bike"
-route = ["E0"]
-lane = 2
-depart_pos_m = 40.0
-speed_mps = 4.0
-"""
+BASE = MINIMAL_SCENARIO
 
 
 def test_base_scenario_loads(workspace):
