@@ -7,9 +7,11 @@ import random
 
 import pytest
 
-from cosim import barriers
-from cosim.config import VehicleParams
+from cosim import barriers, constraints
+from cosim.config import Gains, VehicleParams
 from cosim.reference import Projection
+from cosim.ssm import footprints
+from cosim.sumo_bridge import Actor
 from cosim.vehicle import State, coefficients, rk4_step
 
 P = VehicleParams()
@@ -276,3 +278,21 @@ def test_circles_rates_reads_any_obstacle_with_the_kinematics_the_same_way():
     assert rows[0] == rows[1] == rows[2] == rows[3]
     assert rows[0] == barriers.circle_rates(s, 11.0, rt, True, barriers.Circle(**kin), 2.0)
     assert rows[0].value == pytest.approx((2.0 - 12.0) ** 2 + (0.3 - 1.5) ** 2 - 4.0)
+
+
+@pytest.mark.parametrize("size_m", [(1.6, 0.65), (5.0, 1.8)])
+def test_a_road_user_on_its_barrier_circle_never_touches_the_ego(size_m):
+    """h >= 0 must mean no contact: a road user (bicycle, car) whose footprint centre is anywhere on its
+    barrier circle about the ego's CG, at any heading, keeps a footprint gap of at least the barrier margin
+    (the circle holds the ego's and the road user's circumradii apart)."""
+    length, width = size_m
+    gains = Gains()
+    ego = footprints(P.cg_to_center_m, 0.0, 0.0, P.length_m, P.width_m)[0]  # the ego's CG at the origin
+    actor = Actor("a", "x", 0.0, 0.0, 0.0, length, width, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5 * math.hypot(length, width))
+    (r,) = constraints.barrier_radii(gains, P.circumradius_m, [actor])
+    gaps = [
+        ego.distance(footprints(r * math.cos(b), r * math.sin(b), yaw, length, width)[0])
+        for b in [2 * math.pi * i / 72 for i in range(72)]
+        for yaw in [math.pi * j / 12 for j in range(12)]
+    ]
+    assert min(gaps) >= gains.barrier_margin_m - 1e-9

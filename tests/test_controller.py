@@ -301,12 +301,14 @@ def test_the_steer_only_hard_interval_is_the_one_its_rows_give():
 
     ctl = controller("hoclf-hocbf")
     rng = random.Random(11)
+    without_authority = 0  # draws whose interval is empty for a violated row the steer cannot change
     for _ in range(500):
         v = rng.uniform(0.5, 20.0)
         rt = rates(State(rng.uniform(-0.05, 0.05), rng.uniform(-0.4, 0.4), 0.0, 0.0, 0.0), C, v, P, False)
         rt = rt._replace(thd=rng.choice([rt.thd, 0.0, -rt.thd]))
         rows = [barriers.Terms(*(rng.uniform(-50, 50) for _ in range(4))) for _ in range(rng.randint(0, 4))]
-        rows += [barriers.Terms(1.0, 0.0, rng.uniform(-1, 1), 0.0)] * rng.randint(0, 1)  # no steer authority
+        # a row without steer authority, half of them violated (b < 0): no steer can meet it
+        rows += [barriers.Terms(rng.uniform(-1, 1), 0.0, rng.uniform(-5, 2), 0.0)] * rng.randint(0, 1)
         steer = (-0.1, 0.1)
         lo, hi = steer
         friction, bars = ctl._limit_blocks(v, rt, rows)
@@ -320,6 +322,8 @@ def test_the_steer_only_hard_interval_is_the_one_its_rows_give():
                 empty = True
         expected = None if empty or lo > hi else (lo, hi)
         assert ctl.hard_interval(v, rt, rows, steer) == expected
+        without_authority += empty
+    assert without_authority > 50  # the rows above leave it empty often enough to be tested
 
 
 @pytest.mark.parametrize("kind", ["hoclf-hocbf", "hoclf-hocbf-brake"])
