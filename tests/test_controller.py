@@ -178,6 +178,50 @@ def test_braking_controller_brakes_hard_when_relaxed():
     assert cmd.relaxed and cmd.accel_mps2 == pytest.approx(-lim.decel_max_mps2, abs=1e-4)
 
 
+def test_a_relaxed_braking_tick_brakes_at_the_limit_where_braking_eases_nothing():
+    """A violated barrier row that neither the steer nor the acceleration changes (lglf = lga = 0): the
+    relaxed QP still brakes at the limit (its linear cost on a), never speeds up."""
+    lim = Limits()
+    ctl = controller("hoclf-hocbf-brake", lim)
+    row = barriers.Terms(-1.0, -2.0, 0.0, 0.0, 0.0)
+    cmd = ctl.step(V, Rates(0.0, 5.0, 0.0), ClfRow(0.0, 0.0, 1.0), [row], [], V)
+    assert cmd.relaxed and cmd.accel_mps2 == pytest.approx(ctl.accel_interval(V)[0], abs=1e-4)
+
+
+def test_the_relaxed_retry_finds_the_same_minimiser():
+    """The retry solves the relaxed QP again with its whole cost (P and c) divided by its largest weight:
+    the same steer and acceleration, to within PIQP's tolerance at that scale."""
+    ctl = controller("hoclf-hocbf-brake")
+    row = barriers.Terms(-1.0, -2.0, 0.0, 0.0, 0.0)
+    assert ctl.step(V, Rates(0.0, 5.0, 0.0), ClfRow(0.0, 0.0, 1.0), [row], [], V).relaxed
+    ws = ctl._workspace(1, 1, 0)
+    first, retry = ws.solve(), ws.solve_retry()
+    assert first.status == retry.status == qp.SOLVED
+    steer, accel = ws.layout.steer_col, ws.layout.accel_col
+    assert retry.x[steer] == pytest.approx(first.x[steer], abs=1e-3)  # [rad]; the rate limit is 8e-3 a tick
+    assert retry.x[accel] == pytest.approx(first.x[accel], abs=1e-3)  # [m/s^2]
+
+
+def test_the_last_resort_steers_for_the_widest_margin_at_its_braking():
+    """The last resort brakes fully and takes the steer (within rate and friction limits) whose smallest
+    barrier margin ``b - a_steer delta - a_accel accel`` is the largest, at that braking: here braking
+    eases the second row by 40, so only the first (delta <= 0) is left to widen, by steering right."""
+    ctl = controller("hoclf-hocbf-brake")
+    rt = Rates(0.0, 1.0, 0.0)
+    bars = qp.Rows([1.0, -1.0], [0.0, 5.0], [0.0, -0.5])
+    accel, steer = ctl.accel_interval(V)[0], ctl.steer_interval()  # before the call moves the steer
+    lo, hi = ctl._friction_interval(V, rt, accel, steer)
+    cmd = ctl._last_resort(V, rt, steer, bars, "max_iter", 0.0)
+    assert cmd.fallback and cmd.accel_mps2 == accel
+
+    def margin(d: float) -> float:
+        return min(b - a * d - c * accel for a, c, b in zip(bars.steer, bars.accel, bars.bound, strict=True))
+
+    grid = [lo + (hi - lo) * i / 200 for i in range(201)]
+    assert lo <= cmd.steer_rad <= hi and margin(cmd.steer_rad) >= max(map(margin, grid)) - 1e-12
+    assert cmd.steer_rad == pytest.approx(lo)
+
+
 def test_max_margin_steer_finds_the_crossing():
     # rows: d <= 0.2 (margin 0.2 - d) and -d <= 0.1 (margin 0.1 + d): best at d = 0.05
     assert max_margin_steer([1.0, -1.0], [0.2, 0.1], -0.5, 0.5) == pytest.approx(0.05)
