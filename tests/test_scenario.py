@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
 from conftest import MINIMAL_SCENARIO
 
 from cosim import cli, scenario
+from cosim.errors import InputError
+from cosim.network import load_network
 
 
 def write(ws: Path, text: str, name: str = "bad.toml") -> Path:
@@ -283,6 +286,22 @@ def test_a_left_turn_too_fast_for_the_road_is_rejected(workspace, capsys):
     err = capsys.readouterr().err.strip()
     assert "ego.speed_mps: the route's tightest curve has a radius of" in err and "more than mu g" in err
     assert len(err.splitlines()) == 1 and not (workspace / "out").exists()
+
+
+@pytest.mark.parametrize("factor, ok", [(0.98, True), (1.02, False)])
+def test_the_left_turn_speed_limit_is_friction(workspace, factor, ok):
+    """fars210's left turn: a speed just under sqrt(mu g R) of its tightest curve loads, just over is refused."""
+    f = workspace / "scenarios" / "fars210.toml"
+    sc = scenario.load(f)
+    radius = scenario.tightest_radius_m(load_network(sc.network.net_file).net, sc.ego.route, sc.ego.lane)
+    speed = factor * math.sqrt(sc.limits.lat_accel_max_mps2 * radius)
+    text = f.read_text().replace("speed_mps = 7.0", f"speed_mps = {speed!r}", 1)
+    path = write(workspace, text, "turn.toml")
+    if ok:
+        assert scenario.load(path).ego.speed_mps == speed
+    else:
+        with pytest.raises(InputError, match="ego.speed_mps: the route's tightest curve"):
+            scenario.load(path)
 
 
 def test_check_validates_without_running(workspace, capsys):

@@ -323,6 +323,17 @@ def test_run_measures_bicycle_hit_wall_not_reached():
     assert run["impact_speed_mps"] == pytest.approx(math.hypot(10, 5))
 
 
+def test_run_measures_two_first_contacts_at_one_tick_give_the_larger_impact_speed():
+    # the wall's face at x = -0.5 is reached at t = 1.7503 s, when the bicycle's contact begins: both first
+    # touch at the tick of 1.76 s, the wall at 10 m/s, the bicycle at |(10, -5)| = 11.18 m/s
+    ts, ac = run_tables(bike_y0=-10.0185, wall_x=0.5)
+    _, run = ssm.run_measures(ts, ac, EGO_L, EGO_W)
+    assert run["t_first_contact_s"] == pytest.approx(1.76, abs=1e-9)
+    first = ac[ac["gap_m"] <= 0].groupby("actor")["t_s"].min()
+    assert first.to_dict() == pytest.approx({"b0": 1.76, "wall": 1.76}, abs=1e-9)
+    assert run["impact_speed_mps"] == pytest.approx(math.hypot(10, 5))
+
+
 def test_run_measures_pet_without_contact():
     ts, ac = run_tables(bike_y0=-17.0185, wall_x=60.0)
     _, run = ssm.run_measures(ts, ac, EGO_L, EGO_W)

@@ -36,6 +36,12 @@ def test_axle_loads_and_friction_use():
     assert ax.front_friction_use == pytest.approx(1.0) and ax.rear_friction_use == 0.0
     lin = Tyres(VehicleParams(tyre="linear"), MU).axles(0.0, 0.0, 10.0, 0.7)
     assert lin.front_friction_use > 2.0  # the linear tyre asks for more than the road gives
+    spin = t.axles(0.0, 3.0, 10.0, 0.0)  # 3 rad/s of yaw at 10 m/s, no steer: the rear axle slides too
+    assert spin.rear_slip_rad < -t.rear.slide_rad and spin.rear_friction_use == pytest.approx(1.0)
+    grip = t.axles(0.02, 0.3, 10.0, 0.05)  # both axles grip: each axle's force over its own load
+    assert 0.0 < grip.rear_friction_use < 1.0
+    assert grip.rear_friction_use == pytest.approx(abs(grip.rear_force_n) / (MU * t.fz_rear_n), rel=1e-12)
+    assert grip.front_friction_use == pytest.approx(abs(grip.front_force_n) / (MU * t.fz_front_n), rel=1e-12)
 
 
 def test_fiala_plant_corners_within_friction_where_the_linear_one_does_not():
