@@ -18,16 +18,20 @@ import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import NamedTuple
+from xml.sax import SAXParseException
 
 import pandas as pd
 
 from cosim.config import VehicleParams
 from cosim.errors import InputError
+from cosim.network import load_network
 from cosim.scenario import VCLASS_SIZE_M
 from cosim.sumo_bridge import EGO, SumoBridge, SumoError
 
 OBSTACLES_FILE = "obstacles.json"
 MIN_STEP_S = 0.001  # SUMO's smallest step length
+MAX_ANGLE_DEG = 360.0  # SUMO writes angles in [0, 360); far larger ones made moveToXY spin without end
+MAX_SIZE_M = 100.0  # a road user's length or width: above it, or not above 0, the record is damaged
 
 
 def read_fcd(path: Path) -> list[tuple[float, dict[str, tuple[float, float, float]]]]:
@@ -58,10 +62,10 @@ def _scenario_road_user_sizes(path: Path) -> dict[str, tuple[float, float, str]]
 def _road_user_sizes(path: Path) -> dict[str, tuple[float, float, str]]:
     """(length, width [m], vClass) of every road user of the run's ``actors.csv``."""
     ac = pd.read_csv(path)
-    return {
+    return _checked_sizes({
         str(row.actor): (float(row.length_m), float(row.width_m), str(row.kind))
         for row in ac[ac["kind"] != "static"].drop_duplicates("actor").itertuples()
-    }
+    })  # fmt: skip
 
 
 class Records(NamedTuple):
@@ -74,7 +78,17 @@ class Records(NamedTuple):
 
 
 # what reading a damaged record raises (parsers, missing keys and columns, wrong types, a bad vehicle size)
-RECORD_ERRORS = (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError, ET.ParseError)
+RECORD_ERRORS = (
+    OSError,
+    ValueError,
+    KeyError,
+    TypeError,
+    AttributeError,
+    IndexError,
+    ET.ParseError,
+    SAXParseException,
+    InputError,
+)
 
 
 def _record(folder: Path, name: str, read):
@@ -93,6 +107,14 @@ def _net_file(path: Path) -> str:
     _, root = next(ET.iterparse(net, events=("start",)))  # the first element, before SUMO reads it all
     if root.tag != "net":
         raise ValueError(f"net_file {net!r} is not a SUMO network (its root is <{root.tag}>)")
+    # parsed whole (and its shapes checked) before SUMO reads it: SUMO crashed on a network without edges
+    # and printed its own lines for a truncated one
+    try:
+        edges = load_network(net).net.getEdges()
+    except (KeyError, ValueError, TypeError, AttributeError, IndexError, SAXParseException) as e:
+        raise ValueError(f"net_file {net!r} does not read as a SUMO network ({type(e).__name__}: {e})") from None
+    if not any(not e.getID().startswith(":") for e in edges):
+        raise ValueError(f"net_file {net!r} has no edge")
     return net
 
 
@@ -109,9 +131,23 @@ def _steps(path: Path) -> list[tuple[float, dict[str, tuple[float, float, float]
     times = [t for t, _ in steps]
     if not steps or any(b - a < MIN_STEP_S for a, b in zip(times, times[1:], strict=False)):
         raise ValueError(f"expected time steps in increasing time, {MIN_STEP_S} s apart or more (SUMO's grid)")
+    if not all(map(math.isfinite, times)):
+        raise ValueError("a time step's time is not a finite number")
     if not all(math.isfinite(c) for _, veh in steps for xya in veh.values() for c in xya):
         raise ValueError("a vehicle's x, y or angle is not a finite number")
+    if any(abs(angle) > MAX_ANGLE_DEG for _, veh in steps for _, _, angle in veh.values()):
+        raise ValueError(f"a vehicle's angle is beyond +-{MAX_ANGLE_DEG:g} degrees")
     return steps
+
+
+def _checked_sizes(sizes: dict[str, tuple[float, float, str]]) -> dict[str, tuple[float, float, str]]:
+    """``sizes`` (vehicle -> length, width [m], vClass) if each is a size and class a run can have."""
+    for vid, (length, width, vclass) in sizes.items():
+        if vclass not in VCLASS_SIZE_M:
+            raise ValueError(f"{vid}: vClass {vclass!r} is none of {', '.join(VCLASS_SIZE_M)}")
+        if not (0.0 < length <= MAX_SIZE_M and 0.0 < width <= MAX_SIZE_M):
+            raise ValueError(f"{vid}: a size of {length!r} x {width!r} m (expected above 0, at most {MAX_SIZE_M:g})")
+    return sizes
 
 
 def read_records(folder: Path) -> Records:

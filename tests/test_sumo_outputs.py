@@ -3,6 +3,7 @@ every bicyclist of the shipped scenarios moves continuously at the speed SUMO re
 
 from __future__ import annotations
 
+import json
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -206,14 +207,46 @@ DAMAGED_RECORDS = {  # file: (what is written into it, what the one line says)
                 ('<fcd-export><timestep time="1.00"/><timestep time="1.00"/></fcd-export>', "increasing time"),
                 ('<fcd-export><timestep time="0.00"><vehicle id="ghost" x="1" y="1" angle="0"/></timestep>'
                  '</fcd-export>',
-                 "vehicle 'ghost' is not in scenario.toml")],
-    "actors.csv": [("", "EmptyDataError"), ("a,b\n1,2\n", "KeyError: 'kind'")],
+                 "vehicle 'ghost' is not in scenario.toml"),
+                # SUMO's moveToXY spun without end on this angle
+                ('<fcd-export><timestep time="0.00"><vehicle id="ego" x="1" y="1" angle="1e300"/></timestep>'
+                 '</fcd-export>', "angle is beyond +-360 degrees"),
+                ('<fcd-export><timestep time="nan"><vehicle id="ego" x="1" y="1" angle="0"/></timestep>'
+                 '</fcd-export>', "time is not a finite number")],
+    "actors.csv": [("", "EmptyDataError"), ("a,b\n1,2\n", "KeyError: 'kind'"),
+                   ("t_s,actor,kind,length_m,width_m\n0,o1,spaceship,1.6,0.65\n",
+                    "vClass 'spaceship' is none of bicycle, passenger"),  # SUMO's own error, a traceback
+                   ("t_s,actor,kind,length_m,width_m\n0,o1,bicycle,nan,0.65\n", "a size of nan x 0.65 m"),
+                   ("t_s,actor,kind,length_m,width_m\n0,o1,bicycle,1.6,0\n", "a size of 1.6 x 0.0 m")],
     "scenario.toml": [("[vehicle]\nwidth_m = -1.0\n", "width_m: expected a positive value"),
                       ("vehicle = 3\n", "AttributeError")],
     "provenance.json": [("{}", "KeyError: 'net_file'"), ('{"net_file": "/nowhere/x.net.xml"}', "is no file here"),
                         ("[]", "TypeError")],
     "obstacles.json": [('{"o1": [1, 2]}', "TypeError"), ("[1]", "AttributeError"), ("{bad", "JSONDecodeError")],
 }  # fmt: skip
+
+
+TRUNCATED_NET = (NETWORKS / "crossroads" / "crossroads.net.xml").read_text()[:3000]
+
+
+@pytest.mark.parametrize("net, message", [("<net/>", "KeyError: 'version'"), (TRUNCATED_NET, "SAXParseException"),
+                                          ('<net version="1.20"/>', "has no edge")])  # fmt: skip
+def test_replay_of_a_run_whose_network_is_damaged_names_provenance(tmp_path, capsys, net, message):
+    """SUMO crashed (exit 139) on a network without edges and printed its own lines for a truncated one:
+    the network is read whole before SUMO starts, and a damaged one is one line, exit 2."""
+    out = tmp_path / "out"
+    assert cli.main(["run", str(SCENARIOS / "ncap_cbna.toml"), "--controller", "hoclf", "--out", str(out),
+                     "--no-figures"]) == 0  # fmt: skip
+    folder = out / "ncap_cbna" / "hoclf"
+    bad = tmp_path / "bad.net.xml"
+    bad.write_text(net)
+    record = json.loads((folder / "provenance.json").read_text())
+    (folder / "provenance.json").write_text(json.dumps({**record, "net_file": str(bad)}))
+    capsys.readouterr()
+    assert cli.main(["replay", str(folder)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"cosim: error: {folder / 'provenance.json'}: ") and message in err[0]
+    assert not list(folder.glob(".*"))
 
 
 def test_replay_of_damaged_records_names_the_file(tmp_path, capsys):
