@@ -30,7 +30,7 @@ from cosim.sumo_bridge import EGO, SumoBridge, SumoError
 
 OBSTACLES_FILE = "obstacles.json"
 MIN_STEP_S = 0.001  # SUMO's smallest step length
-MAX_ANGLE_DEG = 360.0  # SUMO writes angles in [0, 360); far larger ones made moveToXY spin without end
+MAX_ANGLE_DEG = 360.0  # SUMO writes angles in [0, 360); with 1e300 the replay ran on for 10 min and more
 MAX_SIZE_M = 100.0  # a road user's length or width: above it, or not above 0, the record is damaged
 
 

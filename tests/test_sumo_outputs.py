@@ -208,7 +208,7 @@ DAMAGED_RECORDS = {  # file: (what is written into it, what the one line says)
                 ('<fcd-export><timestep time="0.00"><vehicle id="ghost" x="1" y="1" angle="0"/></timestep>'
                  '</fcd-export>',
                  "vehicle 'ghost' is not in scenario.toml"),
-                # SUMO's moveToXY spun without end on this angle
+                # the replay ran on for 10 min and more with this angle
                 ('<fcd-export><timestep time="0.00"><vehicle id="ego" x="1" y="1" angle="1e300"/></timestep>'
                  '</fcd-export>', "angle is beyond +-360 degrees"),
                 ('<fcd-export><timestep time="nan"><vehicle id="ego" x="1" y="1" angle="0"/></timestep>'
