@@ -92,15 +92,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:  # the run under way cleaned its folder (batch.execute); its row says so
             interrupted = True
     rows += [batch.status_row(sc.name, c, "interrupted") for c in controllers[len(rows) :]]
-    _print_rows(rows)
     from cosim.report import write_report
 
+    # the files first, then the printing: a reader that closes standard output early (| head) must not
+    # leave the folder's summary of the runs before
     with batch.folder_lock(out):  # another cosim run into the folder merges before or after, not during
         batch.merge_summary(out, rows)  # the folder's summary and report stay consistent
-        if interrupted:  # as a batch: the summary of what finished, no report (it draws figures)
-            print(f"cosim: interrupted; wrote {out / 'summary.csv'}", file=sys.stderr)
-            return 130
-        _, md = write_report(out)
+        # interrupted: as a batch, the summary of what finished and no report (it draws figures)
+        md = None if interrupted else write_report(out)[1]
+    _print_rows(rows)
+    if interrupted:
+        print(f"cosim: interrupted; wrote {out / 'summary.csv'}", file=sys.stderr)
+        return 130
     print(f"wrote {out / sc.name}/, {out / 'summary.csv'} and {md}")
     return _failed_runs(rows, out)
 

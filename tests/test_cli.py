@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+import pandas as pd
+
 from cosim import cli
 
 
@@ -45,3 +47,26 @@ def test_worker_count_and_a_closed_standard_output(tmp_path, capsys):
     proc.stdout.close()
     err = proc.stderr.read()
     assert proc.wait(timeout=60) == 1 and err == "cosim: error: standard output: Broken pipe (its reader closed it)\n"
+
+
+def test_a_run_whose_reader_closes_early_still_writes_the_folder_summary(tmp_path):
+    """`cosim run ... | head -1`: the run's folder summary and report are written before anything is
+    printed, so a reader that leaves early leaves them whole (when it left before the table's last write,
+    the folder kept the summary of the runs before, or none)."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    out = tmp_path / "out"
+    code = "import sys; from cosim.cli import main; sys.exit(main(sys.argv[1:]))"
+    args = ["run", "scenarios/ncap_cbna.toml", "--controller", "hoclf", "--no-figures", "--out", str(out)]
+    env = os.environ | {"PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-c", code, *args], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True, env=env)  # fmt: skip
+    proc.stdout.close()  # before anything is printed: the first line printed finds no reader
+    assert proc.wait(timeout=120) == 1
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary.controller) == ["hoclf"] and list(summary.status) == ["ok"]
+    assert (out / "report.md").exists()
