@@ -67,6 +67,8 @@ def test_set_overrides_a_run_and_the_run_folder_says_so(workspace):
         ("actors.bik.speed_mps=3", "--set actors.bik.speed_mps=3: no actor 'bik'; the file has 'bike'"),
         ("actors.bike.script.4.at_s=1", "--set actors.bike.script.4.at_s=1: actors.bike.script has steps 0..1"),
         ("actors.bike.script.2.at_s=1", "--set actors.bike.script.2.at_s=1: actors.bike.script has steps 0..1"),
+        # a sweep's --set must not reach a swept step by another spelling of its index
+        ("actors.bike.script.00.at_s=1", "actors.bike.script: expected a step index 0..1, got '00'"),
         ("ego.speed_mps=100", "ego.speed_mps: expected at least 0.5 and at most 50, got 100.0"),
         ("ego.sped_mps=1", "ego.sped_mps: unknown key"),
         ("ego.speed_mps.x=1", "ego.speed_mps is not a table"),
