@@ -422,8 +422,14 @@ def columns(spec: Spec) -> list[str]:
     return ["variant", *spec.axes, "controller", *summary, "variant_sha256"]
 
 
+def cell(value: object) -> object:
+    """A swept value as runs.csv holds it: a list or table as its TOML text (one value of a grid axis, as
+    a rerun reads it back from the file), anything else as it is."""
+    return tomlfile.value(value) if isinstance(value, (list, dict)) else value
+
+
 def _row(pl: Plan, vid: str, controller: str, summary: dict) -> dict:
-    values = pl.values[vid]
+    values = {path: cell(v) for path, v in pl.values[vid].items()}
     return {"variant": vid, **values, **summary, "controller": controller, "variant_sha256": pl.sha[vid]}
 
 

@@ -358,3 +358,28 @@ def test_a_worker_killed_during_a_run_is_that_runs_row(project):
     assert len(dead) == 1 and (df.status == "ok").sum() == 15
     assert f"ncap_cbna.{dead.variant.iloc[0]}" == victim.parent.name and dead.controller.iloc[0] == victim.name
     assert (victim / "sumo.log").exists() and not list(out.rglob("*.part"))
+
+
+def test_an_axis_of_lists_is_one_value_per_list(project, capsys):
+    """A grid axis whose values are lists (a route) or random choices of them: each list is one value of the
+    axis, in runs.csv as its TOML text, in rates.csv and the heatmap as such; a rerun reads the rows back
+    and runs nothing again (the lists made rates.csv's grouping fail after every run was done)."""
+    spec = project / "sweeps" / "routes.toml"
+    spec.write_text("""
+base = "../scenarios/ncap_cbna.toml"
+controllers = ["hoclf"]
+heatmap = ["ego.route", "ego.speed_mps"]
+[grid]
+"ego.route" = [["W2C", "C2E"]]
+"ego.speed_mps" = [10.0, 11.11]
+duration_s = [4.5]
+""")
+    out = project / "results" / "routes"
+    for ran in (2, 0):
+        assert cli.main(["sweep", str(spec), "--out", str(out), "--quiet", "--workers", "1"]) == 0
+        assert capsys.readouterr().out.startswith(f"2 runs ({ran} now, {2 - ran} from before), 2 ok")
+        runs = pd.read_csv(out / "runs.csv")
+        assert list(runs["ego.route"]) == ['["W2C", "C2E"]'] * 2
+        rates = pd.read_csv(out / "rates.csv", keep_default_na=False)
+        assert rates[rates.axis == "ego.route"][["value", "runs"]].values.tolist() == [['["W2C", "C2E"]', 2]]
+        assert (out / "heatmap_hoclf.png").exists()
