@@ -1160,7 +1160,8 @@ def _comparison_lane_use(ax: plt.Axes, runs: pd.DataFrame, width: float) -> None
     """The lane-use tick counts of every run, stacked (a tick can count in more than one class)."""
     x, base = runs["x"].to_numpy(), np.zeros(len(runs))
     for col, flag in LANE_USE_TICKS.items():
-        v = pd.to_numeric(runs[col], errors="coerce").fillna(0.0).to_numpy() if col in runs else np.zeros(len(runs))
+        v = pd.to_numeric(runs[col], errors="coerce").to_numpy(float) if col in runs else np.zeros(len(runs))
+        v = np.where(np.isfinite(v), v, 0.0)  # a count that is no number (a damaged summary): no bar
         _bars(ax, x, base, v, width, USE_FLAGS[flag][0])
         base = base + v
     ax.set_ylim(0.0, max(float(base.max()) if len(base) else 0.0, 10.0) * 1.08)

@@ -7,6 +7,7 @@ simulated twice.
 
 from __future__ import annotations
 
+import math
 import struct
 from pathlib import Path
 
@@ -223,6 +224,9 @@ def test_comparison_shows_gap_collisions_and_lane_use(runs):
         assert [t.get_text() for t in use.get_xticklabels()] == [COLLIDES, AVOIDS] * 2
     finally:
         report.plt.close(fig)
+    # a damaged summary's counts (no number, infinite) draw no bar rather than fail the axis limits
+    damaged = df.assign(oncoming_ticks=[math.inf, "x", 0, 120], sidewalk_ticks=-math.inf)
+    report.plt.close(report.comparison_figure(damaged))
 
 
 def test_report_has_the_columns_and_inline_figures(runs, capsys):
