@@ -363,6 +363,7 @@ class Controller:
         amax = self._lat_accel_max_mps2
         k, f = v * rt.thd, v * rt.thf  # v theta' = f + k delta + ka a
         a3, a4 = self._cbf_a3, self._cbf_a4
+        rows = [h if isinstance(h, Terms) else Terms(*h) for h in rows]  # a row as any sequence, as elsewhere
         bar_steer = [-h.lglf for h in rows]
         bar_bound = [h.lf2 + a3 * h.d1 + a4 * h.value for h in rows]
         if not self.accel_input:
