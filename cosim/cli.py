@@ -127,7 +127,7 @@ def _out_folder(text: str) -> Path:
 
 
 def _check_display() -> None:
-    """``--gui`` opens sumo-gui's window: on Linux it needs a display (else SUMO retries for a minute)."""
+    """``--gui`` opens sumo-gui's window: on Linux it needs a display (else sumo-gui ends at once)."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise InputError("--gui: no display (DISPLAY and WAYLAND_DISPLAY are unset): sumo-gui cannot open its window")
 

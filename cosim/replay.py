@@ -184,7 +184,7 @@ def replay(folder: Path, bridge: SumoBridge) -> float:
         try:
             bridge.start_replay(net_file, dt, str(folder / ".replay.log"))
         except SumoError as e:
-            raise InputError(f"{folder / 'provenance.json'}: net_file {net_file}: {e}") from None
+            raise InputError(f"{folder}: the replay did not start: {e}") from None  # the records were read
         for oid, shape in obstacles.items():
             bridge.add_obstacle(oid, shape)
         present: set[str] = set()

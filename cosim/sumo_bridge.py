@@ -271,7 +271,10 @@ class SumoBridge:
             self._launch(args)
             self._version = self._s.getVersion()[1]
         except SUMO_ERRORS as e:
-            raise SumoError(f"SUMO could not load {net_file}: {e}") from None
+            why = str(e)
+            if self.client == "traci" and why == "Could not connect.":  # traci's words when SUMO ended first
+                why = f"{self.program} ended before it took the TraCI connection (its message on stderr says why)"
+            raise SumoError(f"SUMO could not load {net_file}: {why}") from None
         self.running = True
         self.static = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
@@ -282,9 +285,13 @@ class SumoBridge:
         if self.client == "traci":
             gui = ["--start", "--quit-on-end", "--delay", repr(self.gui_delay_ms)] if self.program == "sumo-gui" else []
             # traci prints each retry of its connection to the starting SUMO ("Retrying in 1 seconds") to
-            # standard output, where bench's JSON goes; a connection that fails raises all the same
+            # standard output, where bench's JSON goes; a connection that fails raises all the same. A port
+            # of our choosing: without one, traci starts SUMO again on another port each time SUMO ends
+            # before it connects, 60 times (sumo-gui without a usable display: a minute, 60 error lines)
+            from sumolib.miscutils import getFreeSocketPort
+
             with contextlib.redirect_stdout(io.StringIO()):
-                self._s.start([sumo_binary(self.program), *args, *gui])
+                self._s.start([sumo_binary(self.program), *args, *gui], port=getFreeSocketPort())
         elif SumoBridge._started_once:
             libsumo.load(args)
         else:

@@ -70,3 +70,17 @@ def test_a_run_whose_reader_closes_early_still_writes_the_folder_summary(tmp_pat
     summary = pd.read_csv(out / "summary.csv")
     assert list(summary.controller) == ["hoclf"] and list(summary.status) == ["ok"]
     assert (out / "report.md").exists()
+
+
+def test_gui_without_a_usable_display_fails_at_once(tmp_path, monkeypatch, capfd):
+    """sumo-gui that cannot open its display ends before TraCI connects: the run fails after one start,
+    with one line of SUMO's and cosim's own (traci had started it again 60 times, a minute and 60 lines)."""
+    from conftest import ROOT
+
+    monkeypatch.setenv("DISPLAY", ":99")  # set, but no X server behind it
+    args = ["run", str(ROOT / "scenarios" / "ncap_cbna.toml"), "--gui", "--controller", "hoclf", "--no-figures"]
+    assert cli.main([*args, "--out", str(tmp_path)]) == 1
+    err = capfd.readouterr().err
+    assert err.count("openDisplay") == 1, err
+    status = pd.read_csv(tmp_path / "summary.csv").status[0]
+    assert "sumo-gui ended before it took the TraCI connection" in status
