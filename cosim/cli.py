@@ -303,18 +303,26 @@ def cmd_networks(args: argparse.Namespace) -> int:
     if args.name is not None and (Path(args.name).name != args.name or args.name in ("", ".", "..")):
         raise InputError(f"networks {args.action} {args.name}: NAME is a folder of {base}, not a path (see --dir)")
     nets = [Network(args.name, base / args.name)] if args.name else all_networks(base)
+    failed = []  # building every network: one that fails is its line, and the others are built
     for n in nets:
         if not n.folder.is_dir():
             raise InputError(f"{n.folder}: no such network folder")
         if args.action == "build" and not n.sources() and n.net_file.exists():
             print(f"{n.name}: a .net.xml only, its own source: nothing to build ({n.net_file})")
         elif args.action == "build":
-            n.build()
+            try:
+                n.build()
+            except InputError as e:
+                if args.name:
+                    raise
+                print(f"cosim: error: {e}", file=sys.stderr)
+                failed.append(n.name)
+                continue
             print(f"built {n.net_file}")
         else:
             state = f"stale: changed {', '.join(n.changed_files())}" if n.is_stale() else "up to date"
             print(f"{n.name}: {state} ({n.net_file})")
-    return 0
+    return 2 if failed else 0
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

@@ -58,6 +58,14 @@ def test_networks_command(workspace, capsys):
     assert "urban_straight: up to date" in capsys.readouterr().out
     assert cli.main(["networks", "build", "urban_straight", "--dir", str(workspace / "networks")]) == 0
     assert cli.main(["networks", "build", "nope", "--dir", str(workspace / "networks")]) == 2
+    # building all: a network whose sources are broken is its line, and the ones after it are built
+    (workspace / "networks" / "driveway" / "driveway.nod.xml").write_text("<nodes><node id=")
+    capsys.readouterr()
+    assert cli.main(["networks", "build", "--dir", str(workspace / "networks")]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("cosim: error: ") and "driveway" in err[0], err
+    assert f"built {workspace / 'networks' / 'urban_straight' / 'urban_straight.net.xml'}" in captured.out
 
 
 def test_lane_geometry_from_sumolib():
