@@ -67,7 +67,8 @@ def _rates(controller: str, axis: str, value: object, g: pd.DataFrame) -> dict:
     n = len(ok)
     k = int(_collided(ok).sum())
     lo, hi = wilson(k, n)
-    gaps = pd.to_numeric(ok["min_gap_m"], errors="coerce").dropna().to_numpy()
+    gaps = pd.to_numeric(ok["min_gap_m"], errors="coerce").to_numpy(float)
+    gaps = gaps[np.isfinite(gaps)]  # a gap that is no number (an edited runs.csv) is left out, as a NaN is
     q = np.quantile(gaps, [0.05, 0.5, 0.95]) if len(gaps) else [math.nan] * 3
     row = {
         "controller": controller, "axis": axis, "value": value, "runs": n, "failed": len(g) - n,

@@ -13,6 +13,7 @@ import subprocess
 import sys
 import time
 import tomllib
+import warnings
 from pathlib import Path
 
 import pandas as pd
@@ -276,6 +277,11 @@ def test_rates_tell_relaxed_while_moving_and_stopped_at_the_end_apart():
     r = sweep_report.rates(df, []).iloc[0]
     assert (r.runs, r.failed, r.relaxed_rate, r.relaxed_moving_rate, r.stopped_at_end_rate) == (4, 1, 0.5, 0.25, 0.25)
     assert r.fallback_rate == r.offroad_rate == r.oncoming_rate == 0.0
+    # gaps that are no number (an edited runs.csv: "inf", "x") are left out of the gap quantiles, quietly
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = sweep_report.rates(df.assign(min_gap_m=[1.0, math.inf, "x", 3.0, nan]), []).iloc[0]
+    assert (r.min_gap_p05, r.min_gap_p50, r.min_gap_p95) == pytest.approx((1.1, 2.0, 2.9))
 
 
 def _as_from_a_terminal() -> None:
