@@ -133,6 +133,11 @@ CASES = [
         "actors[0].depart_s: expected at most duration_s = 2.0, got 30.0",
     ),
     (
+        "departure just after the end",
+        lambda t: t.replace("speed_mps = 4.0", "speed_mps = 4.0\ndepart_s = 2.01"),
+        "actors[0].depart_s: expected at most duration_s = 2.0, got 2.01",
+    ),
+    (
         "script route elsewhere",
         lambda t: t + '[[actors.script]]\nat_s = 1.0\nroute = ["W0"]\n',
         "actors[0].script[0].route[0]: a new route must start on the actor's route",
@@ -338,6 +343,12 @@ def test_a_script_waiting_for_a_crossing_that_never_comes_is_an_input_error(work
         (("depart_pos_m = 40.0", "depart_pos_m = 14.0\ndepart_lat_m = 0.0"), None),  # behind the rear bumper
         ((BASE, BASE + '[[obstacles]]\nid = "barrel"\nedge = "E0"\nlane = 2\npos_m = 18.0\nradius_m = 0.5\n'),
          "obstacles[0].pos_m: 'barrel' touches the ego's footprint at its start"),
+        # beside the ego (its side 0.9 m from the lane centre): 0.4 m off it touches, 0.55 m off does not
+        ((BASE, BASE + '[[obstacles]]\nid = "barrel"\nedge = "E0"\nlane = 2\npos_m = 18.0\nradius_m = 0.5\n'
+                       'lat_m = 1.3\n'),
+         "obstacles[0].pos_m: 'barrel' touches the ego's footprint at its start"),
+        ((BASE, BASE + '[[obstacles]]\nid = "barrel"\nedge = "E0"\nlane = 2\npos_m = 18.0\nradius_m = 0.5\n'
+                       'lat_m = 1.45\n'), None),
     ],
 )  # fmt: skip
 def test_a_road_user_or_obstacle_on_the_ego_at_the_start_is_an_input_error(workspace, capsys, edit, message):
