@@ -155,3 +155,26 @@ def test_every_run_says_what_produced_it(results):
     assert info["versions"]["piqp"] and info["versions"]["python"]
     assert info["net_sha256"] == load_network(info["net_file"]).sha256
     assert (folder / "scenario.toml").read_bytes() == (SCENARIOS / "dynamic_obstacle.toml").read_bytes()
+
+
+def test_a_last_resort_tick_counts_as_fallback_not_as_relaxed():
+    """The summary's QP counts of a run whose ticks are marked as the loop marks them: a relaxed QP applied
+    (``relaxed``), the last resort (``relaxed`` and ``fallback``: no QP solution applied). Every failed
+    tick counts once: qp_failed = relaxed + fallback (no shipped run has a last-resort tick to show it)."""
+    import tempfile
+
+    from cosim import batch, metrics, scene, simulate
+    from cosim.sumo_bridge import RunFiles, SumoBridge
+
+    sc = batch.prepare(SCENARIOS / "ncap_cbna.toml")
+    with tempfile.TemporaryDirectory() as tmp:
+        files = RunFiles(None, str(Path(tmp) / "log"), str(Path(tmp) / "rou"))
+        rec = simulate.run(scene.build(sc), "hoclf-hocbf", SumoBridge(), files)
+    tab = metrics.tables(rec)
+    ts = tab.timeseries.copy()
+    ts.loc[:9, ["qp_status", "relaxed", "fallback"]] = ["relaxed", True, False]  # ticks 0-9
+    ts.loc[10:14, ["qp_status", "relaxed", "fallback"]] = ["max_iter", True, True]  # ticks 10-14
+    ts.loc[15:, ["qp_status", "relaxed", "fallback"]] = ["solved", False, False]
+    row = metrics.summarize(rec, tab._replace(timeseries=ts))
+    assert (row["relaxed_ticks"], row["fallback_ticks"], row["qp_failed_ticks"]) == (10, 5, 15)
+    assert row["qp_status_counts"] == f"solved={len(ts) - 15} relaxed=10 max_iter=5"
