@@ -296,3 +296,15 @@ def test_a_road_user_on_its_barrier_circle_never_touches_the_ego(size_m):
         for yaw in [math.pi * j / 12 for j in range(12)]
     ]
     assert min(gaps) >= gains.barrier_margin_m - 1e-9
+
+
+def test_a_road_user_reaching_past_the_rear_bumper_is_ahead_of_it():
+    """``ahead_of_rear``: any of the road user's footprint ahead of the ego's rear bumper. A 4 m car whose
+    centre is 1.5 m behind the bumper reaches 0.5 m past it; one 2.5 m behind is wholly behind."""
+    s = State(0.0, 0.0, 0.0, 0.0, 0.0)  # CG at the origin, heading +x
+    rear = P.cg_to_rear_m
+
+    def car(x: float) -> Actor:
+        return Actor("c", "passenger", x, 0.3, 0.0, 4.0, 1.8, 0.0, 0.0, 0.0, 0.0, 0.0, math.hypot(2.0, 0.9))
+
+    assert constraints.ahead_of_rear(s, rear, [car(-rear - 1.5), car(-rear - 2.5)]) == [True, False]
