@@ -501,3 +501,16 @@ def test_the_turn_speed_of_a_tick_is_the_lowest_in_reach():
                 ahead = int(v * passing.TURN_LAG_FACTOR * 2.0 / sn.scenario.gains.speed_clf_gain / step)
                 expect = min(v_des, float(u[pr.index : pr.index + 1 + ahead].min()))
                 assert plan.speed_target(v_des) == pytest.approx(expect), (v_des, s, v)
+
+
+def test_a_road_user_beside_the_ego_in_the_oncoming_lane_occupies_it():
+    """passing_oncoming's plan: a road user whose centre is in the oncoming lane counts from the ego's rear
+    bumper on (here 2.45 m behind the CG): 1 m behind the CG, beside the ego, it occupies the lane; 3 m
+    behind, past the bumper, it does not."""
+    sn, plan = _yield_plan("passing_oncoming")
+    s = sn.start
+    lane_y = 151.6  # the oncoming lane's centre, 3.2 m left of the ego's
+    assert plan.rear_m > 2.0
+    assert plan.oncoming_occupied(s, [_bike(s.x - 1.0, lane_y, 5.0, math.pi)])
+    assert not plan.oncoming_occupied(s, [_bike(s.x - 3.0, lane_y, 5.0, math.pi)])
+    assert not plan.oncoming_occupied(s, [_bike(s.x + 10.0, s.y, 5.0)])  # ahead in the ego's own lane
