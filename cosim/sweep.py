@@ -33,6 +33,7 @@ import functools
 import hashlib
 import itertools
 import math
+import re
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -49,6 +50,7 @@ KEYS = ("description", "base", "controllers", "grid", "random", "heatmap", "time
 DRAWS = ("uniform", "normal", "choice")
 MAX_VARIANTS = 100_000
 RANDOM_DECIMALS = 6  # drawn numbers are rounded to this many decimals (readable files and columns)
+VARIANT_FILE = re.compile(r"v[0-9]+\.toml")  # variants/<id>.toml, the id of :func:`variants`
 WRITE_EVERY_S = 1.0  # runs.csv is rewritten (atomically) at most this often while the sweep runs
 FINAL_STATUSES = ("ok", "error")  # the rows a rerun keeps; the rest (interrupted, worker died, timeout) run again
 
@@ -408,8 +410,8 @@ def write_variants(pl: Plan) -> None:
         if not f.exists() or f.read_text(encoding="utf-8") != text:
             report.atomic_write(f, lambda tmp, text=text: tmp.write_text(text, encoding="utf-8"))
     keep = {f.name for f in pl.files.values()}
-    for f in folder.glob("*.toml"):
-        if f.name not in keep:
+    for f in folder.glob("v*.toml"):  # a variant file of an earlier sweep into the folder; nothing else
+        if VARIANT_FILE.fullmatch(f.name) and f.name not in keep:
             f.unlink()
 
 

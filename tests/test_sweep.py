@@ -369,7 +369,8 @@ def test_a_worker_killed_during_a_run_is_that_runs_row(project):
 def test_an_axis_of_lists_is_one_value_per_list(project, capsys):
     """A grid axis whose values are lists (a route) or random choices of them: each list is one value of the
     axis, in runs.csv as its TOML text, in rates.csv and the heatmap as such; a rerun reads the rows back
-    and runs nothing again (the lists made rates.csv's grouping fail after every run was done)."""
+    and runs nothing again (the lists made rates.csv's grouping fail after every run was done). The rerun
+    removes a variant file of an earlier sweep into the folder, and leaves a file of the user's there."""
     spec = project / "sweeps" / "routes.toml"
     spec.write_text("""
 base = "../scenarios/ncap_cbna.toml"
@@ -383,9 +384,13 @@ duration_s = [4.5]
     out = project / "results" / "routes"
     for ran in (2, 0):
         assert cli.main(["sweep", str(spec), "--out", str(out), "--quiet", "--workers", "1"]) == 0
+        if ran:  # a rerun removes the variant files the sweep no longer has, and only those
+            (out / "variants" / "v0099.toml").write_text("# of an earlier, larger sweep\n")
+            (out / "variants" / "notes.toml").write_text("# the user's own\n")
         assert capsys.readouterr().out.startswith(f"2 runs ({ran} now, {2 - ran} from before), 2 ok")
         runs = pd.read_csv(out / "runs.csv")
         assert list(runs["ego.route"]) == ['["W2C", "C2E"]'] * 2
         rates = pd.read_csv(out / "rates.csv", keep_default_na=False)
         assert rates[rates.axis == "ego.route"][["value", "runs"]].values.tolist() == [['["W2C", "C2E"]', 2]]
         assert (out / "heatmap_hoclf.png").exists()
+    assert sorted(f.name for f in (out / "variants").iterdir()) == ["notes.toml", "v0000.toml", "v0001.toml"]
