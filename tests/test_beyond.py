@@ -210,3 +210,19 @@ def test_a_car_passing_in_the_next_lane_is_no_conflict_for_the_disc_barriers(sum
     # the braking controller's circle exempts the overtaking car (overtakers_exempt): it drives on
     brake = row("passing_car_circle", "hoclf-hocbf-brake")
     assert brake.relaxed_ticks == 0 and brake.max_lateral_error_m <= 0.1 and brake.min_speed_mps >= 8.0 - 1e-6
+
+
+def test_every_tick_count_is_its_flag_counted_in_the_timeseries(batch_out, summary):
+    """Each run's summary counts are its timeseries.csv's flags, counted: the lane-use classes (which differ
+    from each other in some runs: off the road is not off the pavement), fallback, relaxed (a relaxed QP
+    applied, the last resort aside) and yielding."""
+    flags = {f"{k}_ticks": k for k in ("offroad", "oncoming", "bike_lane", "sidewalk", "off_pavement", "fallback")}
+    differ = 0
+    for r in summary.itertuples():
+        ts = pd.read_csv(batch_out / r.scenario / r.controller / "timeseries.csv", keep_default_na=False)
+        for count, flag in flags.items():
+            assert getattr(r, count) == ts[flag].sum(), (r.scenario, r.controller, count)
+        assert r.relaxed_ticks == (ts["relaxed"] & ~ts["fallback"]).sum()
+        assert r.yield_ticks == (ts["yield_to"] != "").sum()
+        differ += r.offroad_ticks != r.off_pavement_ticks
+    assert differ > 0  # so that the test tells the classes apart
