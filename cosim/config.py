@@ -225,7 +225,7 @@ class Gains:
 class Robustness:
     """Seeded disturbances (all off by default)."""
 
-    actuation_delay_s: float = 0.0  # commands take effect this much later (rounded to ticks)
+    actuation_delay_s: float = 0.0  # commands take effect this much later: a whole number of ticks (loader)
     position_noise_m: float = 0.0  # std. dev. of Gaussian noise on each road user's position as sensed
     velocity_noise_mps: float = 0.0  # std. dev. of Gaussian noise on each road user's velocity as sensed
     seed: int = 1

@@ -299,6 +299,20 @@ class Scenario:
                 raise ConfigError(
                     f"actors[{i}].depart_s", f"expected at most duration_s = {self.duration_s}, got {a.depart_s}"
                 )
+            if a.depart_s > self.duration_s - self.dt_s + 1e-9:  # SUMO inserts it at a step no tick sees
+                raise ConfigError(f"actors[{i}].depart_s", f"{a.depart_s:g} s departs after the run's last tick "
+                                  f"({self.duration_s - self.dt_s:g} s): the actor would never be seen")  # fmt: skip
+            if any(st.lane is not None for st in a.script) and not (
+                self.sumo.lanechange_duration_s > 0 or self.sumo.lateral_resolution_m > 0
+            ):
+                j = next(j for j, st in enumerate(a.script) if st.lane is not None)
+                raise ConfigError(f"actors[{i}].script[{j}].lane", "SUMO changes lanes in one step by default: "
+                                  "a jump of a lane width; set [sumo] lanechange_duration_s (e.g. 1.5) or "
+                                  "lateral_resolution_m")  # fmt: skip
+        ticks = self.robustness.actuation_delay_s / self.dt_s
+        if abs(ticks - round(ticks)) > 1e-6:
+            raise ConfigError("robustness.actuation_delay_s", f"expected a whole number of ticks of dt_s = "
+                              f"{self.dt_s:g} s, got {self.robustness.actuation_delay_s:g} s")  # fmt: skip
         self._check_barrier_radius()
 
     def _check_barrier_radius(self) -> None:

@@ -133,6 +133,21 @@ CASES = [
         "actors[0].depart_s: expected at most duration_s = 2.0, got 30.0",
     ),
     (
+        "departure at the end",  # SUMO inserts it at the step after the last tick: never seen
+        lambda t: t.replace("speed_mps = 4.0", "speed_mps = 4.0\ndepart_s = 2.0"),
+        "actors[0].depart_s: 2 s departs after the run's last tick (1.99 s)",
+    ),
+    (
+        "a lane step without gradual lane changes",
+        lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 3\n",
+        "actors[0].script[0].lane: SUMO changes lanes in one step by default",
+    ),
+    (
+        "a delay between ticks",
+        lambda t: t + "[robustness]\nactuation_delay_s = 0.015\n",
+        "robustness.actuation_delay_s: expected a whole number of ticks of dt_s = 0.01 s, got 0.015 s",
+    ),
+    (
         "departure just after the end",
         lambda t: t.replace("speed_mps = 4.0", "speed_mps = 4.0\ndepart_s = 2.01"),
         "actors[0].depart_s: expected at most duration_s = 2.0, got 2.01",
@@ -228,12 +243,12 @@ CASES = [
     ),
     (
         "script lane the actor may not use",
-        lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 0\n",
+        lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 0\n[sumo]\nlanechange_duration_s = 1.5\n",
         "actors[0].script[0].lane: lane 0 allows vclass",
     ),
     (
         "script lane",
-        lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 7\n",
+        lambda t: t + "[[actors.script]]\nat_s = 1.0\nlane = 7\n[sumo]\nlanechange_duration_s = 1.5\n",
         "actors[0].script[0].lane: the route's edges have lanes 0..3, got 7",
     ),
 ]
