@@ -254,6 +254,12 @@ def _along_plan(ego: EgoMotion, actor: ActorMotion, paths: tuple[ReferencePath, 
         d = _half_extent(actor, pr.psi_rad - psi)
     if abs(math.cos(pr.psi_rad - psi)) < math.cos(ALONG_MAX_ANGLE_RAD):
         raise MeetError("meet", "the actor's route neither crosses the ego's path nor runs along it")
+    if ego.speed_mps - actor.speed_mps * math.cos(pr.psi_rad - psi) <= 0.0:  # it would come from behind
+        raise MeetError(
+            "meet",
+            f"the actor rides the ego's way at {actor.speed_mps:g} m/s, not slower than the "
+            f"ego's {ego.speed_mps:g}: the ego's front never reaches it (it would pass through)",
+        )
     return _Plan("along", lead_s, s_cg0, s_cg, pr.s_m, pr.e_y_m)
 
 

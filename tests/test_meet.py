@@ -122,3 +122,18 @@ def test_cbna_baseline_strikes_where_meet_put_the_bicyclist(workspace, speed, p)
     t, got = contact_point(out / "meet_case" / "hoclf")
     assert t == pytest.approx(4.0, abs=0.03)
     assert abs(got - p) * 1.61 < 0.2  # within 0.2 m across the front
+
+
+@pytest.mark.parametrize("speed_mps, ok", [(11.0, True), (11.11, False), (15.0, False)])
+def test_an_actor_along_the_path_is_met_only_when_slower_than_the_ego(workspace, capsys, speed_mps, ok):
+    """CBLA's bicyclist ahead in the lane: the ego's front reaches it only when it rides slower than the
+    ego (11.11 m/s); as fast or faster, the asked meeting would have it come through the car from behind."""
+    path = write(
+        workspace, (SCENARIOS / "ncap_cbla.toml").read_text().replace("speed_mps = 4.167", f"speed_mps = {speed_mps}")
+    )
+    code = cli.main(["check", str(path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    if ok:
+        assert code == 0, err
+    else:
+        assert code == 2 and "actors[0].meet: the actor rides the ego's way at" in err[0], err
