@@ -156,6 +156,17 @@ class Limits:
     def lat_accel_max_mps2(self) -> float:
         return self.friction_mu * G_MPS2
 
+    @property
+    def decel_limit_mps2(self) -> float:
+        """The deceleration the controller may ask [m/s^2]: ``decel_max_mps2``, at most what the road's
+        friction gives (``mu g``; on ice, mu = 0.1, about 1 m/s^2)."""
+        return min(self.decel_max_mps2, self.lat_accel_max_mps2)
+
+    @property
+    def accel_limit_mps2(self) -> float:
+        """The acceleration the controller may ask [m/s^2]: ``accel_max_mps2``, at most ``mu g``."""
+        return min(self.accel_max_mps2, self.lat_accel_max_mps2)
+
 
 @dataclass(frozen=True)
 class Gains:

@@ -264,9 +264,9 @@ class Controller:
         self._steer_max_rad, self._steer_step_rad = limits.steer_max_rad, limits.steer_rate_max_radps * dt
         self._lat_accel_max_mps2 = limits.lat_accel_max_mps2
         self._cbf_a3, self._cbf_a4 = gains.cbf_a3, gains.cbf_a4
-        self._decel_max_mps2, self._accel_max_mps2 = limits.decel_max_mps2, limits.accel_max_mps2
+        self._decel_max_mps2, self._accel_max_mps2 = limits.decel_limit_mps2, limits.accel_limit_mps2
         self._hard_constants = HardConstants(
-            limits.lat_accel_max_mps2, gains.cbf_a3, gains.cbf_a4, limits.decel_max_mps2, limits.accel_max_mps2, dt,
+            limits.lat_accel_max_mps2, gains.cbf_a3, gains.cbf_a4, limits.decel_limit_mps2, limits.accel_limit_mps2, dt,
             gains.speed_clf_gain,
         )  # fmt: skip
         self.steer_prev_rad = 0.0
@@ -532,7 +532,7 @@ class Controller:
         """Non-finite QP data: the last steer within the rate limit and full braking, no solve."""
         accel = 0.0
         if self.accel_input:  # a NaN speed has no stopping limit: the largest deceleration
-            accel = self.accel_interval(v)[0] if isfinite(v) else -self.limits.decel_max_mps2
+            accel = self.accel_interval(v)[0] if isfinite(v) else -self.limits.decel_limit_mps2
         d = min(max(self.steer_prev_rad, steer[0]), steer[1])
         self.steer_prev_rad = d
         return Command(d, accel, nan, "nonfinite_data", 0.0, True, True)

@@ -859,12 +859,12 @@ def _panel_speed(ax: plt.Axes, rec: Record, t: np.ndarray, ts: pd.DataFrame) -> 
     tw = ax.twinx()
     tw.set_label("accel")
     tw.plot(t, ts["accel_mps2"], color="tab:green", lw=1.0)
-    for v in (-lim.decel_max_mps2, lim.accel_max_mps2):
+    for v in (-lim.decel_limit_mps2, lim.accel_limit_mps2):
         tw.axhline(v, color="tab:green", lw=0.7, ls="--")
-    tw.set_ylim(-lim.decel_max_mps2 - 0.8, lim.accel_max_mps2 + 0.8)
+    tw.set_ylim(-lim.decel_limit_mps2 - 0.8, lim.accel_limit_mps2 + 0.8)
     tw.set_ylabel("accel [m/s²]\n(--- limits)", color="tab:green", fontsize=8)
     tw.tick_params(labelsize=7, colors="tab:green")
-    tw.yaxis.set_major_locator(FixedLocator([-lim.decel_max_mps2, 0.0, lim.accel_max_mps2]))
+    tw.yaxis.set_major_locator(FixedLocator([-lim.decel_limit_mps2, 0.0, lim.accel_limit_mps2]))
 
 
 def _panel_friction(ax: plt.Axes, rec: Record, t: np.ndarray, ts: pd.DataFrame) -> None:

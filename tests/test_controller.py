@@ -178,6 +178,21 @@ def test_braking_controller_brakes_hard_when_relaxed():
     assert cmd.relaxed and cmd.accel_mps2 == pytest.approx(-lim.decel_max_mps2, abs=1e-4)
 
 
+@pytest.mark.parametrize("mu", [0.9, 0.5, 0.1])
+def test_braking_is_limited_by_the_road_friction(mu):
+    """The hard braking of a relaxed tick asks at most ``mu g`` of the road (8 m/s^2 of the brakes on dry
+    asphalt, 0.98 m/s^2 on ice at mu = 0.1): the tyres give no more, and a run on ice must show it."""
+    lim = Limits(friction_mu=mu)
+    ctl = controller("hoclf-hocbf-brake", lim)
+    s = State(0.0, 0.0, 0.0, 0.0, 0.0)
+    rt = rates(s, C, V, P, False)
+    hs = terms(s, V, rt, [Circle(6.0, 0.0, 0, 0, 0, 0, 5.9)], True)
+    cmd = ctl.step(V, rt, track(s, V, True), hs, [], V)
+    expected = min(lim.decel_max_mps2, mu * 9.81)
+    assert cmd.relaxed and cmd.accel_mps2 == pytest.approx(-expected, abs=1e-3)
+    assert lim.decel_limit_mps2 == pytest.approx(expected, abs=1e-3)
+
+
 def test_a_relaxed_braking_tick_brakes_at_the_limit_where_braking_eases_nothing():
     """A violated barrier row that neither the steer nor the acceleration changes (lglf = lga = 0): the
     relaxed QP still brakes at the limit (its linear cost on a), never speeds up."""
