@@ -566,4 +566,18 @@ class SumoBridge:
             _call(f"lane-change mode 0 for {vid}", v.setLaneChangeMode, vid, 0)
             _call(f"a change to lane {lane} for {vid}", v.changeLane, vid, lane, lane_change_duration_s)
         if speed_mps is not None:
+            if speed_mps > 0.0:  # faster than it rode: its type's maxSpeed (its own speed_mps) and its lane's
+                self._allow_speed(vid, speed_mps)  # limit times its speed factor would cap it, silently
             _call(f"speed {speed_mps} for {vid}", v.setSpeed, vid, speed_mps)
+
+    def _allow_speed(self, vid: str, speed_mps: float) -> None:
+        """Raise road user ``vid``'s maximum speed, and its speed factor where its lane's limit or its class's
+        desired maximum (a bicycle's 20 km/h) times the factor is below ``speed_mps`` [m/s]: SUMO caps a
+        set speed at both (a departure faster than them gets the same, ``scene.actor_routes``)."""
+        v = self._s.vehicle
+        if speed_mps > v.getMaxSpeed(vid):
+            _call(f"the maximum speed {speed_mps} for {vid}", v.setMaxSpeed, vid, speed_mps)
+        allowed = v.getAllowedSpeed(vid)  # min(lane limit, desired maximum) times the speed factor
+        if speed_mps > allowed > 0.0:
+            factor = 1.01 * v.getSpeedFactor(vid) * speed_mps / allowed
+            _call(f"a speed factor for {speed_mps} m/s for {vid}", v.setSpeedFactor, vid, factor)

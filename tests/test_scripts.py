@@ -55,3 +55,25 @@ def test_a_stopped_ego_never_reaches_the_conflict():
     run = runner(actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)))
     assert run.due(0.0, 55.0, (55.0, 0.0), 0.0, {}, {"bike"}) == []
     assert len(run.pending) == 1
+
+
+@pytest.mark.parametrize("speed_mps", [7.0, 9.0])
+def test_a_script_speed_above_the_actors_own_is_reached(workspace, speed_mps):
+    """A step that speeds a bicyclist up beyond its own speed_mps (4 m/s) and beyond a bicycle's desired
+    maximum in SUMO (20 km/h = 5.56 m/s): it gets there, at its acceleration. SUMO capped the set speed at
+    its type's maximum speed, silently (it rode on at 4 m/s)."""
+    import pandas as pd
+    from conftest import MINIMAL_SCENARIO
+
+    from cosim import cli
+
+    text = MINIMAL_SCENARIO.replace("lane = 2\ndepart_pos_m = 40.0", "lane = 3\ndepart_pos_m = 40.0")  # beside
+    f = workspace / "scenarios" / "speed_up.toml"
+    f.write_text(text + f"[[actors.script]]\nat_s = 0.5\nspeed_mps = {speed_mps}\n")
+    out = workspace / "out"
+    assert cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd", "--controller", "hoclf",
+                     "--set", "duration_s=8.0"]) == 0  # fmt: skip
+    ac = pd.read_csv(out / "speed_up" / "hoclf" / "actors.csv")
+    bike = ac[ac.actor == "bike"]
+    assert bike.speed_mps.iloc[0] == pytest.approx(4.0, abs=0.01)
+    assert bike.speed_mps.max() == pytest.approx(speed_mps, abs=0.01)
