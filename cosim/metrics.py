@@ -171,6 +171,7 @@ def summarize(rec: Record, tab: RunTables) -> dict:
         "ego_width_m": rec.params.width_m,
         "status": "ok",
         **tab.measures,
+        "unfired_script_steps": sum(len(a.script) for a in rec.scene.scenario.actors) - len(rec.script_log),
     }
     if len(ac):
         i = ac["gap_m"].to_numpy().argmin()

@@ -134,6 +134,8 @@ class SummaryRow:
     impact_speed_mps: float  # relative speed at first contact
     # ticks at which a road user sensed with h < 0 from its first sensed tick on has not yet reached h >= 0
     entered_unsafe_ticks: int
+    # crash-script steps whose trigger never held (their manoeuvre did not happen: the crash was not staged)
+    unfired_script_steps: int
 
     @classmethod
     def failed(cls, scenario: str, controller: str, error: str) -> SummaryRow:

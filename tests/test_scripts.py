@@ -77,3 +77,19 @@ def test_a_script_speed_above_the_actors_own_is_reached(workspace, speed_mps):
     bike = ac[ac.actor == "bike"]
     assert bike.speed_mps.iloc[0] == pytest.approx(4.0, abs=0.01)
     assert bike.speed_mps.max() == pytest.approx(speed_mps, abs=0.01)
+
+
+@pytest.mark.parametrize("at_s, unfired", [(1.0, 0), (5.0, 1)])
+def test_the_summary_counts_the_script_steps_that_never_fired(workspace, at_s, unfired):
+    """A crash script whose trigger never holds within the run (here a time beyond the 2 s run) leaves its
+    manoeuvre undone: the crash was not staged, and the summary says so rather than only showing a gap."""
+    import pandas as pd
+    from conftest import MINIMAL_SCENARIO
+
+    from cosim import cli
+
+    f = workspace / "scenarios" / "late_step.toml"
+    f.write_text(MINIMAL_SCENARIO + f"[[actors.script]]\nat_s = {at_s}\nspeed_mps = 2.0\n")
+    out = workspace / "out"
+    assert cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd", "--controller", "hoclf"]) == 0
+    assert pd.read_csv(out / "summary.csv").unfired_script_steps.tolist() == [unfired]
