@@ -33,11 +33,17 @@ def ego_footprints(rec: Record, ts: pd.DataFrame) -> np.ndarray:
 
 
 def axle_columns(rec: Record, ts: pd.DataFrame) -> pd.DataFrame:
-    """Slip angles and friction use of both axles per tick (:data:`cosim.tables.AXLE_COLUMNS`)."""
+    """Slip angles and friction use of both axles per tick, and the lateral acceleration the plant's tyres
+    give, ``(Fy_f + Fy_r) / m`` [m/s^2] (on a tick of the kinematic model, which has no tyre forces, its
+    ``v theta'``) (:data:`cosim.tables.AXLE_COLUMNS`). The design model's ``lat_accel_mps2`` is linear in
+    the slips and keeps growing where the plant's tyres saturate."""
     tyres = Tyres(rec.params, rec.scene.scenario.limits.friction_mu)
     cols = ("ego_beta_rad", "ego_r_radps", "ego_v_mps", "steer_rad")
     axles = tyres.axles_of(*(ts[c].to_numpy(dtype=float) for c in cols))
-    return pd.DataFrame(axles._asdict(), index=ts.index)[list(AXLE_COLUMNS)]
+    out = pd.DataFrame(axles._asdict(), index=ts.index)
+    tyre = (axles.front_force_n + axles.rear_force_n) / rec.params.mass_kg
+    out["tyre_lat_accel_mps2"] = np.where(ts["kinematic"].to_numpy(dtype=bool), ts["lat_accel_mps2"], tyre)
+    return out[list(AXLE_COLUMNS)]
 
 
 class RunTables(NamedTuple):
@@ -152,6 +158,7 @@ def summarize(rec: Record, tab: RunTables) -> dict:
         "standing_s": round(float(standing.sum() * dt), 9),  # round: 831 * 0.01 is 8.310000000000001
         "final_standing_s": round(final_run(standing) * dt, 9),
         "max_lat_accel_mps2": float(ts["lat_accel_mps2"].abs().max()),
+        "max_tyre_lat_accel_mps2": float(ts["tyre_lat_accel_mps2"].abs().max()),
         "max_abs_steer_rad": float(ts["steer_rad"].abs().max()),
         "max_steer_rate_radps": float(np.abs(np.diff(ts["steer_rad"].to_numpy(), prepend=0.0)).max() / dt),
         "max_decel_mps2": float(max(0.0, -ts["accel_mps2"].min())),

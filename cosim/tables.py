@@ -39,7 +39,7 @@ class TickRow(NamedTuple):
     step_us: float  # the whole tick [us]
     sumo_step_us: float  # SUMO's step alone (SumoBridge.step) [us]
     accel_mps2: float  # longitudinal acceleration applied (0 for the constant-speed plant)
-    lat_accel_mps2: float  # v theta' at the applied inputs
+    lat_accel_mps2: float  # v theta' of the design model (linear tyres) at the applied inputs
     relaxed: bool  # the hard QP's solution was not applied: the relaxed QP's, or the last resort's (fallback)
     kinematic: bool  # the plant integrated the kinematic single-track model this tick
     yield_to: str  # the road user the ego waits for at a turn this tick (cosim.passing yield rule), else ""
@@ -51,7 +51,8 @@ TIMESERIES_DERIVED = ("ego_cx_m", "ego_cy_m")  # footprint centre [m], from the 
 LANE_USE_COLUMNS = ("oncoming", "bike_lane", "sidewalk", "junction", "off_pavement", "offroad")
 # each axle's slip angle [rad] and friction use |Fy| / (mu Fz) [-] under the plant's tyre model, at the
 # tick's state and applied steer (cosim.tyres), derived after the run
-AXLE_COLUMNS = ("front_slip_rad", "rear_slip_rad", "front_friction_use", "rear_friction_use")
+# the plant's axles per tick, and the lateral acceleration its tyres give (cosim.metrics.axle_columns)
+AXLE_COLUMNS = ("front_slip_rad", "rear_slip_rad", "front_friction_use", "rear_friction_use", "tyre_lat_accel_mps2")
 TIMESERIES_COLUMNS = (
     *TickRow._fields[:3], *TIMESERIES_DERIVED, *TickRow._fields[3:], *AXLE_COLUMNS, *LANE_USE_COLUMNS
 )  # fmt: skip
@@ -108,7 +109,8 @@ class SummaryRow:
     min_speed_mps: float
     standing_s: float  # time the ego stood (speed below metrics.STANDING_MPS) [s]
     final_standing_s: float  # how long it had stood when the run ended, 0 if it was moving [s]
-    max_lat_accel_mps2: float
+    max_lat_accel_mps2: float  # of the design model (linear tyres) at the applied inputs: what its friction rows bound
+    max_tyre_lat_accel_mps2: float  # of the plant: its tyres' lateral force over its mass (at most about mu g, Fiala)
     max_abs_steer_rad: float
     max_steer_rate_radps: float
     max_decel_mps2: float

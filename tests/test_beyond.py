@@ -226,3 +226,13 @@ def test_every_tick_count_is_its_flag_counted_in_the_timeseries(batch_out, summa
         assert r.yield_ticks == (ts["yield_to"] != "").sum()
         differ += r.offroad_ticks != r.off_pavement_ticks
     assert differ > 0  # so that the test tells the classes apart
+
+
+def test_the_plants_tyres_never_give_more_lateral_acceleration_than_mu_g(summary):
+    """Fiala tyres saturate at mu Fz per axle: the plant's lateral acceleration, its tyre forces over its
+    mass, stays within mu g in every shipped run, while the design model's (linear tyres) may reach it."""
+    mu_g = 0.9 * 9.81
+    assert (summary.max_tyre_lat_accel_mps2 <= mu_g + 1e-9).all()
+    steered = summary.max_abs_steer_rad > 0.01
+    assert (summary.max_tyre_lat_accel_mps2[steered] > 0.1).all() and steered.sum() > 20
+    assert (summary.max_lat_accel_mps2 >= mu_g - 1e-3).any()  # the design model at its friction rows' bound
