@@ -522,7 +522,7 @@ def _check_network(sc: Scenario) -> Scenario:
         raise InputError(f"{src}: network: cannot read {sc.network.net_file}: {why}") from None
     if any(a.meet is not None for a in sc.actors):
         chk = _NetworkChecks(sc, net)
-        chk.route("ego", sc.ego.route, sc.ego.lane)
+        chk.ego_lane(chk.route("ego", sc.ego.route, sc.ego.lane))  # before a meeting is placed on it
         for i, a in enumerate(sc.actors):
             if a.meet is not None:
                 chk.route(f"actors[{i}]", a.route, a.lane)
@@ -662,8 +662,7 @@ class _NetworkChecks:
     def ego(self) -> None:
         sc = self.sc
         first = self.route("ego", sc.ego.route, sc.ego.lane, sc.ego.depart_pos_m)
-        if not first.allows("passenger"):
-            self.fail("ego.lane", f"lane {first.getID()} does not allow passenger cars (a sidewalk or bike lane)")
+        self.ego_lane(first)
         self.offset("ego.lateral_offset_m", first, sc.ego.lateral_offset_m)
         if sc.reference.lane_change is not None:
             lc = sc.reference.lane_change
@@ -675,6 +674,11 @@ class _NetworkChecks:
             self.lane("reference.goal", gp.edge, gp.lane, "reference.goal.pos_m", gp.pos_m)
         if sc.reference.tracking != "goal":
             self.curves()
+
+    def ego_lane(self, first) -> None:
+        """The ego's first lane (a sumolib lane) takes passenger cars."""
+        if not first.allows("passenger"):
+            self.fail("ego.lane", f"lane {first.getID()} does not allow passenger cars (a sidewalk or bike lane)")
 
     def curves(self) -> None:
         """The reference path's tightest curve must be drivable at the ego's speed within friction."""

@@ -82,6 +82,8 @@ def write(workspace, text: str, name: str = "meet_case.toml"):
         (lambda t: t.replace("lead_s = 4.0", "lead_s = 20.0"), "actors[0].meet.lead_s: the ego would start"),
         (lambda t: t.replace("speed_mps = 11.11", "speed_mps = 2.78"), "actors[0].meet.lead_s: puts the ego's start"),
         (lambda t: t.replace("speed_mps = 11.11", "depart_pos_m = 10.0\nspeed_mps = 11.11"), "already fixes"),
+        # the ego on a bike lane is the error, not the meeting placed on it
+        (lambda t: t.replace("lane = 2\n", "lane = 1\n", 1), "ego.lane: lane W2C_1 does not allow passenger cars"),
     ],
 )
 def test_meet_errors_name_the_file_and_field(workspace, capsys, edit, message):
