@@ -561,7 +561,7 @@ class SumoBridge:
         if speed_mode is not None:
             _call(f"speed mode {speed_mode} for {vid}", v.setSpeedMode, vid, speed_mode)
         if route:
-            _call(f"the route {list(route)} for {vid}", v.setRoute, vid, list(route))
+            _call(f"the route {list(route)} for {vid}", v.setRoute, vid, self._from_here(vid, route))
         if lane is not None:
             _call(f"lane-change mode 0 for {vid}", v.setLaneChangeMode, vid, 0)
             _call(f"a change to lane {lane} for {vid}", v.changeLane, vid, lane, lane_change_duration_s)
@@ -569,6 +569,21 @@ class SumoBridge:
             if speed_mps > 0.0:  # faster than it rode: its type's maxSpeed (its own speed_mps) and its lane's
                 self._allow_speed(vid, speed_mps)  # limit times its speed factor would cap it, silently
             _call(f"speed {speed_mps} for {vid}", v.setSpeed, vid, speed_mps)
+
+    def _from_here(self, vid: str, route: tuple[str, ...]) -> list[str]:
+        """A script's new route for road user ``vid`` as SUMO takes it, from the edge the actor is on: the
+        route's first edge lies on the actor's route (the loader checks), and the actor may not have reached
+        it yet (its route up to there comes first) or be on the new route already (its edges passed go)."""
+        v = self._s.vehicle
+        now, k = list(v.getRoute(vid)), v.getRouteIndex(vid)
+        here = now[k] if 0 <= k < len(now) else None
+        if here in route:
+            return list(route[route.index(here) :])
+        ahead = now[k:] if here is not None else []
+        if route[0] in ahead:
+            return ahead[: ahead.index(route[0])] + list(route)
+        raise SumoError(f"SUMO refused the route {list(route)} for {vid}: it is on edge {here}, past the route's "
+                        "first edge (fire the step earlier)")  # fmt: skip
 
     def _allow_speed(self, vid: str, speed_mps: float) -> None:
         """Raise road user ``vid``'s maximum speed, and its speed factor where its lane's limit or its class's

@@ -93,3 +93,55 @@ def test_the_summary_counts_the_script_steps_that_never_fired(workspace, at_s, u
     out = workspace / "out"
     assert cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd", "--controller", "hoclf"]) == 0
     assert pd.read_csv(out / "summary.csv").unfired_script_steps.tolist() == [unfired]
+
+
+DRIVEWAY_BIKE = """
+network = "driveway"
+duration_s = 7.0
+dt_s = 0.01
+controllers = ["hoclf"]
+[ego]
+route = ["W2M", "M2E"]
+lane = 2
+depart_pos_m = 10.0
+speed_mps = 10.0
+[[actors]]
+id = "bike"
+vclass = "bicycle"
+route = ["W2M", "M2E"]
+lane = 2
+depart_pos_m = 120.0
+depart_lat_m = 0.0
+speed_mps = 5.0
+[[actors.script]]
+at_s = {at_s}
+route = {route}
+"""
+
+
+@pytest.mark.parametrize(
+    "at_s, route, error",
+    [
+        (0.5, '["M2E"]', None),  # on W2M yet: its route up to M2E comes first (SUMO refused the route)
+        (0.5, '["W2M", "M2E"]', None),  # on the new route's first edge
+        (6.0, '["W2M", "M2E"]', None),  # past W2M (its front leaves it at 5.1 s), on M2E: the edges passed go
+        (6.0, '["W2M", "M2D"]', "SUMO refused the route ['W2M', 'M2D'] for bike"),  # past the fork
+    ],
+)  # fmt: skip
+def test_a_script_route_is_taken_from_where_the_actor_is(workspace, at_s, route, error):
+    """A step's new route starts on the actor's route (the loader checks): fired before the actor reaches
+    its first edge, or after it left it, SUMO takes it from the edge the actor is on; past the fork (in
+    the junction, or beyond), the run fails with a line naming the step's route."""
+    import pandas as pd
+
+    from cosim import cli
+
+    f = workspace / "scenarios" / "reroute.toml"
+    f.write_text(DRIVEWAY_BIKE.format(at_s=at_s, route=route))
+    out = workspace / "out"
+    code = cli.main(["run", str(f), "--out", str(out), "--no-figures", "--no-fcd"])
+    status = pd.read_csv(out / "summary.csv").status[0]
+    if error is None:
+        assert code == 0 and status == "ok", status
+    else:
+        assert code == 1 and error in status, status
