@@ -26,6 +26,17 @@ def test_conflict_point_is_the_first_crossing():
     assert conflict_arc_length(EGO, np.array([[0.0, 5.0], [100.0, 5.0]])) is None
 
 
+def test_the_conflict_point_of_a_route_that_crosses_twice_is_the_first_crossing():
+    twice = np.array([[30.0, -20.0], [30.0, 20.0], [70.0, 20.0], [70.0, -20.0]])  # crosses at x = 30 and 70
+    assert conflict_arc_length(EGO, twice) == pytest.approx(30.0)
+
+
+def test_a_time_to_conflict_step_never_fires_once_the_ego_is_past_the_conflict():
+    run = runner(actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)))
+    assert run.due(0.0, 65.0, (65.0, 0.0), 10.0, {}, {"bike"}) == []  # 5 m past the crossing at 60 m
+    assert len(run.pending) == 1
+
+
 def test_time_to_conflict_trigger_fires_once_at_the_right_moment():
     run = runner(actor(ScriptStep(ego_time_to_conflict_s=2.0, speed_mps=5.0)))
     present = {"bike"}

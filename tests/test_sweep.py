@@ -284,6 +284,29 @@ def test_rates_tell_relaxed_while_moving_and_stopped_at_the_end_apart():
     assert (r.min_gap_p05, r.min_gap_p50, r.min_gap_p95) == pytest.approx((1.1, 2.0, 2.9))
 
 
+def test_a_range_includes_its_stop_and_worst_lists_collisions_first():
+    from cosim import sweep
+
+    assert sweep._range(Path("s.toml"), "grid.x", {"start": 4.6, "stop": 6.2, "step": 0.4}) == (4.6, 5.0, 5.4, 5.8, 6.2)
+    df = pd.DataFrame({"variant": ["v0", "v1", "v2"], "controller": "c", "status": "ok",
+                       "collided": [False, True, False], "min_gap_m": [0.5, 0.0, 0.1]})  # fmt: skip
+    assert list(sweep_report.worst(df, "c").variant) == ["v1", "v2", "v0"]
+
+
+def test_each_rate_counts_its_own_flag():
+    """oncoming, off-road and fallback rates each from their own column (here all different)."""
+    df = pd.DataFrame({"controller": "c", "status": "ok", "collided": False, "min_gap_m": 1.0,
+                       "relaxed_ticks": 0, "relaxed_standing_ticks": 0, "final_standing_s": 0.0,
+                       "oncoming_ticks": [3, 0, 0, 0], "offroad_ticks": [1, 1, 0, 0],
+                       "fallback_ticks": [2, 2, 2, 0]})  # fmt: skip
+    r = sweep_report.rates(df, []).iloc[0]
+    assert (r.oncoming_rate, r.offroad_rate, r.fallback_rate) == (0.25, 0.5, 0.75)
+
+
+def test_a_failed_runs_row_says_nothing_of_a_collision():
+    assert tables.SummaryRow.failed("s", "c", "boom").collided == ""
+
+
 def _as_from_a_terminal() -> None:
     # a shell starts background jobs with SIGINT ignored, and Python then never raises KeyboardInterrupt:
     # give the sweep the disposition it has when started from a terminal
