@@ -166,15 +166,20 @@ def test_a_rerun_runs_only_what_is_missing_or_changed(project, local_sweep, caps
 
 
 def test_a_rerun_runs_again_a_row_whose_status_is_not_final(project, local_sweep, capsys):
-    """A row of runs.csv whose status is neither ok nor error (here: emptied by hand) is run again."""
+    """A row of runs.csv whose status is neither ok nor error (emptied by hand, a timeout, a dead worker,
+    an interruption) is run again; an error is final (its input is at fault) and kept."""
     out = project / "results" / "edited"
     shutil.copytree(local_sweep, out)
     df = pd.read_csv(out / "runs.csv", keep_default_na=False)
-    df.loc[1, "status"] = ""
+    again = ["", "timeout: still running", "worker died: its process ended", "interrupted"]
+    df.loc[1:4, "status"] = again
+    df.loc[5, "status"] = "error: kept as it is"
     df.to_csv(out / "runs.csv", index=False)
-    assert cli.main(["sweep", str(project / "sweeps" / "short.toml"), "--out", str(out), "--quiet"]) == 0
-    assert "(1 now, 7 from before)" in capsys.readouterr().out
-    assert (pd.read_csv(out / "runs.csv").status == "ok").all()
+    # exit 1: the kept error row is a failed run of the sweep
+    assert cli.main(["sweep", str(project / "sweeps" / "short.toml"), "--out", str(out), "--quiet"]) == 1
+    assert "(4 now, 4 from before)" in capsys.readouterr().out
+    status = pd.read_csv(out / "runs.csv").status
+    assert status[5] == "error: kept as it is" and (status.drop(index=5) == "ok").all()
 
 
 def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
