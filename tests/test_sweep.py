@@ -190,7 +190,10 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
         "bogus = 1\n": "bogus: unknown key",
         '[grid]\n"actors.bik.speed_mps" = [3.0]\n': "grid.actors.bik.speed_mps: no actor 'bik'",
         '[grid]\n"ego.speed_mps" = [60.0]\n': "v0000 (ego.speed_mps = 60.0): ego.speed_mps: expected at least 0.5",
-        '[grid]\n"ego.speed_mps" = [5.0]\n[random]\nn = 2\n"ego.speed_mps" = { uniform = [4.0, 6.0] }\n': "random.ego.speed_mps: also an axis of [grid]",  # the draw would replace the grid's value
+        # the draw would replace the grid's value
+        '[grid]\n"ego.speed_mps" = [5.0]\n[random]\nn = 2\n"ego.speed_mps" = { uniform = [4.0, 6.0] }\n': (
+            "random.ego.speed_mps: also an axis of [grid]"
+        ),
         '[grid]\n"ego.speed_mps" = { start = 5.0, stop = 1.0, step = 1.0 }\n': "grid.ego.speed_mps: expected step > 0",
         '[random]\nn = 2\n"gains.cbf_a3" = { gamma = [1, 2] }\n': "random.gains.cbf_a3: expected one of",
         'heatmap = ["ego.speed_mps", "x"]\n[grid]\n"ego.speed_mps" = [5.0]\n': "heatmap[1]: 'x' is not an axis",
@@ -306,17 +309,16 @@ def test_each_grid_point_draws_its_own_random_values(tmp_path):
 
     def spec(n: int) -> sweep.Spec:
         f = tmp_path / f"n{n}.toml"
-        f.write_text(f'base = "{SCENARIOS / "ncap_cbna.toml"}"\n[grid]\n"ego.speed_mps" = [10.0, 11.0]\n'
-                     f'[random]\nn = {n}\nseed = 3\n"actors.bike.speed_mps" = {{ uniform = [3.0, 5.0] }}\n')  # fmt: skip
+        draw = '"actors.bike.speed_mps" = { uniform = [3.0, 5.0] }'
+        grid = '[grid]\n"ego.speed_mps" = [10.0, 11.0]'
+        f.write_text(f'base = "{SCENARIOS / "ncap_cbna.toml"}"\n{grid}\n[random]\nn = {n}\nseed = 3\n{draw}\n')
         return sweep.load_spec(f)
 
     small, large = sweep.variants(spec(2)), sweep.variants(spec(3))
     draws = {v.id: dict(v.values)["actors.bike.speed_mps"] for v in small}
     assert len(set(draws.values())) == 4  # two grid points x two draws, all different
-    assert [dict(v.values)["actors.bike.speed_mps"] for v in large if v.grid_index == 0][:2] == [
-        draws["v0000"],
-        draws["v0001"],
-    ]
+    first_point = [dict(v.values)["actors.bike.speed_mps"] for v in large if v.grid_index == 0]
+    assert first_point[:2] == [draws["v0000"], draws["v0001"]]
 
 
 def test_each_rate_counts_its_own_flag():
