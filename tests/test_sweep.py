@@ -437,11 +437,11 @@ duration_s = [4.5]
         assert cli.main(["sweep", str(spec), "--out", str(out), "--quiet", "--workers", "1"]) == 0
         if ran:  # a rerun removes the variant files the sweep no longer has, and only those
             (out / "variants" / "v0099.toml").write_text("# of an earlier, larger sweep\n")
-            (out / "variants" / "notes.toml").write_text("# the user's own\n")
+            (out / "variants" / "vehicle_notes.toml").write_text("# the user's own\n")
         assert capsys.readouterr().out.startswith(f"2 runs ({ran} now, {2 - ran} from before), 2 ok")
         runs = pd.read_csv(out / "runs.csv")
         assert list(runs["ego.route"]) == ['["W2C", "C2E"]'] * 2
         rates = pd.read_csv(out / "rates.csv", keep_default_na=False)
         assert rates[rates.axis == "ego.route"][["value", "runs"]].values.tolist() == [['["W2C", "C2E"]', 2]]
         assert (out / "heatmap_hoclf.png").exists()
-    assert sorted(f.name for f in (out / "variants").iterdir()) == ["notes.toml", "v0000.toml", "v0001.toml"]
+    assert sorted(f.name for f in (out / "variants").iterdir()) == ["v0000.toml", "v0001.toml", "vehicle_notes.toml"]
