@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import signal
 import time
 import tomllib
@@ -324,6 +325,11 @@ def test_run_keeps_the_folder_summary_and_report_consistent(workspace):
     assert new.min_gap_m == run.min_gap_m
     md = (out / "report.md").read_text()
     assert f"{new.min_gap_m:.3f}" in md and f"{old.min_gap_m:.3f}" not in md
+    # a run folder removed by hand: the next merge drops its row (the summary names only runs it holds)
+    shutil.rmtree(out / "path_tracking" / "hoclf")
+    assert cli.main(["run", str(f), "--controller", "hoclf-hocbf", "--out", str(out), "--no-figures"]) == 0
+    assert ("path_tracking", "hoclf") not in pairs(pd.read_csv(out / "summary.csv"))
+    assert len(pd.read_csv(out / "summary.csv")) == 4
 
 
 def test_merge_keeps_an_older_summary_and_says_when_it_replaces_one(tmp_path, capsys):
