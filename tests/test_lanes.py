@@ -37,6 +37,8 @@ CASES = [
     (-8.9, {"sidewalk", "offroad"}),
     (-25.0, {"off_pavement", "offroad"}),
     (-6.4, {"bike_lane", "offroad"}),  # straddling the car lane's edge
+    (7.25, {"bike_lane", "sidewalk", "offroad"}),  # the other way's bike lane (6.4..7.9) is not an oncoming lane
+    (8.9, {"sidewalk", "offroad"}),
 ]
 
 
