@@ -233,6 +233,9 @@ def test_the_braking_controller_yields_at_a_turn_to_a_road_user_on_its_inside():
     assert target(_bike(120.0, lane, 6.5), s=State(0.0, 0.0, 100.0, y0, 0.0)) == 5.0  # no turn within 25 m
     assert target(_bike(136.0, lane, 6.5), s=State(0.0, 0.0, 136.0, y0, 0.0)) == 5.0  # too late to stop: committed
     assert target(_bike(120.0, y0 - 30.0, 6.5)) == 5.0  # 30 m to the side: another road, not the turn's inside
+    # behind in the ego's own lane, 0.5 m right of the path (within the ego's half width): a follower, not
+    # a road user on the turn's inside
+    assert target(_bike(120.0, y0 - 0.5, 6.5)) == 5.0
     # 15.4 m before the turn a yield would stop it more than 5 m short of it: it drives on and decides
     # nearer; once yielding it goes on yielding there
     far = State(0.0, 0.0, 128.0, y0, 0.0)
