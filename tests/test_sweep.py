@@ -321,6 +321,18 @@ def test_each_grid_point_draws_its_own_random_values(tmp_path):
     assert first_point[:2] == [draws["v0000"], draws["v0001"]]
 
 
+def test_a_heatmap_cell_is_the_smallest_gap_of_its_runs():
+    df = pd.DataFrame({"controller": "c", "status": "ok", "collided": [False, False, True, False],
+                       "min_gap_m": [0.5, 2.0, 0.0, 3.0], "x": [1, 1, 2, 2], "y": [0.5, 0.5, 0.5, 0.5]})  # fmt: skip
+    fig = sweep_report.heatmap_figure(df, "c", "x", "y")
+    try:
+        assert fig.axes[0].images[0].get_array().tolist() == [[0.5, 0.0]]
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+
+
 def test_each_rate_counts_its_own_flag():
     """oncoming, off-road and fallback rates each from their own column (here all different)."""
     df = pd.DataFrame({"controller": "c", "status": "ok", "collided": False, "min_gap_m": 1.0,
