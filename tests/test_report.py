@@ -222,6 +222,10 @@ def test_comparison_shows_gap_collisions_and_lane_use(runs):
         assert collections_by_face(use, report.USE_FLAGS["oncoming"][0])
         assert collections_by_face(use, report.USE_FLAGS["off_pavement"][0])
         assert [t.get_text() for t in use.get_xticklabels()] == [COLLIDES, AVOIDS] * 2
+        # stacked: the "other" run's 120 oncoming and 30 off-pavement ticks reach 150 (and its own others on top)
+        tops = [v[:, 1].max() for c in use.collections if isinstance(c, PolyCollection) for v in
+                (p.vertices for p in c.get_paths())]  # fmt: skip
+        assert max(tops) >= 150.0
     finally:
         report.plt.close(fig)
     # a damaged summary's counts (no number, infinite) draw no bar rather than fail the axis limits
