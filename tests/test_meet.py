@@ -139,3 +139,21 @@ def test_an_actor_along_the_path_is_met_only_when_slower_than_the_ego(workspace,
         assert code == 0, err
     else:
         assert code == 2 and "actors[0].meet: the actor rides the ego's way at" in err[0], err
+
+
+@pytest.mark.parametrize("lead_s, front_m", [(13.8, 0.31), (13.9, None)])
+def test_the_ego_may_start_with_its_front_bumper_at_its_routes_start(workspace, capsys, lead_s, front_m):
+    """CBNA at 11.11 m/s placed lead_s before the meeting: 13.8 s puts the ego's front bumper 0.31 m along its
+    route (its CG before the route's start, which is allowed: the bumper is the ego's departure position);
+    13.9 s would put the bumper 0.8 m before the start."""
+    text = (SCENARIOS / "ncap_cbna.toml").read_text().replace("lead_s = 4.0", f"lead_s = {lead_s}")
+    path = write(workspace, text.replace("duration_s = 10.0", "duration_s = 20.0"))
+    code = cli.main(["check", str(path)])
+    err = capsys.readouterr().err
+    if front_m is None:
+        assert code == 2 and "actors[0].meet.lead_s: the ego would start 0.8 m before its route's start" in err, err
+    else:
+        assert code == 0, err
+        from cosim import scenario
+
+        assert scenario.load(path).ego.depart_pos_m == pytest.approx(front_m, abs=0.01)
