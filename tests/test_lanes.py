@@ -209,3 +209,14 @@ def test_a_thin_area_across_a_footprint_is_not_settled_by_a_point():
     assert not lanes._overlaps(half, lanes.shrunk(half), needle, lambda: inner_points(needle))[0]
     outer = shapely.box(1.0, -10, 10, 10)  # the needle's centre 1 m outside
     assert not lanes._outside(outer, lanes.grown(outer), needle, lambda: inner_points(needle))[0]
+
+
+def test_a_lane_across_the_path_is_not_oncoming():
+    """driveway: the driveway's lanes run north-south across the eastbound path (W2M, M2E at y = 38.4): a
+    footprint in one, 18 m from the path, is in a car lane, and no lane against the path's direction."""
+    nd = load_network(NETWORKS / "driveway" / "driveway.net.xml")
+    east = ReferencePath(np.array([[0.0, 38.4], [400.0, 38.4]]))
+    lu = LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, east.points, east.headings)
+    for x, yaw in ((151.5, math.pi / 2), (148.5, -math.pi / 2)):  # D2M northbound, M2D southbound
+        fp = footprints(np.array([x]), np.array([20.0]), np.array([yaw]), np.array([4.5]), np.array([1.6]))
+        assert {name for name, v in lu.classify(fp).items() if v[0]} == set(), x
