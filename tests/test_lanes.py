@@ -220,3 +220,20 @@ def test_a_lane_across_the_path_is_not_oncoming():
     for x, yaw in ((151.5, math.pi / 2), (148.5, -math.pi / 2)):  # D2M northbound, M2D southbound
         fp = footprints(np.array([x]), np.array([20.0]), np.array([yaw]), np.array([4.5]), np.array([1.6]))
         assert {name for name, v in lu.classify(fp).items() if v[0]} == set(), x
+
+
+def test_a_junction_beyond_its_lanes_is_pavement():
+    """driveway's junction where none of its internal lanes runs (a corner of its shape): a footprint there
+    is in the junction, on the pavement and on the drivable road."""
+    nd = load_network(NETWORKS / "driveway" / "driveway.net.xml")
+    east = ReferencePath(np.array([[0.0, 38.4], [400.0, 38.4]]))
+    lu = LaneUse(nd.lane_areas, nd.junction_shapes, nd.drivable, east.points, east.headings)
+    lanes = shapely.union_all([a.polygon for a in nd.lane_areas])
+    shapes = [j if isinstance(j, shapely.Geometry) else shapely.Polygon(j) for j in nd.junction_shapes]
+    free = max(shapes, key=lambda j: j.area).difference(lanes)
+    piece = max(getattr(free, "geoms", [free]), key=lambda g: g.area)
+    circle = shapely.maximum_inscribed_circle(piece)  # its centre and a point on the circle
+    (cx, cy), r = circle.coords[0], circle.length
+    assert r >= 0.3
+    fp = footprints(np.array([cx]), np.array([cy]), np.array([0.0]), np.array([0.4]), np.array([0.4]))
+    assert {name for name, v in lu.classify(fp).items() if v[0]} == {"junction"}
