@@ -517,3 +517,26 @@ def test_a_road_user_beside_the_ego_in_the_oncoming_lane_occupies_it():
     assert plan.oncoming_occupied(s, [_bike(s.x - 1.0, lane_y, 5.0, math.pi)])
     assert not plan.oncoming_occupied(s, [_bike(s.x - 3.0, lane_y, 5.0, math.pi)])
     assert not plan.oncoming_occupied(s, [_bike(s.x + 10.0, s.y, 5.0)])  # ahead in the ego's own lane
+
+
+def test_the_plan_keeps_passing_an_obstacle_until_the_rear_bumper_is_past_it():
+    """A stopped obstacle 2 m behind the CG is still beside the ego (its rear bumper is 2.45 m behind the
+    CG, the obstacle's barrier 1.5 m): the plan keeps its offset; 4.5 m behind, it is passed."""
+    from cosim import batch, scene
+    from cosim.passing import RoadPlan
+    from cosim.sumo_bridge import Actor
+
+    sn = scene.build(batch.prepare(SCENARIOS / "static_obstacle_discs.toml"))
+    plan = RoadPlan(sn, lambda actors: [1.5] * len(actors), sn.scenario.dt_s)
+    st, v = sn.start, sn.scenario.ego.speed_mps
+    s0 = sn.path.project(st.x, st.y).s_m
+    assert plan.rear_m > 2.0
+
+    def barrel(behind_m: float) -> Actor:
+        bx, by = sn.path.point_at(s0 - behind_m)
+        return Actor("barrel", "static", bx, by, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.7)
+
+    plan.observe(st, v, [barrel(2.0)])
+    assert plan.target is not None and plan.target[0] == "barrel"
+    plan.observe(st, v, [barrel(4.5)])
+    assert plan.target is None
