@@ -540,3 +540,19 @@ def test_the_plan_keeps_passing_an_obstacle_until_the_rear_bumper_is_past_it():
     assert plan.target is not None and plan.target[0] == "barrel"
     plan.observe(st, v, [barrel(4.5)])
     assert plan.target is None
+
+
+def test_the_plan_passes_only_on_a_side_the_ego_fits():
+    """A stopped obstacle 1.5 m left of the path (barrier 2 m) 15 m ahead on urban_straight: passing it on
+    the right would put the path 0.8 m right, where the ego's half width and road margin do not fit in the
+    road; the plan passes it on the left."""
+    from cosim import batch, scene
+    from cosim.passing import RoadPlan
+    from cosim.sumo_bridge import Actor
+
+    sn = scene.build(batch.prepare(SCENARIOS / "static_obstacle_discs.toml"))
+    plan = RoadPlan(sn, lambda actors: [2.0] * len(actors), sn.scenario.dt_s)
+    st, v = sn.start, sn.scenario.ego.speed_mps
+    bx, by = sn.path.point_at(sn.path.project(st.x, st.y).s_m + 15.0)
+    plan.observe(st, v, [Actor("barrel", "static", bx, by + 1.5, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.7)])
+    assert plan.target == ("barrel", +1) and plan.offset_m > 0.0
