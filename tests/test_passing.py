@@ -556,3 +556,35 @@ def test_the_plan_passes_only_on_a_side_the_ego_fits():
     bx, by = sn.path.point_at(sn.path.project(st.x, st.y).s_m + 15.0)
     plan.observe(st, v, [Actor("barrel", "static", bx, by + 1.5, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.7)])
     assert plan.target == ("barrel", +1) and plan.offset_m > 0.0
+
+
+def test_a_narrowed_road_edge_is_held_at_the_cg_while_the_cg_is_beyond_it():
+    """passing_oncoming's plan with the oncoming lane left out: a CG inside the own-direction road sees that
+    road's left edge; a CG already in the oncoming lane sees its edge at the CG (h = 0), not behind it; a CG
+    beyond the whole road's edge sees the whole road's edge. The right edge, never narrowed here, is the
+    road's in every case."""
+    from cosim.barriers import Lateral
+    from cosim.passing import RuledRoadEdges
+
+    sn, plan = _yield_plan("passing_oncoming")
+    edges = RuledRoadEdges(plan, sn.params, sn.scenario.gains)
+    pr = sn.path.project(sn.start.x, sn.start.y)
+    i = pr.index
+    side = edges.side_m
+    own_left, full_left = plan.own[0][i] - side, plan.full[0][i] - side
+    full_right = plan.full[1][i] + side
+    assert full_left - own_left > 2.0  # the oncoming lane's width, less nothing
+    plan.narrowed = True
+
+    def left_h(e_y: float) -> tuple[float, float]:
+        left, right = edges(pr, Lateral(e_y, 0.0, 0.0, 1.0, 0.0))
+        return left.value, right.value
+
+    inside = own_left - 0.5
+    assert left_h(inside) == pytest.approx((0.5, inside - full_right))
+    between = own_left + 1.0
+    assert left_h(between) == pytest.approx((0.0, between - full_right))
+    beyond = full_left + 0.3
+    assert left_h(beyond) == pytest.approx((-0.3, beyond - full_right))
+    plan.narrowed = False  # the whole road: the oncoming lane is the ego's to use
+    assert left_h(between)[0] == pytest.approx(full_left - between)
