@@ -237,3 +237,27 @@ def test_a_junction_beyond_its_lanes_is_pavement():
     assert r >= 0.3
     fp = footprints(np.array([cx]), np.array([cy]), np.array([0.0]), np.array([0.4]), np.array([0.4]))
     assert {name for name, v in lu.classify(fp).items() if v[0]} == {"junction"}
+
+
+def test_a_lane_against_the_path_is_oncoming_only_within_its_reach():
+    """Westbound car lanes beside an eastbound path along y = 0: the one 3.2 m away and the one 2 m within
+    ONCOMING_REACH_M are oncoming; one 2 m beyond it (a road across the block) is not, nor is a bike lane
+    or an eastbound car lane."""
+
+    def lane(lane_id: str, kind: str, y: float, westbound: bool = True) -> lanes.LaneArea:
+        shape = ((100.0, y), (0.0, y)) if westbound else ((0.0, y), (100.0, y))
+        return lanes.LaneArea(lane_id, kind, shape, 3.2, shapely.LineString(shape).buffer(1.6, cap_style="flat"))
+
+    reach = lanes.ONCOMING_REACH_M
+    areas = [
+        lane("near", "car", 3.2),
+        lane("within", "car", reach - 2.0),
+        lane("beyond", "car", reach + 2.0),
+        lane("bike", "bike", 6.4),
+        lane("same_way", "car", -3.2, westbound=False),
+    ]
+    path = ReferencePath(np.array([[0.0, 0.0], [100.0, 0.0]]))
+    found = shapely.union_all(lanes.oncoming_segments(areas, path.points, path.headings))
+    for a in areas:
+        inside = found.contains(shapely.Point(50.0, a.shape[0][1]))
+        assert inside == (a.lane_id in ("near", "within")), a.lane_id
