@@ -559,3 +559,22 @@ def test_a_road_user_inserted_onto_the_ego_fails_its_run(workspace, capsys, fron
     else:
         assert code == 0, capsys.readouterr().err
         assert row.status == "ok" and not row.collided and row.min_gap_m > 20.0
+
+
+def test_a_failed_runs_folder_keeps_the_log_of_its_last_attempt(tmp_path):
+    """A run tried twice (a worker died during the first attempt) leaves two partial logs: the folder of its
+    error row keeps the newer as ``sumo.log``, whatever the files' names, and nothing of an earlier run's
+    results nor any temporary file."""
+    folder = tmp_path / "fars310" / "hoclf-hocbf"
+    folder.mkdir(parents=True)
+    (folder / "summary.csv").write_text("an earlier run's row\n")
+    (folder / "timeseries.csv").write_text("t_s\n0.0\n")
+    first, last = folder / ".sumo.log.9999.part", folder / ".sumo.log.1000.part"
+    first.write_text("first attempt\n")
+    last.write_text("second attempt\n")
+    os.utime(first, (1_000_000_000, 1_000_000_000))
+    os.utime(last, (1_000_000_100, 1_000_000_100))
+    (folder / ".timeseries.csv.1000.part").write_text("half a file")
+    batch.clean_failed_run(folder)
+    assert sorted(p.name for p in folder.iterdir()) == ["sumo.log"]
+    assert (folder / "sumo.log").read_text() == "second attempt\n"
