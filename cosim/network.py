@@ -215,7 +215,10 @@ def load_network(net_file: str | Path) -> NetworkData:
     data = _by_hash.get(digest)
     if data is None:
         PARSES[digest] += 1
-        net = sumolib.net.readNet(str(path), withInternal=True)
+        try:
+            net = sumolib.net.readNet(str(path), withInternal=True)
+        except IndexError:  # sumolib's lookup of a lane by index (edge.getLane), where the net lacks it
+            raise InputError(f"{path}: {_missing_lane(path)}") from None
         _check_shapes(net, path)
         data = NetworkData(net, digest)
         _by_hash[digest] = data
@@ -224,14 +227,47 @@ def load_network(net_file: str | Path) -> NetworkData:
     return data
 
 
+def _missing_lane(path: Path) -> str:
+    """What a net that sumolib failed to read with an IndexError lacks (a ``<lane>`` taken out by hand): an
+    edge whose lanes are not indexed 0, 1, ... in order, else the first ``<connection>`` whose ``fromLane``
+    or ``toLane`` is not a lane of its edge."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as e:
+        return f"cannot read it ({e})"
+    lanes_of = {e.get("id"): [ln.get("index") for ln in e.iter("lane")] for e in root.iter("edge")}
+    for edge, indices in lanes_of.items():  # sumolib counts an edge's lanes: lane i is its i-th <lane>
+        gap = next((str(i) for i, index in enumerate(indices) if index != str(i)), None)
+        if gap is not None:
+            return f"edge {edge}: no lane of index {gap} (its lanes: {', '.join(map(str, indices))}; a <lane> missing?)"
+    for c in root.iter("connection"):
+        for end in ("from", "to"):
+            edge, index = c.get(end), c.get(f"{end}Lane")
+            if edge in lanes_of and index not in lanes_of[edge]:
+                return (
+                    f"connection from {c.get('from')} to {c.get('to')}: {end}Lane {index}: edge {edge} has no lane "
+                    f"of index {index} (a <lane> missing?)"
+                )
+    return "a lane index that its edge does not have (a <lane> missing?)"
+
+
 def _check_shapes(net: sumolib.net.Net, path: Path) -> None:
     """Every lane's and junction's shape is finite numbers: sumolib reads ``nan`` and ``inf`` as floats,
-    and the geometry built on them (footprints, lane areas) would be silently empty."""
+    and the geometry built on them (footprints, lane areas) would be silently empty. Every junction with
+    edges has a shape: netconvert writes one, and without it the junction's area is no road (lane use)."""
     shapes = [(f"lane {ln.getID()}", ln.getShape()) for e in net.getEdges(withInternal=True) for ln in e.getLanes()]
     shapes += [(f"junction {n.getID()}", n.getShape()) for n in net.getNodes()]
     for what, shape in shapes:
         if not all(math.isfinite(c) for point in shape for c in point):
             raise InputError(f"{path}: {what}: shape has a coordinate that is not a finite number")
+    for n in net.getNodes():
+        if len(n.getShape()) < 3 and (n.getIncoming() or n.getOutgoing()):
+            raise InputError(
+                f"{path}: junction {n.getID()}: shape: fewer than 3 points (netconvert writes its outline: build "
+                "the net again)"
+            )
 
 
 def clear_cache() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 
@@ -143,6 +144,42 @@ def test_a_net_with_a_non_finite_shape_is_bad_input(workspace, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"cosim: error: {net}: lane E0_1: shape has a coordinate that is not a finite number"]
+
+
+def _hand_edited_net(workspace, edit) -> Path:
+    """urban_straight's net as its only source (edited by hand, so no rebuild replaces it), after ``edit``."""
+    folder = workspace / "networks" / "urban_straight"
+    for p in folder.iterdir():
+        if p.name != "urban_straight.net.xml":
+            p.unlink()
+    net = folder / "urban_straight.net.xml"
+    text = net.read_text()
+    edited = edit(text)
+    assert edited != text
+    net.write_text(edited)
+    return net
+
+
+@pytest.mark.parametrize(
+    "edit, why",
+    [
+        (lambda t: re.sub(r'\s*<lane id="E0_1" [^>]*/>', "", t), "edge E0: no lane of index 1 (its lanes: 0, 2, 3; "),
+        (lambda t: re.sub(r'\s*<lane id=":east_0_0" [^>]*/>', "", t),
+         "connection from :east_0 to W0: fromLane 0: edge :east_0 has no lane of index 0 ("),
+        (lambda t: re.sub(r'(<junction id="east" [^>]*?) shape="[^"]*"', r"\1", t),
+         "junction east: shape: fewer than 3 "),
+    ],
+    ids=["edge-lane", "internal-lane", "junction-shape"],
+)  # fmt: skip
+def test_a_net_missing_a_lane_or_a_junction_shape_is_bad_input(workspace, capsys, edit, why):
+    """A <lane> taken out of a net by hand (sumolib fails with an IndexError) names the edge or the
+    connection that lacks it; a junction without its outline (sumolib reads no shape, and lane use would
+    count its area as off the road) names the junction. One line, exit 2."""
+    net = _hand_edited_net(workspace, edit)
+    code = cli.main(["check", str(workspace / "scenarios" / "path_tracking.toml")])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"cosim: error: {net}: {why}"), err
 
 
 def test_an_edit_right_after_a_check_is_seen(workspace):
