@@ -274,6 +274,10 @@ def cmd_report(args: argparse.Namespace) -> int:
     from cosim.tables import for_display
 
     folder = Path(args.dir)
+    if folder.is_file() and folder.name == "summary.csv":  # the summary itself: its folder is meant
+        folder = folder.parent
+    elif folder.exists() and not folder.is_dir():
+        raise InputError(f"{folder}: not a folder (give the results folder that holds summary.csv)")
     try:
         df, out = write_report(folder)
     except FileNotFoundError as e:
@@ -303,6 +307,9 @@ def cmd_networks(args: argparse.Namespace) -> int:
     if args.name is not None and (Path(args.name).name != args.name or args.name in ("", ".", "..")):
         raise InputError(f"networks {args.action} {args.name}: NAME is a folder of {base}, not a path (see --dir)")
     nets = [Network(args.name, base / args.name)] if args.name else all_networks(base)
+    if not nets:  # a folder of none: say so, rather than print nothing
+        print(f"{base}: no network folders (a network is a folder <name>/ with <name>.net.xml or its sources)")
+        return 0
     failed = []  # building every network: one that fails is its line, and the others are built
     for n in nets:
         if not n.folder.is_dir():

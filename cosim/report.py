@@ -1069,7 +1069,23 @@ def read_summary(path: Path) -> pd.DataFrame:
     missing = [c for c in ("scenario", "controller", "status") if c not in df.columns]  # what every row has
     if missing or df.empty:
         raise InputError(f"{path}: not a cosim summary ({f'no {missing[0]} column' if missing else 'no rows'})")
+    ragged = _ragged_row(path)
+    if ragged is not None:  # pandas fills a short row's missing cells with NaN: it would read as a run
+        line, cells, width = ragged
+        raise InputError(f"{path}: line {line}: {cells} cells, the header has {width} (not a cosim summary row)")
     return df
+
+
+def _ragged_row(path: Path) -> tuple[int, int, int] | None:
+    """The first row of the CSV file ``path`` whose number of cells is not the header's: (its line,
+    its cells, the header's), or None. Blank lines are skipped, as pandas skips them."""
+    with open(path, newline="", encoding="utf-8", errors="replace") as f:
+        rows = csv.reader(f)
+        width = len(next(rows, []))
+        for row in rows:
+            if row and len(row) != width:
+                return rows.line_num, len(row), width
+    return None
 
 
 def _bars(ax: plt.Axes, x: np.ndarray, bottom: np.ndarray, height: np.ndarray, width: float, colours) -> None:

@@ -419,6 +419,7 @@ def test_runs_into_one_folder_take_turns_merging_the_summary(tmp_path):
         ("scenario,controller,status\n", "not a cosim summary (no rows)"),
         (b"\xff\xfe\x00garbage", "not a cosim summary (UnicodeDecodeError"),
         ("a,b\n1,2\n3\n", "not a cosim summary (no scenario column)"),
+        ("scenario,controller,status\na,hoclf,ok\n\nb,hoclf\n", "line 4: 2 cells, the header has 3"),
         ('x\n"unterminated\n', "not a cosim summary"),
         (None, "not a cosim summary (IsADirectoryError"),
     ],

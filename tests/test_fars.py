@@ -82,6 +82,14 @@ def test_report_on_a_results_folder(results, capsys):
     assert (results / "comparison.png").stat().st_size > 0
     for name in FARS:
         assert f"## {name}" in md and f"({name}/hoclf-hocbf/trajectory.png)" in md
+    # the summary itself names its folder; another file is no folder
+    assert cli.main(["report", str(results / "summary.csv")]) == 0
+    again = capsys.readouterr().out
+    assert again == out and (results / "report.md").read_text() == md
+    assert cli.main(["report", str(results / "report.md")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    why = "not a folder (give the results folder that holds summary.csv)"
+    assert err == [f"cosim: error: {results / 'report.md'}: {why}"]
 
 
 def test_report_without_results_is_an_input_error(tmp_path, capsys):

@@ -57,6 +57,9 @@ def test_netconvert_error_is_reported(workspace, capsys):
 def test_networks_command(workspace, capsys):
     assert cli.main(["networks", "list", "--dir", str(workspace / "networks")]) == 0
     assert "urban_straight: up to date" in capsys.readouterr().out
+    (workspace / "none").mkdir()  # a folder of no networks says so
+    assert cli.main(["networks", "list", "--dir", str(workspace / "none")]) == 0
+    assert capsys.readouterr().out.startswith(f"{workspace / 'none'}: no network folders")
     assert cli.main(["networks", "build", "urban_straight", "--dir", str(workspace / "networks")]) == 0
     assert cli.main(["networks", "build", "nope", "--dir", str(workspace / "networks")]) == 2
     # building all: a network whose sources are broken is its line, and the ones after it are built
