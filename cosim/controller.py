@@ -29,9 +29,10 @@ the cost divided by its largest weight (the same minimiser, to within PIQP's tol
 another conditioning for its scaling and regularisation; counted as ``relaxed_retry``). If PIQP fails
 on that too, or the QP has no barrier row to relax, the last resort is full braking with the steer of
 the widest barrier margin within the rate and friction limits; it is counted as ``fallback``. A tick whose
-QP data (speed, heading-rate terms, tracking or barrier rows) holds a NaN or an infinity skips PIQP,
-which returns such a QP as solved: its status is ``nonfinite_data``, it keeps the last steer within
-the rate limit and brakes fully (a ``fallback`` tick). Nothing raises.
+QP data (speed, heading-rate terms, tracking or barrier rows) holds a NaN, an infinity or a number at
+PIQP's infinity (1e30) in magnitude skips PIQP, which returns such a QP as solved (without the row): its
+status is ``nonfinite_data``, it keeps the last steer within the rate limit and brakes fully (a
+``fallback`` tick). Nothing raises.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from math import nan
 from typing import NamedTuple
 
 import cython
-from cython.cimports.libc.math import isfinite  # libm's, called from C where compiled (setup.py)
+from cython.cimports.libc.math import fabs, isfinite  # libm's, called from C where compiled (setup.py)
 
 from cosim import qp
 from cosim.barriers import Terms
@@ -103,21 +104,24 @@ Interval = tuple[float, float]  # (lo, hi)
 
 @cython.locals(r=tuple, t=tuple, total=cython.double, x=cython.double)
 def finite_data(v: float, v_des: float, rt: Rates, track: ClfRow, rows: list[Terms]) -> bool:
-    """Whether every number a tick's QP is built from is finite: one sum (a NaN or an infinity anywhere
-    makes it non-finite, unlike ``min``/``max``/``<``, which pass a NaN over), every number added in order
-    to one double (in C where compiled; not ``sum``, whose float loop compensates from Python 3.12 on)."""
+    """Whether every number a tick's QP is built from is finite and below PIQP's infinity in magnitude:
+    one sum of magnitudes (a NaN or an infinity anywhere makes it fail the test, unlike ``min``/``max``,
+    which pass a NaN over), every magnitude added in order to one double (in C where compiled; not
+    ``sum``, whose float loop compensates from Python 3.12 on), then ``total < qp.PIQP_INFINITY`` (false
+    for a NaN). A bound at PIQP's infinity or beyond is none to PIQP: it drops the row and solves without
+    it (a barrier gone, with three lines printed), so such data counts as non-finite."""
     # every field by position, through tuple's own indexing where compiled (a NamedTuple subclass's goes
     # through a Python-level __getitem__ call, about 750 instructions each)
     r, t = cython.cast(tuple, rt), cython.cast(tuple, track)
-    total = v + v_des + r[0] + r[1] + r[2] + t[0] + t[1] + t[2]
+    total = fabs(v) + fabs(v_des) + fabs(r[0]) + fabs(r[1]) + fabs(r[2]) + fabs(t[0]) + fabs(t[1]) + fabs(t[2])
     for row in rows:
         if isinstance(row, tuple):  # Terms: tuple's own iteration where compiled
             for x in cython.cast(tuple, row):
-                total += x
+                total += fabs(x)
         else:
             for x in row:
-                total += x
-    return isfinite(total)
+                total += fabs(x)
+    return total < qp.PIQP_INFINITY
 
 
 # the braking hard QP's row blocks before its barrier rows, and their sizes: the rows _write_hard writes

@@ -9,3 +9,8 @@ class InputError(Exception):
 
 class RunTimeout(Exception):
     """A run past its wall-time budget (``cosim.engine``): its summary row says ``timeout``."""
+
+
+class PlantDiverged(ValueError):
+    """The ego's state is no longer a finite number (the vehicle model diverged): the run fails, its
+    summary row says why (``error: ...``), rather than hand SUMO a NaN position."""

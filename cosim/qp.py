@@ -58,6 +58,9 @@ STATUS = {
     piqp.PIQP_UNSOLVED.value: "unsolved",
     piqp.PIQP_INVALID_SETTINGS.value: "invalid_settings",
 }
+# a bound at or beyond it in magnitude is none to PIQP: it zeroes the row, prints three lines and solves
+# without it (measured: h_u = 1e30 dropped, 9.9e29 kept)
+PIQP_INFINITY = 1e30
 # 1e-6 instead of PIQP's 1e-8 / 1e-9: three fewer microseconds a tick, steer changes < 1e-6 rad
 TOLERANCE = 1e-6
 

@@ -34,12 +34,13 @@ from typing import NamedTuple
 
 import cython
 import numpy as np
+from cython.cimports.libc.math import isfinite  # libm's, called from C where compiled (setup.py)
 
 from cosim import constraints, frames, passing
 from cosim.barriers import Terms
 from cosim.config import Robustness, VehicleParams
 from cosim.controller import DESIGNS, Command, Controller, Design
-from cosim.errors import RunTimeout
+from cosim.errors import PlantDiverged, RunTimeout
 from cosim.frames import front_from_cg
 from cosim.scene import Scene
 from cosim.scripts import ScriptRunner
@@ -48,7 +49,15 @@ from cosim.tables import ActorRow, TickRow
 from cosim.tracking import Tracker, Tracking
 from cosim.tuples import new_tuple
 from cosim.tyres import Tyres
-from cosim.vehicle import ConstantSpeed, PlantState, Rates, State, VariableSpeed, lateral_accel
+from cosim.vehicle import (
+    ConstantSpeed,
+    PlantState,
+    Rates,
+    State,
+    VariableSpeed,
+    critical_speed_mps,
+    lateral_accel,
+)
 
 DEADLINE_EVERY = 50  # ticks between checks of a run's wall-time deadline
 
@@ -371,7 +380,7 @@ def _insert(lp: Loop) -> PlantState:
     return ego
 
 
-@cython.locals(lp=Loop)
+@cython.locals(lp=Loop, ps=tuple, st=tuple, total=cython.double)
 def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]:
     """One tick at time label ``t_s`` [s]: the ego's state at the next tick, and why the run ends (or None)."""
     perf = perf_counter_ns
@@ -384,12 +393,34 @@ def tick(lp: Loop, t_s: float, ego: PlantState) -> tuple[PlantState, str | None]
     c1 = perf()
     steer, accel = act(lp, t_s, ego, sensed, rows, cmd)
     nxt = lp.plant.step(ego.state, ego.speed_mps, steer, accel, lp.dt_s)
+    ps = cython.cast(tuple, nxt)  # the next state and speed finite: one sum, in C where compiled
+    st = cython.cast(tuple, ps[0])
+    total = st[0]
+    total += st[1]
+    total += st[2]
+    total += st[3]
+    total += st[4]
+    total += ps[1]
+    if not isfinite(total):
+        raise PlantDiverged(diverged(lp.scene.params, t_s, ego.speed_mps))
     sumo_ns = advance(lp, nxt, accel)
     out = new_tuple(Outcome, (cmd, steer, accel, nxt, (c1 - c0) * 1e-3, sumo_ns * 1e-3))
     record(lp, t_s, ego, sensed, rows, out)
     end = end_reason(lp, rows.tracking)
     lp.record.tick_us.append((perf() - t0) * 1e-3)
     return nxt, end
+
+
+def diverged(p: VehicleParams, t_s: float, v_mps: float) -> str:
+    """Why a run stops at tick ``t_s`` [s] whose next state is not finite (speed ``v_mps`` [m/s] before it)."""
+    why = f"the ego's state is not finite after t = {t_s:.2f} s: the vehicle model diverged"
+    v_crit = critical_speed_mps(p)
+    if p.tyre == "linear" and v_mps > v_crit:
+        why += (
+            f" (linear tyres on an oversteering car, lf cf > lr cr: above its critical speed, {v_crit:.2g} m/s, "
+            f"the model is unstable; the ego was at {v_mps:.3g} m/s)"
+        )
+    return why
 
 
 @cython.locals(lp=Loop)

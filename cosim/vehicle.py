@@ -21,11 +21,11 @@ two plants a controller kind plugs into the tick loop.
 from __future__ import annotations
 
 from collections.abc import Callable
-from math import nan
+from math import inf, nan
 from typing import NamedTuple
 
 import cython
-from cython.cimports.libc.math import atan, cos, sin, tan  # libm's, called from C where compiled (setup.py)
+from cython.cimports.libc.math import atan, cos, sin, sqrt, tan  # libm's, called from C where compiled
 
 from cosim.config import VehicleParams
 from cosim.tuples import new_tuple
@@ -345,6 +345,17 @@ class PlantState(NamedTuple):
     state: State
     speed_mps: float
     kinematic: bool  # the kinematic single-track model produced this state
+
+
+def critical_speed_mps(p: VehicleParams) -> float:
+    """The speed [m/s] above which eq. (4)'s linear model of an oversteering car (``lf cf > lr cr``) is
+    unstable, ``sqrt(L^2 cf cr / (m (lf cf - lr cr)))`` (where its state matrix's determinant changes
+    sign); ``inf`` for a neutral or understeering car, stable at every speed."""
+    over = p.lf_m * p.cf_n_per_rad - p.lr_m * p.cr_n_per_rad
+    if over <= 0.0:
+        return inf
+    wheelbase = p.lf_m + p.lr_m
+    return sqrt(wheelbase * wheelbase * p.cf_n_per_rad * p.cr_n_per_rad / (p.mass_kg * over))
 
 
 class ConstantSpeed:

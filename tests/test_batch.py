@@ -579,3 +579,25 @@ def test_a_failed_runs_folder_keeps_the_log_of_its_last_attempt(tmp_path):
     batch.clean_failed_run(folder)
     assert sorted(p.name for p in folder.iterdir()) == ["sumo.log"]
     assert (folder / "sumo.log").read_text() == "second attempt\n"
+
+
+def test_a_diverging_vehicle_model_fails_its_run_naming_why(workspace, capfd):
+    """Linear tyres on a strongly oversteering car (critical speed 2 m/s) at 10 m/s, steering into a lane
+    change: the model diverges. The run fails with one status naming the critical speed, before SUMO is
+    given a NaN position, and PIQP never prints (QP data at its infinity is not solved: it would drop the
+    row); the other controller's run of the same file, on the default car, is unaffected."""
+    f = workspace / "scenarios" / "oversteer.toml"
+    f.write_text(MINIMAL_SCENARIO + "[reference]\nlane_change = { start_m = 22.0, length_m = 15.0, to_lane = 3 }\n")
+    sets = ["vehicle.tyre='linear'", "vehicle.cf_n_per_rad=1e7", "vehicle.cr_n_per_rad=1e3"]
+    out = workspace / "out"
+    args = ["run", str(f), "--out", str(out), "--no-figures", "--no-fcd", "--controller", "hoclf"]
+    assert cli.main([*args, *[a for s in sets for a in ("--set", s)]]) == 1
+    row = pd.read_csv(out / "summary.csv").iloc[0]
+    assert row.status.startswith("error: the ego's state is not finite after t = "), row.status
+    assert "above its critical speed, 2 m/s" in row.status and "the ego was at 10 m/s" in row.status
+    printed = capfd.readouterr()
+    assert "PIQP" not in printed.out + printed.err and "infinity" not in printed.out + printed.err
+    assert not (out / "oversteer" / "hoclf" / "timeseries.csv").exists()
+    assert cli.main([*args[:-1], "hoclf-hocbf"]) == 0  # default car: ok, and the failed row stays beside it
+    rows = pd.read_csv(out / "summary.csv").set_index("controller").status
+    assert rows["hoclf-hocbf"] == "ok" and rows["hoclf"].startswith("error: the ego's state is not finite")

@@ -381,15 +381,20 @@ def test_the_compiled_braking_hard_qp_fill_is_its_python_sources_to_the_last_bit
     v=1.7976931348623157e308, v_des=0.0, rates=(0.0,) * 3, track=(0.0,) * 3, rows=[(1.5 * 2.0**969,) * 2 + (0.0,) * 3]
 )
 @example(v=1e308, v_des=0.0, rates=(0.0,) * 3, track=(0.0,) * 3, rows=[(-1e308, 1e308, 0.0, 0.0, 0.0)])
+# at PIQP's infinity and just below it (a sum of magnitudes: signs do not cancel)
+@example(v=5e29, v_des=0.0, rates=(0.0,) * 3, track=(0.0,) * 3, rows=[(-5e29, 0.0, 0.0, 0.0, 0.0)])
+@example(v=5e29, v_des=0.0, rates=(0.0,) * 3, track=(0.0,) * 3, rows=[(-4.99e29, 0.0, 0.0, 0.0, 0.0)])
 def test_the_compiled_finite_data_check_is_its_python_sources(v, v_des, rates, track, rows):
-    """finite_data adds every number in order to one double (in C where compiled): the verdict of that sum,
-    compiled and as plain Python, for NaN, infinities and sums that overflow (floats of any size)."""
+    """finite_data adds every number's magnitude in order to one double (in C where compiled): the verdict
+    ``total < PIQP's infinity`` of that sum, compiled and as plain Python, for NaN, infinities, numbers
+    near PIQP's infinity and sums that overflow (floats of any size)."""
     numbers = [v, v_des, *rates, *track, *(x for r in rows for x in r)]
-    total = numbers[0]
+    total = abs(numbers[0])
     for x in numbers[1:]:  # the sum as it is specified: left to right, no compensation
-        total += x
+        total += abs(x)
     args = (v, v_des, vehicle.Rates(*rates), controller.ClfRow(*track), [barriers.Terms(*r) for r in rows])
-    assert controller.finite_data(*args) == PLAIN_CONTROLLER.finite_data(*args) == math.isfinite(total)
+    expected = total < qp.PIQP_INFINITY
+    assert controller.finite_data(*args) == PLAIN_CONTROLLER.finite_data(*args) == expected
 
 
 def test_new_tuple_makes_the_namedtuple_tuple_new_makes():

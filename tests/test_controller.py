@@ -142,9 +142,12 @@ def test_an_infeasible_qp_without_barrier_rows_takes_the_last_resort(kind):
 
 
 @pytest.mark.parametrize("kind", ["hoclf-hocbf", "hoclf-hocbf-brake"])
-@pytest.mark.parametrize("bad", ["barrier value", "barrier steer term", "heading-rate terms", "tracking row"])
+@pytest.mark.parametrize(
+    "bad", ["barrier value", "barrier steer term", "heading-rate terms", "tracking row", "barrier at PIQP's infinity"]
+)
 def test_nonfinite_qp_data_is_never_solved(kind, bad):
-    # PIQP returns a QP with a NaN bound as solved, and min/max pass a NaN over: the data is checked first
+    # PIQP returns a QP with a NaN bound as solved, and min/max pass a NaN over: the data is checked first.
+    # A bound at 1e30 or beyond is no bound to PIQP: it would solve without the barrier row
     accel = kind.endswith("brake")
     s = State(0.0, 0.0, 0.0, 0.0, 0.0)
     rt = rates(s, C, V, P, False)
@@ -157,6 +160,8 @@ def test_nonfinite_qp_data_is_never_solved(kind, bad):
         h = h._replace(lglf=math.inf)
     elif bad == "heading-rate terms":
         rt = rt._replace(thf=math.nan)
+    elif bad == "barrier at PIQP's infinity":
+        h = h._replace(value=-qp.PIQP_INFINITY)
     else:
         row = row._replace(b=math.nan)
     ctl = controller(kind)

@@ -148,3 +148,25 @@ def test_the_written_out_linear_dynamics_are_eq4_called_as_a_function(state, v, 
 
     s = State(*state)
     assert dynamic_step(c, s, v, delta, accel, 0.01) == dynamic_step(eq4, s, v, delta, accel, 0.01)
+
+
+@pytest.mark.parametrize("cf, cr", [(6.0e4, 1.5e4), (1.0e7, 1.0e3), (2.0e5, 1.0e5)])
+def test_an_oversteering_cars_linear_model_is_unstable_above_its_critical_speed(cf, cr):
+    """eq. (4)'s lateral dynamics ``[beta, r]' = A [beta, r] + B delta``: 2 % below the critical speed both
+    eigenvalues of A have negative real parts, 2 % above one is positive (each pair has lf cf > lr cr).
+    The default car understeers: no critical speed, and stable at 60 m/s."""
+    import numpy as np
+
+    from cosim.vehicle import critical_speed_mps
+
+    def max_real_part(p: VehicleParams, v: float) -> float:
+        c = coefficients(p, v)
+        return float(np.linalg.eigvals(np.array([[c.a11, c.a12], [c.a21, c.a22]])).real.max())
+
+    p = VehicleParams(cf_n_per_rad=cf, cr_n_per_rad=cr, tyre="linear")
+    assert p.lf_m * cf > p.lr_m * cr
+    v_crit = critical_speed_mps(p)
+    assert 0.5 < v_crit < 100.0
+    assert max_real_part(p, 0.98 * v_crit) < 0.0 < max_real_part(p, 1.02 * v_crit)
+    default = VehicleParams()
+    assert critical_speed_mps(default) == math.inf and max_real_part(default, 60.0) < 0.0
