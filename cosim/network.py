@@ -312,10 +312,7 @@ def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int) -> np.ndar
         if i + 1 == len(edges):
             break
         nxt = net.getEdge(edges[i + 1])
-        conns = [c for c in cur.getOutgoing() if c.getToLane().getEdge() is nxt]
-        if not conns:
-            raise ValueError(f"lane {cur.getID()} has no connection to edge {nxt.getID()}")
-        conn = min(conns, key=lambda c: abs(c.getToLane().getIndex() - cur.getIndex()))
+        conn = _connection(cur, nxt)
         via = conn.getViaLaneID()
         while via:  # a turn may pass several internal lanes (e.g. an internal junction for left turns)
             vl = net.getLane(via)
@@ -324,6 +321,27 @@ def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int) -> np.ndar
             via = onward[0].getViaLaneID() if onward else ""
         cur = conn.getToLane()
     return np.asarray(pts, dtype=float)
+
+
+def _connection(cur: sumolib.net.lane.Lane, nxt: sumolib.net.edge.Edge) -> sumolib.net.connection.Connection:
+    """The connection a vehicle keeping its lane takes from lane ``cur`` onto edge ``nxt``: of those that lead
+    there, the one to the nearest lane index; ValueError where none does."""
+    conns = [c for c in cur.getOutgoing() if c.getToLane().getEdge() is nxt]
+    if not conns:
+        raise ValueError(f"lane {cur.getID()} has no connection to edge {nxt.getID()}")
+    return min(conns, key=lambda c: abs(c.getToLane().getIndex() - cur.getIndex()))
+
+
+def route_lanes(net: sumolib.net.Net, edges: list[str], lane: int) -> list[sumolib.net.lane.Lane]:
+    """The lane on each edge of a route that a vehicle starting on lane index ``lane`` of the first edge and
+    keeping its lane takes (:func:`route_polyline`'s); ValueError where a lane leads nowhere on the route."""
+    first = net.getEdge(edges[0])
+    if not 0 <= lane < len(first.getLanes()):
+        raise ValueError(f"edge {first.getID()} has no lane {lane}")
+    out = [first.getLane(lane)]
+    for e in edges[1:]:
+        out.append(_connection(out[-1], net.getEdge(e)).getToLane())
+    return out
 
 
 def drivable_area(net: sumolib.net.Net, vclass: str = "passenger") -> shapely.Geometry:

@@ -54,7 +54,7 @@ from cosim.config import (
 from cosim.errors import InputError
 from cosim.frames import center_from_front
 from cosim.meet import ActorMotion, EgoMotion, MeetError, Meeting, MeetSpec, solve
-from cosim.network import Network, find_network, lane_position, load_network, route_polyline
+from cosim.network import Network, find_network, lane_position, load_network, route_lanes, route_polyline
 from cosim.overrides import Override, PathError
 from cosim.overrides import apply as apply_overrides
 from cosim.reference import ReferencePath, blend
@@ -704,6 +704,8 @@ class _NetworkChecks:
                 self.fail(f"{where}.script[{j}].lane", f"the route's edges have lanes 0..{most - 1}, got {st.lane}")
             if st.route is not None:
                 self.script_route(f"{where}.script[{j}].route", a, st.route)
+        if not any(st.lane is not None for st in a.script):  # it keeps its lane: the lanes it takes are known
+            self.script_route_lanes(where, a)
         edges = dict.fromkeys([*a.route, *(e for st in a.script if st.route for e in st.route)])
         lanes = [self.net.getEdge(e).getLanes() for e in edges]
         for j, st in enumerate(a.script):  # SUMO would move the actor to another lane, silently
@@ -744,6 +746,23 @@ class _NetworkChecks:
             x, y, _ = lane_position(net, o.edge, o.lane, o.pos_m, o.lat_m)
             if math.hypot(x - ex, y - ey) <= reach + o.radius_m and ego().distance(shapely.Point(x, y)) <= o.radius_m:
                 self.fail(f"obstacles[{i}].pos_m", f"{o.id!r} touches the ego's footprint at its start")
+
+    def script_route_lanes(self, where: str, a: ActorSpec) -> None:
+        """A road user without a script ``lane`` step keeps its lane (its type has ``lcStrategic = -1``): a
+        new route must be one its lane leads along, else SUMO stops it at the lane's end (a bicyclist in
+        the bike lane told to turn where only the left lane turns). Its lane on the route's first edge is
+        the one its own route reaches there."""
+        own = route_lanes(self.net, list(a.route), a.lane)
+        for j, st in enumerate(a.script):
+            if st.route is None:
+                continue
+            here = own[a.route.index(st.route[0])]
+            try:
+                route_lanes(self.net, list(st.route), here.getIndex())
+            except ValueError as e:
+                self.fail(f"{where}.script[{j}].route", f"{e}: {a.id!r} keeps its lane {here.getID()} (a road "
+                          "user changes lanes only by a script lane step) and would stop at its end; add a lane "
+                          "step onto a lane that leads there")  # fmt: skip
 
     def script_route(self, where: str, a: ActorSpec, route: tuple[str, ...]) -> None:
         """A new route: known edges, each connected to the next, starting on the actor's route."""

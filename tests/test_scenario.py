@@ -158,6 +158,11 @@ CASES = [
         "actors[0].script[0].route[0]: a new route must start on the actor's route",
     ),
     (
+        "script route its lane does not take",  # the bike lane does not lead into the U-turn; lane 3 does
+        lambda t: t + '[[actors.script]]\nat_s = 1.0\nroute = ["E0", "W0"]\n',
+        "actors[0].script[0].route: lane E0_2 has no connection to edge W0: 'bike' keeps its lane E0_2",
+    ),
+    (
         "script route empty",
         lambda t: t + "[[actors.script]]\nat_s = 1.0\nroute = []\n",
         "actors[0].script[0].route: expected at least one edge",
@@ -385,3 +390,21 @@ def test_check_of_a_sweep_finds_the_variant_that_starts_in_contact(workspace, ca
     assert cli.main(["check", str(spec)]) == 2
     err = capsys.readouterr().err
     assert f"{spec}: variant v0001 (ego.depart_pos_m = 39.0): actors[0].depart_pos_m: 'bike' would start" in err, err
+
+
+def test_a_script_route_is_checked_on_the_lane_the_road_user_keeps(workspace):
+    """A road user changes lanes only by a script lane step (its type has no strategic lane changes): the
+    U-turn E0 -> W0 leaves from lane 3 only, so from lane 3 the route loads, from lane 2 it does not (SUMO
+    would stop the bicyclist at the lane's end); with a lane step in the script, the lane at the route's
+    step is not known before the run, and the route's edges alone are checked."""
+    uturn = '[[actors.script]]\nat_s = 1.0\nroute = ["E0", "W0"]\n'
+    bike_lane = "lane = 2\ndepart_pos_m = 40.0"
+    assert bike_lane in BASE
+    sc = scenario.load(write(workspace, BASE.replace(bike_lane, "lane = 3\ndepart_pos_m = 40.0") + uturn))
+    assert sc.actors[0].script[0].route == ("E0", "W0")
+    with pytest.raises(InputError, match=r"script\[0\]\.route: lane E0_2 has no connection to edge W0"):
+        scenario.load(write(workspace, BASE + uturn))
+    lane_step = "[[actors.script]]\nat_s = 0.5\nlane = 3\n"
+    sumo = "[sumo]\nlanechange_duration_s = 1.0\n"
+    sc = scenario.load(write(workspace, BASE + lane_step + uturn + sumo))
+    assert [st.lane for st in sc.actors[0].script] == [3, None]
