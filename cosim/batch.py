@@ -231,6 +231,7 @@ class Task:
     out: str = "results"
     options: RunOptions = RunOptions()
     overrides: tuple[Override, ...] = ()
+    networks: str | None = None  # the folder its network is looked for in first (a sweep's variants)
 
     def run(self, deadline: float | None = None) -> dict:
         """The run's summary row; never raises."""
@@ -238,7 +239,7 @@ class Task:
         if _bridge is None:
             _bridge = SumoBridge()
         try:
-            scene = _scene(self.path, self.overrides)
+            scene = _scene(self.path, self.overrides, self.networks)
         except InputError as e:
             return metrics.failed_row(self.name, self.controller, str(e))
         except Exception as e:  # a bug must not take the rest of a batch with it
@@ -256,12 +257,13 @@ class Task:
             _remove_empty(folder, Path(self.out))
 
 
-def _scene(path: str, overrides: tuple[Override, ...] = ()) -> scenes.Scene:
+def _scene(path: str, overrides: tuple[Override, ...] = (), networks: str | None = None) -> scenes.Scene:
     """The scene of a scenario file; a worker's tasks of one scenario (its controllers) share one."""
     global _last_scene
-    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns, repr(overrides))
+    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns, repr(overrides), networks)
     if _last_scene is None or _last_scene[0] != key:
-        _last_scene = (key, scenes.build(scenario.load(path, overrides)))
+        search = Path(networks) if networks is not None else None
+        _last_scene = (key, scenes.build(scenario.load(path, overrides, search)))
     return _last_scene[1]
 
 

@@ -448,13 +448,15 @@ def _build(cls: type, table: dict, where: str, src: Path, extra: dict | None = N
 # --- loading ---------------------------------------------------------------------------------------
 
 
-def _network_search(src: Path) -> list[Path]:
-    """Where the network folder of scenario file ``src`` is looked for, in order: a ``networks/`` folder
-    beside each folder above the file (``scenarios/x.toml`` -> ``networks/``; a sweep's
-    ``results/sweeps/s/variants/v0000.toml`` -> the project's ``networks/``), then ``./networks``."""
+def _network_search(src: Path, networks: Path | None = None) -> list[Path]:
+    """Where the network folder of scenario file ``src`` is looked for, in order: ``networks`` where given
+    (a sweep's variants: its base scenario's networks folder, wherever ``--out`` puts them), a
+    ``networks/`` folder beside each folder above the file (``scenarios/x.toml`` -> ``networks/``; a
+    sweep's ``results/sweeps/s/variants/v0000.toml`` -> the project's ``networks/``), then ``./networks``."""
     folders = [p / "networks" for p in src.resolve().parents][1:]  # the file's own folder holds no networks/
     cwd = Path.cwd() / "networks"
-    return [*folders, *([cwd] if cwd not in folders else [])]
+    first = [networks] if networks is not None else []
+    return [*first, *folders, *([cwd] if cwd not in folders else [])]
 
 
 def read_raw(path: str | Path) -> dict:
@@ -462,11 +464,14 @@ def read_raw(path: str | Path) -> dict:
     return tomlfile.read(path, "scenario file")
 
 
-def load(path: str | Path, overrides: tuple[Override, ...] | list[Override] = ()) -> Scenario:
+def load(
+    path: str | Path, overrides: tuple[Override, ...] | list[Override] = (), networks: Path | None = None
+) -> Scenario:
     """Read and validate a scenario file, with ``overrides`` (dotted path, value) set first
-    (:mod:`cosim.overrides`); raises :class:`InputError` naming the file and the field."""
+    (:mod:`cosim.overrides`); raises :class:`InputError` naming the file and the field. ``networks``: the
+    folder its network is looked for in first (:func:`_network_search`)."""
     src = Path(path)
-    return from_raw(read_overridden(src, overrides), src, tuple(overrides))
+    return from_raw(read_overridden(src, overrides), src, tuple(overrides), networks)
 
 
 def read_overridden(src: Path, overrides: tuple[Override, ...] | list[Override] = ()) -> dict:
@@ -481,9 +486,10 @@ def read_overridden(src: Path, overrides: tuple[Override, ...] | list[Override] 
     return raw
 
 
-def from_raw(raw: dict, src: Path, overrides: tuple[Override, ...] = ()) -> Scenario:
+def from_raw(raw: dict, src: Path, overrides: tuple[Override, ...] = (), networks: Path | None = None) -> Scenario:
     """Validate the TOML table ``raw`` of a scenario read from (or written to) ``src``: the network is
-    looked for from ``src`` (:func:`_network_search`); errors name ``src`` and the field."""
+    looked for in ``networks``, then from ``src`` (:func:`_network_search`); errors name ``src`` and the
+    field."""
     raw = dict(raw)
     if "base" in raw and "network" not in raw:
         raise InputError(f"{src}: a sweep file (it has a base), not a scenario file: cosim sweep runs it")
@@ -495,7 +501,7 @@ def from_raw(raw: dict, src: Path, overrides: tuple[Override, ...] = ()) -> Scen
         raise InputError(f"{src}: network: missing required key")
     if not NAME_RE.fullmatch(net_name) or len(net_name) > MAX_NAME_LENGTH:  # no paths: only networks/ folders
         raise InputError(f"{src}: network: expected the name of a folder of networks/, got {net_name!r}")
-    network = find_network(net_name, _network_search(src))
+    network = find_network(net_name, _network_search(src, networks))
     if network is None:
         raise InputError(
             f"{src}: network: no network folder {net_name!r} in a networks/ folder above it or in ./networks"

@@ -96,6 +96,7 @@ class Plan:
     controllers: dict[str, tuple[str, ...]]  # variant id -> its controllers
     base_name: str = ""
     texts: dict[str, str] = field(default_factory=dict)  # variant id -> its file's text
+    networks: Path | None = None  # the base scenario's networks folder: where the variants' network is
     keep_runs: bool = False  # full run folders in runs/ (else only the summary rows)
 
     @functools.cached_property
@@ -344,8 +345,8 @@ def plan(
     base_name = base_sc.name
     folder = out / "variants"
     resolved = folder.resolve()  # once: every variant file lies in it
-    base_folder = base_sc.network.folder.resolve()
-    pl = Plan(spec, out, variants(spec), {}, {}, {}, base_name)
+    networks = base_sc.network.folder.resolve().parent  # the variants' network is the base's, wherever they lie
+    pl = Plan(spec, out, variants(spec), {}, {}, {}, base_name, networks=networks)
     with tqdm(total=len(pl.variants), desc=f"checking {spec.path.name}", unit="variant", delay=1.0, leave=False,
               disable=None if progress else True) as bar:  # fmt: skip
         for v in pl.variants:
@@ -365,16 +366,11 @@ def plan(
             text = tomlfile.dumps(raw)
             path = resolved / f"{v.id}.toml"
             try:
-                sc = scenario.from_raw(tomllib.loads(text), path)
+                sc = scenario.from_raw(tomllib.loads(text), path, networks=networks)
                 if scenes:
                     scene.build(sc)
             except InputError as e:
                 raise InputError(f"{spec.path}: variant {v.id} ({values}): {str(e).split(': ', 1)[-1]}") from None
-            if sc.network.folder.resolve() != base_folder:
-                raise InputError(
-                    f"{spec.path}: the variants in {folder} would find network {sc.network.name!r} in "
-                    f"{sc.network.folder}, not {base_sc.network.folder} (put --out inside the project)"
-                )
             pl.files[v.id] = path
             pl.texts[v.id] = text
             pl.sha[v.id] = hashlib.sha256(text.encode()).hexdigest()[:12]
@@ -485,7 +481,11 @@ def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
     todo = [k for k in order if k not in done]
     options = batch.RunOptions(fcd=keep_runs, figures=keep_runs, lean=not keep_runs)
     runs_out = str((pl.out / "runs").resolve())
-    tasks = [batch.Task(str(pl.files[vid]), f"{pl.base_name}.{vid}", c, runs_out, options) for vid, c in todo]
+    networks = str(pl.networks) if pl.networks is not None else None
+    tasks = [
+        batch.Task(str(pl.files[vid]), f"{pl.base_name}.{vid}", c, runs_out, options, networks=networks)
+        for vid, c in todo
+    ]
     rows = dict(done)
     last = [0.0]
 

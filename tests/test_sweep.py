@@ -457,3 +457,28 @@ duration_s = [4.5]
         assert rates[rates.axis == "ego.route"][["value", "runs"]].values.tolist() == [['["W2C", "C2E"]', 2]]
         assert (out / "heatmap_hoclf.png").exists()
     assert sorted(f.name for f in (out / "variants").iterdir()) == ["v0000.toml", "v0001.toml", "vehicle_notes.toml"]
+
+
+def test_a_sweep_outside_the_project_finds_the_base_scenarios_network(project, tmp_path, monkeypatch, capsys):
+    """A sweep file anywhere, its base a scenario of the project, its --out outside the project, run from a
+    folder with no networks/: the variants are written outside the project, and each finds the base's
+    network (before, every variant failed: no network folder above it or in ./networks)."""
+    elsewhere = tmp_path / "notes"
+    elsewhere.mkdir()
+    spec = elsewhere / "speeds.toml"
+    spec.write_text(f"""
+base = "{project / "scenarios" / "ncap_cbna.toml"}"
+controllers = ["hoclf"]
+[grid]
+"ego.speed_mps" = [10.0, 11.11]
+duration_s = [4.5]
+""")
+    monkeypatch.chdir(elsewhere)
+    out = tmp_path / "out"
+    assert cli.main(["check", str(spec)]) == 0
+    assert capsys.readouterr().out.startswith(f"ok     {spec} (a sweep: 2 variants)")
+    for ran in (2, 0):
+        assert cli.main(["sweep", str(spec), "--out", str(out), "--quiet", "--workers", "1"]) == 0
+        assert capsys.readouterr().out.startswith(f"2 runs ({ran} now, {2 - ran} from before), 2 ok")
+    runs = pd.read_csv(out / "runs.csv")
+    assert list(runs.status) == ["ok", "ok"] and sorted((out / "variants").iterdir())
