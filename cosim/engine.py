@@ -159,6 +159,36 @@ def _check_scheduler_file(path: Path) -> None:
         raise InputError(f"--scheduler {path}: not a scheduler file (JSON with an 'address', as Dask writes it)")
 
 
+CONNECT_S = 10.0  # a scheduler that does not answer within this is none [s]
+
+
+def _client_within(make: Callable[[], object], target: str) -> object:
+    """``make()``'s Dask client, within :data:`CONNECT_S`; else, or where it fails in any way, one line
+    naming ``target``. Dask's own timeout covers the connection, not a server that takes it and never
+    speaks (that hung), and a server speaking something else made it raise anything (a MemoryError for
+    a length it read from the bytes)."""
+    box: dict[str, object] = {}
+
+    def attempt() -> None:
+        try:
+            box["client"] = make()
+        except BaseException as e:  # whatever it raised, reported below in this thread
+            box["error"] = e
+
+    thread = threading.Thread(target=attempt, name="cosim-connect", daemon=True)
+    thread.start()
+    thread.join(CONNECT_S)  # Dask gives up on a connection at 8 s, with its own message
+    if thread.is_alive():
+        raise InputError(f"--scheduler {target}: cannot connect (no Dask scheduler answered within {CONNECT_S:g} s)")
+    e = box.get("error")
+    if isinstance(e, KeyboardInterrupt):
+        raise e
+    if e is not None:
+        first = (str(e).splitlines() or [""])[0][:200]
+        raise InputError(f"--scheduler {target}: cannot connect ({type(e).__name__}: {first})") from None
+    return box["client"]
+
+
 @contextlib.contextmanager
 def connect(settings: Settings) -> Iterator:
     """A Dask client: of a new local cluster, or of ``settings.scheduler``; closed (and the local
@@ -171,13 +201,10 @@ def connect(settings: Settings) -> Iterator:
     with dask.config.set(DASK_CONFIG):
         if settings.scheduler:
             target = settings.scheduler
-            try:
-                if Path(target).is_file():
-                    client = Client(scheduler_file=target, timeout="10s")
-                else:
-                    client = Client(target, timeout="10s")
-            except (OSError, TimeoutError, ValueError) as e:
-                raise InputError(f"--scheduler {target}: cannot connect ({type(e).__name__}: {e})") from None
+            if Path(target).is_file():
+                client = _client_within(lambda: Client(scheduler_file=target, timeout="8s"), target)
+            else:
+                client = _client_within(lambda: Client(target, timeout="8s"), target)
             with contextlib.suppress(Exception):  # a scheduler that refuses run_on_scheduler keeps its own
                 client.run_on_scheduler(_tune_scheduler)
         else:
@@ -234,6 +261,12 @@ def _remote(task: Task, budget_s: float) -> dict:
     with contextlib.suppress(ValueError):  # not on a Dask worker
         w = get_worker()
         w.log_event(START_TOPIC, {"key": str(w.get_current_task()), "worker": w.address})
+        threads = getattr(getattr(w, "state", None), "nthreads", 1)
+        if threads > 1:  # two runs at once in one process would share SUMO's one simulation
+            return task.failed(
+                f"error: worker {w.address} has {threads} threads; cosim runs one simulation a process: start "
+                "its workers with dask worker --nthreads 1"
+            )
     return task.run(deadline)
 
 

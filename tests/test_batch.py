@@ -495,6 +495,46 @@ def test_an_unreachable_scheduler_leaves_nothing_written(workspace, capsys, monk
     assert not out.exists()
 
 
+@pytest.mark.parametrize("speaks", ["garbage", "nothing"])
+def test_a_scheduler_address_that_is_no_dask_scheduler_is_one_line(workspace, capsys, speaks):
+    """--scheduler at a server that takes the connection and sends bytes that are not Dask's (Dask raised a
+    MemoryError for a length read from them: a traceback), or that never speaks (the client waited as
+    long as the server held the connection): one line, exit 2, within about 10 s, nothing written."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    held: list[socket.socket] = []
+
+    def serve() -> None:
+        with contextlib.suppress(OSError):
+            while True:
+                conn, _ = server.accept()
+                held.append(conn)
+                if speaks == "garbage":
+                    conn.sendall(b"HTTP/1.0 200 OK\r\n\r\n" + b"\xff" * 100_000)
+
+    threading.Thread(target=serve, daemon=True).start()
+    out = workspace / "out"
+    t0 = time.monotonic()
+    try:
+        code = cli.main(
+            ["batch", str(workspace / "scenarios" / "path_tracking.toml"), "--out", str(out), "--quiet",
+             "--scheduler", f"tcp://127.0.0.1:{server.getsockname()[1]}"]
+        )  # fmt: skip
+    finally:
+        server.close()
+        for conn in held:
+            conn.close()
+    assert code == 2 and time.monotonic() - t0 < 20.0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("cosim: error: --scheduler tcp://127.0.0.1:"), err
+    assert "cannot connect (" in err[0] and "Traceback" not in err[0]
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("command", ["batch", "sweep"])
 def test_an_interrupt_before_the_cluster_answers_leaves_nothing_written(workspace, capsys, monkeypatch, command):
     """Ctrl-C (or SIGTERM) while the cluster starts: exit 130, no output folder, no runs.csv without its
@@ -601,3 +641,23 @@ def test_a_diverging_vehicle_model_fails_its_run_naming_why(workspace, capfd):
     assert cli.main([*args[:-1], "hoclf-hocbf"]) == 0  # default car: ok, and the failed row stays beside it
     rows = pd.read_csv(out / "summary.csv").set_index("controller").status
     assert rows["hoclf-hocbf"] == "ok" and rows["hoclf"].startswith("error: the ego's state is not finite")
+
+
+def test_a_cluster_worker_of_two_threads_fails_its_runs_saying_so(workspace):
+    """libsumo holds one simulation a process: a worker of two threads would run two at once in it (the
+    runs failed with 'Vehicle ego is not known' and the like). Each run it gets fails, its row naming the
+    worker's threads, and nothing of SUMO is touched."""
+    from distributed import LocalCluster
+
+    out = workspace / "out"
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=":0") as cluster:
+        code = cli.main(
+            ["batch", str(workspace / "scenarios" / "path_tracking.toml"), "--out", str(out), "--quiet",
+             "--scheduler", cluster.scheduler_address]
+        )  # fmt: skip
+    assert code == 1
+    status = pd.read_csv(out / "summary.csv").status
+    assert len(status) == 2 and all(
+        s.startswith("error: worker tcp://") and "has 2 threads; cosim runs one simulation a process" in s
+        for s in status
+    ), list(status)
