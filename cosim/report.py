@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import csv
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
@@ -110,9 +110,22 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def _cells(col: pd.Series) -> list[str]:
-    """The CSV text of each value of ``col``: floats as ``%.6g``, missing values as "", the rest as ``str``
-    (what pandas' ``to_csv(float_format="%.6g", na_rep="")`` writes)."""
+def exact_text(x: float) -> str:
+    """A float as ``%.6g`` where that reads back as the same float, else its shortest exact text (``repr``):
+    8.0 -> ``8``, 8.0000001 -> ``8.0000001``, 4.805003 -> ``4.805003`` (``%.6g`` gives 4.805)."""
+    short = f"{x:.6g}"
+    return short if float(short) == x else repr(x)
+
+
+def _cells(col: pd.Series, exact: bool = False) -> list[str]:
+    """The CSV text of each value of ``col``: floats as ``%.6g`` (``exact``: :func:`exact_text`), missing
+    values as "", the rest as ``str`` (what pandas' ``to_csv(float_format="%.6g", na_rep="")`` writes)."""
+    if exact:
+        missing = col.isna().to_numpy().tolist()
+        return [
+            "" if m else exact_text(v) if isinstance(v, float) else str(v)
+            for v, m in zip(col.tolist(), missing, strict=True)
+        ]
     if col.dtype.kind == "f":
         values = col.to_numpy()
         text = [f"{x:.6g}" for x in values.tolist()]
@@ -123,17 +136,21 @@ def _cells(col: pd.Series) -> list[str]:
     return ["" if m else str(v) for v, m in zip(col.tolist(), missing, strict=True)]
 
 
-def write_csv(path: Path, df: pd.DataFrame) -> None:
+def write_csv(path: Path, df: pd.DataFrame, exact: Sequence[str] = ()) -> None:
     """``df`` as CSV without its index: for the frames cosim writes (string column names; numbers, booleans
     and strings) the bytes of pandas' ``to_csv(index=False, float_format="%.6g", na_rep="")`` (the same
-    ``csv`` module and quoting), in about half its time: pandas formats every value through calls of its own."""
+    ``csv`` module and quoting), in about half its time: pandas formats every value through calls of its own.
+    The floats of the columns named in ``exact`` (a sweep's swept values) are written so that they read
+    back as the same floats (:func:`exact_text`)."""
+    exact = set(exact)
 
     def write(tmp: Path) -> None:
         with open(tmp, "w", newline="", encoding="utf-8") as f:
             out = csv.writer(f, lineterminator="\n")
             out.writerow([str(c) for c in df.columns])
             if len(df.columns):
-                out.writerows(zip(*(_cells(df.iloc[:, j]) for j in range(df.shape[1])), strict=True))
+                cols = (_cells(df.iloc[:, j], str(c) in exact) for j, c in enumerate(df.columns))
+                out.writerows(zip(*cols, strict=True))
 
     atomic_write(path, write)
 

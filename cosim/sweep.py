@@ -457,6 +457,7 @@ def previous_rows(pl: Plan) -> dict[tuple[str, str], dict]:
             and not (batch.run_folder(pl.out / "runs", f"{pl.base_name}.{vid}", c) / "summary.csv").exists()
         ):
             continue  # --keep-runs now, lean before: run it again for its folder
+        rec.update({path: cell(v) for path, v in pl.values[vid].items()})  # the variant's own, not as read
         keep[(vid, c)] = rec
     return keep
 
@@ -517,4 +518,4 @@ def write_runs(pl: Plan, rows: list[dict]) -> None:
     import pandas as pd
 
     df = pd.DataFrame(rows, columns=columns(pl.spec))
-    report.write_csv(pl.out / "runs.csv", df)
+    report.write_csv(pl.out / "runs.csv", df, exact=pl.spec.axes)  # a rerun reads the same values back

@@ -19,6 +19,7 @@ runs' ``min_gap_m`` (runs without road users have none).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -143,10 +144,16 @@ def _fmt(v: object) -> str:
     return str(v)
 
 
-def _table(df: pd.DataFrame, cols: list[str]) -> str:
+def _table(df: pd.DataFrame, cols: list[str], exact: Sequence[str] = ()) -> str:
+    """A markdown table of ``cols``; the floats of the columns in ``exact`` (swept values) as
+    :func:`cosim.report.exact_text`, so that two values differ in the table where they differ in the runs."""
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for rec in df[cols].to_dict("records"):
-        lines.append("| " + " | ".join(_fmt(rec[c]) for c in cols) + " |")
+        cells = (
+            report.exact_text(rec[c]) if c in exact and isinstance(rec[c], float) and rec[c] == rec[c] else _fmt(rec[c])
+            for c in cols
+        )
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -179,7 +186,7 @@ def markdown(df: pd.DataFrame, rt: pd.DataFrame, out: Path, heatmaps: dict[str, 
     lines += ["## Worst variants", ""]
     for c in df["controller"].unique():
         w = worst(df, c)
-        lines += [f"### {c}", "", _table(w, ["variant", *info.axes, "collided", "min_gap_m"]), ""]
+        lines += [f"### {c}", "", _table(w, ["variant", *info.axes, "collided", "min_gap_m"], info.axes), ""]
         for vid in w["variant"]:
             lines.append(f"- `cosim run {out / 'variants' / f'{vid}.toml'} --controller {c}`")
         lines.append("")
@@ -199,14 +206,14 @@ def _rate_sections(rt: pd.DataFrame) -> list[str]:
     for axis in rt["axis"].unique():
         if axis == "all":
             continue
-        lines += [f"### By {axis}", "", _table(ci[ci["axis"] == axis], ["value", *cols]), ""]
+        lines += [f"### By {axis}", "", _table(ci[ci["axis"] == axis], ["value", *cols], ["value"]), ""]
     return lines
 
 
 def write_report(out: Path, df: pd.DataFrame, info: SweepInfo) -> None:
     """rates.csv, heatmap_<controller>.png (when two axes are given or the grid has two) and report.md."""
     rt = rates(df, list(info.grid_axes))
-    report.write_csv(out / "rates.csv", rt)
+    report.write_csv(out / "rates.csv", rt, exact=["value"])
     heatmaps: dict[str, str] = {}
     pair = info.heatmap or (tuple(info.grid_axes[:2]) if len(info.grid_axes) >= 2 else None)
     for old in out.glob("heatmap_*.png"):

@@ -482,3 +482,38 @@ duration_s = [4.5]
         assert capsys.readouterr().out.startswith(f"2 runs ({ran} now, {2 - ran} from before), 2 ok")
     runs = pd.read_csv(out / "runs.csv")
     assert list(runs.status) == ["ok", "ok"] and sorted((out / "variants").iterdir())
+
+
+def test_swept_values_are_written_exactly_and_a_rerun_keeps_them(project, capsys):
+    """Two speeds 1e-7 m/s apart and a drawn bicyclist speed (6 decimals): runs.csv, rates.csv and report.md
+    hold each as the variant file has it (%.6g wrote 8 for both speeds and 4.805 for 4.805003), and a rerun,
+    which keeps the earlier rows, gives the same files, the wall time aside (it read the rounded values back:
+    one speed of 2 runs)."""
+    spec = project / "sweeps" / "close.toml"
+    spec.write_text("""
+base = "../scenarios/ncap_cbna.toml"
+controllers = ["hoclf"]
+[grid]
+"ego.speed_mps" = [8.0000001, 8.0000002]
+duration_s = [4.5]
+[random]
+n = 1
+seed = 3
+"actors.bike.speed_mps" = { uniform = [4.0, 5.0] }
+""")
+    out = project / "results" / "close"
+    files = {}
+    for ran in (2, 0):
+        assert cli.main(["sweep", str(spec), "--out", str(out), "--quiet", "--workers", "1"]) == 0
+        assert capsys.readouterr().out.startswith(f"2 runs ({ran} now, {2 - ran} from before), 2 ok")
+        md = [line for line in (out / "report.md").read_text().splitlines() if "wall time" not in line]
+        files[ran] = [(out / "runs.csv").read_text(), (out / "rates.csv").read_text(), "\n".join(md)]
+    assert files[2] == files[0]
+    runs = pd.read_csv(out / "runs.csv")
+    assert list(runs["ego.speed_mps"]) == [8.0000001, 8.0000002]
+    variant_files = [tomllib.loads((out / "variants" / f"{v}.toml").read_text()) for v in runs.variant]
+    drawn = [v["actors"][0]["speed_mps"] for v in variant_files]
+    assert list(runs["actors.bike.speed_mps"]) == drawn and all(round(d, 3) != d for d in drawn)
+    rates = pd.read_csv(out / "rates.csv")
+    assert sorted(rates[rates.axis == "ego.speed_mps"].value.astype(float)) == [8.0000001, 8.0000002]
+    assert "| 8.0000001 |" in files[0][2] and "| 8.0000002 |" in files[0][2]
