@@ -194,6 +194,7 @@ def load_spec(path: str | Path) -> Spec:
     controllers = _controllers(src, raw)
     grid = _grid(src, raw)
     n, seed, draws = _random(src, raw, grid)
+    _check_axes(src, grid, draws, controllers)
     heat = _heatmap(src, raw, [p for p, _ in grid] + [p for p, _ in draws])
     budget = raw.get("time_budget_s")
     if budget is not None and not _number(src, "time_budget_s", budget) > 0:
@@ -205,6 +206,30 @@ def load_spec(path: str | Path) -> Spec:
         src, base, description, controllers, grid, n, seed, draws, heat,
         float(budget) if budget is not None else None,
     )  # fmt: skip
+
+
+SET_PER_VARIANT = ("name", "description")  # what the sweep writes into every variant file itself
+
+
+def _check_axes(
+    src: Path, grid: tuple[tuple[str, tuple], ...], draws: tuple[tuple[str, Draw], ...], controllers: tuple[str, ...]
+) -> None:
+    """No axis the sweep itself sets in every variant (its name and description; ``controllers`` where the
+    sweep file lists them), and no two axes of which one lies inside the other (``ego`` and
+    ``ego.speed_mps``: one would replace the other, and runs.csv would show a value the run did not use)."""
+    axes = [("grid", p) for p, _ in grid] + [("random", p) for p, _ in draws]
+    for section, p in axes:
+        if any(_overlap(p, q) for q in SET_PER_VARIANT):
+            raise InputError(f"{src}: {section}.{p}: the sweep names and describes each variant itself: not an axis")
+        if controllers and _overlap(p, "controllers"):
+            raise InputError(
+                f"{src}: {section}.{p}: the sweep file's controllers replace it in every variant (drop one of them)"
+            )
+    for i, (section, p) in enumerate(axes):
+        for other_section, q in axes[i + 1 :]:
+            if _overlap(p, q):
+                raise InputError(f"{src}: {other_section}.{q}: lies in {section}.{p} (or holds it): one axis would "
+                                 "replace the other's value")  # fmt: skip
 
 
 def _base(src: Path, raw: dict) -> Path:
@@ -388,6 +413,11 @@ def _check_overrides(spec: Spec, overrides: tuple[Override, ...]) -> None:
     """A ``--set`` path that a sweep axis also sets is bad input: every variant's own value would replace
     it, so the sweep would not run what was asked for."""
     for p, _ in overrides:
+        if spec.controllers and _overlap(p, "controllers"):
+            raise InputError(
+                f"{spec.path}: controllers: the sweep file lists them, so --set {p} would be replaced in every "
+                "variant (change the sweep file, or drop the --set)"
+            )
         for section, axes in (("grid", spec.grid), ("random", spec.random)):
             hit = next((q for q, _ in axes if _overlap(p, q)), None)
             if hit is not None:

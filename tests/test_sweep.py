@@ -204,6 +204,15 @@ def test_check_accepts_a_sweep_and_rejects_bad_ones(project, capsys):
         '[grid]\n"ego.speed_mps" = [1979-05-27]\n': "grid.ego.speed_mps[0]: not a scenario value",
         '[random]\nn = 2\n"ego.speed_mps" = { choice = [07:32:00] }\n': "choice[0]: not a scenario value",
         '[random]\nn = 2\n"ego.speed_mps" = { uniform = [-1e308, 1e308] }\n': "uniform: the width b - a overflows",
+        # what the sweep sets in every variant itself, and axes of which one holds the other
+        '[grid]\n"name" = ["a", "b"]\n': "grid.name: the sweep names and describes each variant itself",
+        'controllers = ["hoclf"]\n[grid]\n"controllers" = [["hoclf-hocbf"]]\n': (
+            "grid.controllers: the sweep file's controllers replace it in every variant"
+        ),
+        '[grid]\n"ego" = [{ speed_mps = 8.0 }]\n[random]\nn = 2\n"ego.speed_mps" = { uniform = [4.0, 6.0] }\n': (
+            "random.ego.speed_mps: lies in grid.ego"
+        ),
+        '[grid]\n"ego.speed_mps" = [5.0]\n"ego" = [{ speed_mps = 8.0 }]\n': "grid.ego: lies in grid.ego.speed_mps",
     }
     for i, (text, message) in enumerate(cases.items()):
         bad = project / "sweeps" / f"bad{i}.toml"
@@ -266,6 +275,10 @@ def test_set_goes_into_every_variant_file(project, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"cosim: error: {spec.path}: {axis}: the sweep varies it"), err
         assert f"--set {path}" in err[0] and not out.exists()
+    # the sweep file's controllers replace the base's in every variant: a --set of them would do nothing
+    assert cli.main([*bad[:4], "--set", 'controllers=["hoclf-hocbf-brake"]']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"cosim: error: {spec.path}: controllers: the sweep file lists"), err
 
 
 def test_wilson_interval():
