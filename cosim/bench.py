@@ -54,6 +54,7 @@ import numpy as np
 
 import cosim
 from cosim import batch, scene, simulate
+from cosim.errors import InputError
 from cosim.frames import front_from_cg
 from cosim.overrides import Override
 from cosim.qp import TracedQP
@@ -66,6 +67,7 @@ SCALING_LANES = (1, 2, 3)  # of edge E0: bike lane, the ego's car lane, the over
 SCALING_SPAN_M = (70.0, 230.0)  # departure positions on E0 [m]; after 11 s at 13.8 m/s all still on it
 SCALING_SPEED_MPS = 13.8
 FCD_MODES = {"fcd": True, "no_fcd": False}
+MIN_TICKS = 10  # of a benched run
 
 
 class Case(NamedTuple):
@@ -277,6 +279,8 @@ def bench(
     """The JSON object of the module docstring, for FCD ``modes`` (``fcd``, ``no_fcd``); ``overrides``
     (``--set``) apply to the scenario and to the scaling scene of ``actors``."""
     sc = batch.prepare(scenario_path, tuple(overrides))
+    if sc.ticks < MIN_TICKS:  # the isolated replays and the medians need ticks to be of
+        raise InputError(f"{scenario_path}: duration_s: cosim bench needs at least {MIN_TICKS} ticks, got {sc.ticks}")
     # the scaling scene too, before anything is timed: an override it cannot take fails now, not after minutes
     scaling = scene.build(batch.prepare(SCALING_SCENARIO, tuple(overrides))) if actors else None
     bridge = SumoBridge()

@@ -326,6 +326,8 @@ def cmd_networks(args: argparse.Namespace) -> int:
                 failed.append(n.name)
                 continue
             print(f"built {n.net_file}")
+        elif not n.sources() and not n.net_file.exists():  # a folder of something else
+            print(f"{n.name}: no {n.name}.net.xml and no sources (not a network folder: {n.folder})")
         else:
             state = f"stale: changed {', '.join(n.changed_files())}" if n.is_stale() else "up to date"
             print(f"{n.name}: {state} ({n.net_file})")
@@ -354,6 +356,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise InputError(f"--actors: expected counts like 0,10,20, got {args.actors!r}") from None
     if any(not 0 <= n <= MAX_BENCH_ROAD_USERS for n in actors):
         raise InputError(f"--actors: counts must be 0..{MAX_BENCH_ROAD_USERS}, got {args.actors!r}")
+    if len(set(actors)) < len(actors):  # a count twice: with 5,5 the slope was fitted to no spread at all
+        raise InputError(f"--actors: each count once, got {args.actors!r}")
     if args.peer and args.set:
         raise InputError("--set: not with --peer (the peer runs the scenario file as it is)")
     if args.peer and actors:
@@ -374,7 +378,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
     except (SumoError, ValueError, RuntimeError) as e:
         print(f"cosim: bench failed: {str(e).splitlines()[0]}", file=sys.stderr)
         return 1
-    print(json.dumps(result, indent=None))
+    try:
+        text = json.dumps(result, indent=None, allow_nan=False)  # NaN is no JSON: say so, not print it
+    except ValueError as e:
+        print(f"cosim: bench failed: {e} (a measure had no ticks)", file=sys.stderr)
+        return 1
+    print(text)
     return 0
 
 

@@ -152,12 +152,15 @@ def test_bench_rejects_bad_actor_counts():
 
 
 def test_bench_rejects_runs_and_ticks_it_cannot_time(capsys):
-    """No run to time, or a negative count of peer ticks: exit 2 with one line naming the option."""
+    """No run to time, a negative count of peer ticks, a road-user count twice (5,5 fitted a slope to no
+    spread), or a run too short to time (one tick printed NaN, which is no JSON): exit 2 with one line
+    naming the option or field."""
     for args, option in ((["--repeat", "0"], "--repeat"), (["--repeat", "-3"], "--repeat"),
-                         (["--peer", "--peer-ticks", "-1"], "--peer-ticks")):  # fmt: skip
+                         (["--peer", "--peer-ticks", "-1"], "--peer-ticks"), (["--actors", "5,5"], "--actors: each"),
+                         (["--set", "duration_s=0.01"], "cosim bench needs at least 10 ticks")):  # fmt: skip
         assert cli.main(["bench", *args]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and option in err[0]
+        assert len(err) == 1 and option in err[0], err
 
 
 def test_bench_finds_its_default_scenario_from_any_folder(monkeypatch, tmp_path, capsys):

@@ -60,6 +60,9 @@ def test_networks_command(workspace, capsys):
     (workspace / "none").mkdir()  # a folder of no networks says so
     assert cli.main(["networks", "list", "--dir", str(workspace / "none")]) == 0
     assert capsys.readouterr().out.startswith(f"{workspace / 'none'}: no network folders")
+    (workspace / "none" / "notes").mkdir()  # a folder in it that holds no network is named as such
+    assert cli.main(["networks", "list", "--dir", str(workspace / "none")]) == 0
+    assert capsys.readouterr().out.startswith("notes: no notes.net.xml and no sources (not a network folder")
     assert cli.main(["networks", "build", "urban_straight", "--dir", str(workspace / "networks")]) == 0
     assert cli.main(["networks", "build", "nope", "--dir", str(workspace / "networks")]) == 2
     # building all: a network whose sources are broken is its line, and the ones after it are built
