@@ -25,6 +25,7 @@ Results do not depend on the number of workers: each run is a pure function of i
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import os
 import signal
@@ -334,7 +335,9 @@ def run(
     start_s, workers, run_s = 0.0, 0, 0.0
     with sigterm_interrupts():
         try:
-            with connect(settings) as client:
+            # no more local workers than runs: a worker beyond them would only start (about 250 MB, 1 s)
+            local = dataclasses.replace(settings, workers=min(settings.n_workers, len(tasks)))
+            with connect(settings if settings.scheduler else local) as client:
                 start_s = time.perf_counter() - t0
                 workers = worker_threads(client)
                 if before_runs is not None:

@@ -178,7 +178,7 @@ def markdown(df: pd.DataFrame, rt: pd.DataFrame, out: Path, heatmaps: dict[str, 
     lines = [f"# Sweep {info.title}", ""]
     if info.description:
         lines += [info.description, ""]
-    wall = f"{info.wall_s:.1f} s wall time on {info.workers} workers"
+    wall = f"{info.wall_s:.1f} s wall time on {info.workers} worker{'s' if info.workers != 1 else ''}"
     lines += [f"{len(df)} runs ({n_var} variants x controllers), {wall}.", ""]
     lines += _rate_sections(rt)
     if heatmaps:

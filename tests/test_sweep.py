@@ -530,3 +530,14 @@ seed = 3
     rates = pd.read_csv(out / "rates.csv")
     assert sorted(rates[rates.axis == "ego.speed_mps"].value.astype(float)) == [8.0000001, 8.0000002]
     assert "| 8.0000001 |" in files[0][2] and "| 8.0000002 |" in files[0][2]
+
+
+def test_a_local_cluster_starts_no_more_workers_than_runs(project, capsys):
+    """One run with --workers 2: one local worker starts (another would only cost its start and about 250
+    MB), and the report says so in the singular."""
+    spec = project / "sweeps" / "single.toml"
+    spec.write_text('base = "../scenarios/ncap_cbna.toml"\ncontrollers = ["hoclf"]\n[grid]\nduration_s = [4.5]\n')
+    out = project / "results" / "single"
+    assert cli.main(["sweep", str(spec), "--out", str(out), "--quiet", "--workers", "2"]) == 0
+    assert capsys.readouterr().out.splitlines()[0].endswith(" on 1 worker)")
+    assert "s wall time on 1 worker." in (out / "report.md").read_text()
