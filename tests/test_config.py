@@ -18,6 +18,9 @@ BAD = [
     (Gains, {"barrier_margin_m": -0.1}, "barrier_margin_m: expected a non-negative value"),
     (Gains, {"barrier_model": "frozen"}, "barrier_model: unknown value 'frozen', expected one of moving, static"),
     (Gains, {"kinematic_below_mps": 0.1}, "kinematic_below_mps: expected at least 0.5, got 0.1"),
+    (Gains, {"kinematic_below_mps": 0.4999}, "kinematic_below_mps: expected at least 0.5, got 0.4999"),
+    (Gains, {"disc_barrier": "distance"}, "disc_barrier: 'distance' is a form of disc pairs: it needs barrier_shape"),
+    (Robustness, {"seed": -1}, "seed: expected a non-negative integer, got -1"),
     (Gains, {"clf_a1": math.nan}, "clf_a1: expected a finite number"),
     (Gains, {"cbf_a4": math.inf}, "cbf_a4: expected a finite number"),
     (Limits, {"friction_mu": 0.0}, "friction_mu: expected a positive value"),
@@ -53,3 +56,9 @@ def test_defaults_are_valid_and_physical():
 def test_every_controller_name_has_a_design():
     assert tuple(DESIGNS) == CONTROLLERS
     assert [d.accel_input for d in DESIGNS.values()] == [False, False, True]
+
+
+def test_the_boundary_values_of_a_range_are_valid():
+    """The lowest documented values: a seed of 0 and a kinematic threshold of exactly 0.5 m/s."""
+    assert Robustness(seed=0).seed == 0
+    assert Gains(kinematic_below_mps=0.5).kinematic_below_mps == 0.5

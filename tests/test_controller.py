@@ -255,6 +255,8 @@ def test_tracker_kinds():
     for kind, value in (("sliding", 0.25), ("cross_track", 0.25), ("lookahead", 5.0**2 + 0.5**2)):
         tk = Tracker(PATH, kind, 5.0, None, Gains())(s, V, rt, False)
         assert tk.lateral_error_m == pytest.approx(0.5) and tk.value == pytest.approx(value)
+        # path tracking: the goal is the path's end, 300 m along (final_goal_distance_m of every such run)
+        assert tk.goal_distance_m == pytest.approx(math.hypot(PATH.length_m - 10.0, 0.5))
     gl = Tracker(PATH, "goal", 5.0, (40.0, 0.5), Gains())(s, V, rt, False)
     assert gl.goal_distance_m == pytest.approx(30.0)
     with pytest.raises(ValueError, match="goal"):
@@ -401,3 +403,22 @@ def test_a_barrier_row_given_as_a_list_is_read_as_its_terms(kind):
         ctl = Controller(DESIGNS[kind], Gains(), Limits(), DT)
         cmds.append(ctl.step(10.0, rt, track, [row], [], 10.0)[:3])
     assert cmds[0] == cmds[1]
+
+
+def test_road_edge_barriers_keep_the_cg_half_a_width_and_the_margin_inside_each_edge():
+    """Edges 3 m left and right of the path, the ego on it: each row's value is 3 less the half width
+    (0.805 m) and the road margin (0.3 m), 1.895 m, on the left as on the right; 1 m to the left, the left
+    one is 1 m less and the right one 1 m more."""
+    from cosim.barriers import Lateral
+    from cosim.constraints import RoadEdgeBarriers
+    from cosim.reference import Projection
+
+    g = Gains()
+    edges = RoadEdgeBarriers(([3.0, 3.0], [-3.0, -3.0]), P, g)
+    assert 0.5 * P.width_m + g.road_margin_m == pytest.approx(1.105)
+    pr = Projection(10.0, 0.0, 0.0, 0.0, 0)
+    left, right = edges(pr, Lateral(0.0, 0.0, 0.0, 1.0, 0.0))
+    assert (left.value, right.value) == pytest.approx((1.895, 1.895))
+    left, right = edges(pr, Lateral(1.0, 0.2, 0.0, 1.0, 0.0))
+    assert (left.value, right.value) == pytest.approx((0.895, 2.895))
+    assert (left.d1, right.d1) == pytest.approx((-0.2, 0.2))  # moving left: towards the left edge

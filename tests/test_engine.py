@@ -134,3 +134,12 @@ def test_a_run_over_the_memory_limit_is_its_own_row_and_the_runs_after_it_go_on(
     )
     assert [out.rows[i]["status"] for i in (1, 2)] == ["ok", "ok"]  # on the worker the nanny started anew
     assert starts.read_text() == "started\n"  # once: a run that killed its worker is not run again
+
+
+def test_a_dotted_path_has_at_most_sixteen_parts():
+    """16 parts are a path (deeper than any scenario table, but allowed); 17 address nothing."""
+    assert len(overrides.check_path(".".join(["a"] * overrides.MAX_PATH_PARTS))) == 16
+    with pytest.raises(overrides.PathError, match="a path of 17 parts addresses nothing"):
+        overrides.check_path(".".join(["a"] * (overrides.MAX_PATH_PARTS + 1)))
+    with pytest.raises(overrides.PathError, match="an empty part"):
+        overrides.check_path("ego..speed_mps")

@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import NETWORKS
 
 from cosim import cli
 from cosim.errors import InputError
@@ -174,8 +175,10 @@ def _hand_edited_net(workspace, edit) -> Path:
          "connection from :east_0 to W0: fromLane 0: edge :east_0 has no lane of index 0 ("),
         (lambda t: re.sub(r'(<junction id="east" [^>]*?) shape="[^"]*"', r"\1", t),
          "junction east: shape: fewer than 3 "),
+        (lambda t: re.sub(r'(<junction id="east" [^>]*?) shape="[^"]*"', r'\1 shape="400.00,0.00 400.00,-9.90"', t),
+         "junction east: shape: fewer than 3 "),
     ],
-    ids=["edge-lane", "internal-lane", "junction-shape"],
+    ids=["edge-lane", "internal-lane", "junction-shape", "junction-line"],
 )  # fmt: skip
 def test_a_net_missing_a_lane_or_a_junction_shape_is_bad_input(workspace, capsys, edit, why):
     """A <lane> taken out of a net by hand (sumolib fails with an IndexError) names the edge or the
@@ -198,3 +201,17 @@ def test_an_edit_right_after_a_check_is_seen(workspace):
     for speed in ("11.11", "13.89", "12.22"):  # the same length each time, no pause between
         edg.write_text(text.replace('speed="13.89"', f'speed="{speed}"', 1))
         assert net.is_stale() == (speed != "13.89"), speed
+
+
+def test_a_vehicle_keeping_its_lane_takes_the_connection_to_the_nearest_lane_index():
+    """driveway: the driveway's lane D2M_0 connects to both lanes 1 and 2 of M2E; keeping its lane, a
+    vehicle takes the one nearest its own index (lane 1), as route_polyline draws it."""
+    from cosim.network import route_lanes
+
+    net = load_network(NETWORKS / "driveway" / "driveway.net.xml").net
+    onto = sorted(c.getToLane().getIndex() for c in net.getLane("D2M_0").getOutgoing()
+                  if c.getToLane().getEdge().getID() == "M2E")  # fmt: skip
+    assert onto == [1, 2]
+    assert [ln.getID() for ln in route_lanes(net, ["D2M", "M2E"], 0)] == ["D2M_0", "M2E_1"]
+    with pytest.raises(ValueError, match="edge D2M has no lane 3"):
+        route_lanes(net, ["D2M", "M2E"], 3)

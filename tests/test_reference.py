@@ -49,3 +49,25 @@ def test_resample_spacing():
     pts = resample(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]), 0.5)
     d = np.hypot(*np.diff(pts, axis=0).T)
     assert d.max() <= 0.5 + 1e-9 and len(pts) == 41
+
+
+def test_a_right_turn_has_the_curvature_of_a_left_turn():
+    """A quarter circle of radius 10 m driven clockwise (a right turn) and anticlockwise: both have a
+    largest curvature of 1/10 per metre (the magnitude: the turn-speed check of a route uses it, and a
+    signed one made every right turn straight to it)."""
+    th = np.linspace(math.pi / 2, 0.0, 400)
+    right = ReferencePath(np.c_[10.0 * np.cos(th), 10.0 * np.sin(th)])
+    left = ReferencePath(np.c_[10.0 * np.cos(th[::-1]), 10.0 * np.sin(th[::-1])])
+    assert right.max_curvature(5.0) == pytest.approx(0.1, rel=1e-3)
+    assert left.max_curvature(5.0) == pytest.approx(0.1, rel=1e-3)
+
+
+def test_a_blend_between_lanes_of_different_lengths_ends_on_the_second():
+    """From a 100 m lane to a parallel 105 m one 3.2 m to the left, changing between 20 and 40 m: the
+    path ends at the second lane's end, (105, 3.2), and follows it after the change."""
+    a = np.array([(0.0, 0.0), (100.0, 0.0)])
+    b = np.array([(0.0, 3.2), (105.0, 3.2)])
+    pts = blend(a, b, 20.0, 40.0)
+    assert pts[-1] == pytest.approx((105.0, 3.2))
+    after = pts[pts[:, 0] > 65.0]
+    assert np.allclose(after[:, 1], 3.2)

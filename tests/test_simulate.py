@@ -178,3 +178,19 @@ def test_a_last_resort_tick_counts_as_fallback_not_as_relaxed():
     row = metrics.summarize(rec, tab._replace(timeseries=ts))
     assert (row["relaxed_ticks"], row["fallback_ticks"], row["qp_failed_ticks"]) == (10, 5, 15)
     assert row["qp_status_counts"] == f"solved={len(ts) - 15} relaxed=10 max_iter=5"
+
+
+def test_path_trackings_reference_changes_lanes_where_its_file_says():
+    """path_tracking: from lane 2 (y = -4.8) to lane 3 (y = -1.6) of E0, starting 50 m along it over 40 m:
+    the reference is on lane 2 up to x = 50, halfway (y = -3.2) at x = 70 (the quintic blend's middle),
+    on lane 3 from x = 90."""
+    import numpy as np
+
+    from cosim import batch, scene
+
+    sn = scene.build(batch.prepare(SCENARIOS / "path_tracking.toml"))
+    lc = sn.scenario.reference.lane_change
+    assert (lc.start_m, lc.length_m, lc.to_lane) == (50.0, 40.0, 3)
+    x, y = sn.path.points[:, 0], sn.path.points[:, 1]
+    assert np.interp(70.0, x, y) == pytest.approx(-3.2, abs=0.01)
+    assert np.allclose(y[x <= 50.0], -4.8) and np.allclose(y[x >= 90.0], -1.6)

@@ -170,3 +170,14 @@ def test_an_oversteering_cars_linear_model_is_unstable_above_its_critical_speed(
     assert max_real_part(p, 0.98 * v_crit) < 0.0 < max_real_part(p, 1.02 * v_crit)
     default = VehicleParams()
     assert critical_speed_mps(default) == math.inf and max_real_part(default, 60.0) < 0.0
+
+
+def test_the_kinematic_slip_and_yaw_rate_of_a_steer():
+    """The kinematic single-track model: beta = atan(lr tan(delta) / L), r = v cos(beta) tan(delta) / L.
+    The default car (lf 1.2, lr 1.6 m) at 3 m/s and 0.1 rad: beta 0.057271 rad, r 0.107325 rad/s."""
+    p = VehicleParams()
+    beta, r = kinematic_slip(p, 3.0, 0.1)
+    wheelbase = p.lf_m + p.lr_m
+    assert beta == pytest.approx(math.atan(p.lr_m * math.tan(0.1) / wheelbase), rel=1e-12)
+    assert r == pytest.approx(3.0 * math.cos(beta) * math.tan(0.1) / wheelbase, rel=1e-12)
+    assert (beta, r) == pytest.approx((0.057271, 0.107325), abs=1e-6)
