@@ -155,6 +155,8 @@ def _settings(args: argparse.Namespace):
     budget = args.time_budget_s
     if args.workers is not None and args.workers < 1:  # left out: one per core (the engine's 0)
         raise InputError(f"--workers: expected at least 1, got {args.workers}")
+    if args.scheduler is not None and not args.scheduler.strip():  # else a local cluster, silently
+        raise InputError("--scheduler: expected an address or a scheduler file, got an empty string")
     return engine.Settings(
         workers=args.workers or 0,
         scheduler=args.scheduler,
@@ -230,7 +232,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
     folder = Path(args.run_dir)
     if not folder.is_dir():
-        raise InputError(f"{folder}: no such run folder")
+        raise InputError(f"{folder}: {'not a folder (give a run folder)' if folder.exists() else 'no such run folder'}")
     if not 0.0 <= args.delay_ms <= MAX_DELAY_MS:  # also NaN
         raise InputError(f"--delay-ms: expected 0 to {MAX_DELAY_MS:g} ms between steps, got {args.delay_ms}")
     if args.gui:
@@ -306,6 +308,8 @@ def cmd_networks(args: argparse.Namespace) -> int:
         raise InputError(f"{base}: no such networks folder")
     if args.name is not None and (Path(args.name).name != args.name or args.name in ("", ".", "..")):
         raise InputError(f"networks {args.action} {args.name}: NAME is a folder of {base}, not a path (see --dir)")
+    if args.name is not None and len(args.name.encode()) > 255:  # the OS refuses it: "File name too long"
+        raise InputError(f"networks {args.action}: NAME is at most 255 bytes, got {len(args.name.encode())}")
     nets = [Network(args.name, base / args.name)] if args.name else all_networks(base)
     if not nets:  # a folder of none: say so, rather than print nothing
         print(f"{base}: no network folders (a network is a folder <name>/ with <name>.net.xml or its sources)")

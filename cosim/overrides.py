@@ -45,6 +45,8 @@ def parse_assignment(text: str) -> Override:
     path = path.strip()
     if not sep or not path:
         raise InputError(f"--set {text}: expected PATH=VALUE, e.g. ego.speed_mps=12")
+    if "\n" in text or "\r" in text:  # TOML would read the first line and drop the rest, silently
+        raise InputError(f"--set {text!r}: one PATH=VALUE a --set, without a line break")
     try:
         check_path(path)
     except PathError as e:

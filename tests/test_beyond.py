@@ -144,7 +144,10 @@ def test_actuation_delay_shifts_the_steer(tmp_path):
     first = clean.index[clean.steer_rad.abs() > 1e-3][0]
     first_late = late.index[late.steer_rad.abs() > 1e-3][0]
     assert (late.steer_rad.iloc[:20] == 0.0).all()  # 20 ticks of 0.01 s in flight
-    assert first_late >= first + 20
+    # until a steer takes effect both runs are in the same state and command the same: the first one
+    # applied is the clean run's first, 20 ticks later
+    assert first_late == first + 20
+    assert late.steer_rad.iloc[first_late] == clean.steer_rad.iloc[first]
 
 
 def test_saturating_tyres_never_exceed_the_road_grip(summary):

@@ -84,3 +84,24 @@ def test_gui_without_a_usable_display_fails_at_once(tmp_path, monkeypatch, capfd
     assert err.count("openDisplay") == 1, err
     status = pd.read_csv(tmp_path / "summary.csv").status[0]
     assert "sumo-gui ended before it took the TraCI connection" in status
+
+
+def test_odd_values_of_scheduler_replay_and_network_names_are_one_line(tmp_path, capsys):
+    """An empty --scheduler (a local cluster started silently), a file given to replay (it said "no such
+    run folder") and a network name longer than the OS takes ("File name too long", exit 1): exit 2, one
+    line each, naming what is wrong."""
+    from conftest import NETWORKS, SCENARIOS
+
+    from cosim import cli
+
+    cases = [
+        (["batch", str(SCENARIOS / "path_tracking.toml"), "--scheduler", "", "--out", str(tmp_path / "o")],
+         "--scheduler: expected an address or a scheduler file, got an empty string"),
+        (["replay", str(SCENARIOS / "path_tracking.toml")], f"{SCENARIOS / 'path_tracking.toml'}: not a folder"),
+        (["networks", "list", "n" * 300, "--dir", str(NETWORKS)], "networks list: NAME is at most 255 bytes, got 300"),
+    ]  # fmt: skip
+    for args, message in cases:
+        assert cli.main(args) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "o").exists()

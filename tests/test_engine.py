@@ -73,6 +73,8 @@ def test_set_overrides_a_run_and_the_run_folder_says_so(workspace):
         ("ego.sped_mps=1", "ego.sped_mps: unknown key"),
         ("ego.speed_mps.x=1", "ego.speed_mps is not a table"),
         ("speed", "--set speed: expected PATH=VALUE"),
+        # TOML read the first line and dropped the rest: duration_s stayed as the file has it
+        ("ego.speed_mps=9\nduration_s=99", "one PATH=VALUE a --set, without a line break"),
     ],
 )
 def test_a_bad_set_is_one_line_and_exit_2(workspace, capsys, assignment, message):
