@@ -92,8 +92,6 @@ def test_odd_values_of_scheduler_replay_and_network_names_are_one_line(tmp_path,
     line each, naming what is wrong."""
     from conftest import NETWORKS, SCENARIOS
 
-    from cosim import cli
-
     cases = [
         (["batch", str(SCENARIOS / "path_tracking.toml"), "--scheduler", "", "--out", str(tmp_path / "o")],
          "--scheduler: expected an address or a scheduler file, got an empty string"),
