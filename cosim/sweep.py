@@ -32,6 +32,7 @@ import copy
 import functools
 import hashlib
 import itertools
+import json
 import math
 import re
 import time
@@ -503,9 +504,37 @@ class Result:
     run_s: float  # the runs on the cluster, from the first submission to the last row [s]
 
 
+OWNER_FILE = "sweep.json"  # in a sweep's folder: the sweep file whose folder it is
+
+
+def check_owner(pl: Plan) -> None:
+    """``pl.out`` is this sweep's folder, or a new one: a folder whose :data:`OWNER_FILE` names another
+    sweep file is :class:`InputError` (a rerun there would replace that sweep's runs.csv and delete its
+    variant files). A folder without it (new, or of an older cosim) is taken as this sweep's."""
+    path = pl.out / OWNER_FILE
+    if not path.is_file():
+        return
+    try:
+        owner = json.loads(path.read_text(encoding="utf-8"))["spec"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return  # unreadable: nothing to protect by it
+    if owner != str(pl.spec.path.resolve()):
+        raise InputError(
+            f"{pl.out}: the folder of the sweep {owner} ({OWNER_FILE}); give another --out, or remove "
+            f"{path} to make it this sweep's"
+        )
+
+
+def _claim(pl: Plan) -> None:
+    """Write :data:`OWNER_FILE`: the folder is ``pl.spec``'s."""
+    text = json.dumps({"spec": str(pl.spec.path.resolve())}) + "\n"
+    report.atomic_write(pl.out / OWNER_FILE, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
 def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
     """Run what is missing of the sweep into ``pl.out``; ``runs.csv`` is kept up to date as runs finish."""
     t0 = time.perf_counter()
+    check_owner(pl)
     pl.keep_runs = keep_runs
     done = previous_rows(pl)
     order = [(v.id, c) for v in pl.variants for c in pl.controllers[v.id]]
@@ -530,6 +559,7 @@ def run(pl: Plan, settings: engine.Settings, keep_runs: bool = False) -> Result:
     def before_runs() -> None:  # once the cluster is reached: an unreachable one leaves nothing written
         batch.make_out(pl.out)
         batch.remove_stale_parts(pl.out)
+        _claim(pl)
         write_variants(pl)
 
     outcome = engine.run(tasks, settings, on_row=on_row, desc=pl.spec.path.stem, before_runs=before_runs)

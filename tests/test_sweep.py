@@ -159,6 +159,14 @@ def test_a_rerun_runs_only_what_is_missing_or_changed(project, local_sweep, caps
     changed.write_text(SPEC.replace("[9.0, 11.11]", "[9.0, 11.5]"))
     out = project / "results" / "changed"
     shutil.copytree(local_sweep, out)
+    # the copy is still short.toml's folder: another sweep file there would replace its runs.csv and
+    # delete its variant files, so it is refused and nothing changes
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    assert cli.main(["sweep", str(changed), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"cosim: error: {out}: the folder of the sweep {spec}"), err
+    assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    (out / "sweep.json").unlink()  # as the message says: the folder becomes changed.toml's
     assert cli.main(["sweep", str(changed), "--out", str(out), "--quiet"]) == 0
     assert "(4 now, 4 from before)" in capsys.readouterr().out  # the variants at 11.5 m/s, both controllers
     df = pd.read_csv(out / "runs.csv")
