@@ -181,3 +181,22 @@ def test_the_kinematic_slip_and_yaw_rate_of_a_steer():
     assert beta == pytest.approx(math.atan(p.lr_m * math.tan(0.1) / wheelbase), rel=1e-12)
     assert r == pytest.approx(3.0 * math.cos(beta) * math.tan(0.1) / wheelbase, rel=1e-12)
     assert (beta, r) == pytest.approx((0.057271, 0.107325), abs=1e-6)
+
+
+def test_the_kinematic_model_at_a_constant_steer_drives_a_circle():
+    """At 2 m/s and a steer of 0.3 rad the kinematic single-track model's CG runs on a circle of radius
+    L / (cos(beta) tan(delta)) = 9.19196 m about (-R sin(beta), R cos(beta)): 500 steps of 0.01 s keep it
+    within 2e-6 m of it (the heading at the step's middle; at its start the CG drifts 9 mm outwards)."""
+    from cosim.vehicle import kinematic_step
+
+    p = VehicleParams()
+    v, delta = 2.0, 0.3
+    beta, r = kinematic_slip(p, v, delta)
+    radius = (p.lf_m + p.lr_m) / (math.cos(beta) * math.tan(delta))
+    assert radius == pytest.approx(9.19196, abs=1e-5)
+    cx, cy = -radius * math.sin(beta), radius * math.cos(beta)
+    s = State(beta, r, 0.0, 0.0, 0.0)
+    for _ in range(500):
+        s, speed = kinematic_step(p, s, v, delta, 0.0, 0.01)
+        assert abs(math.hypot(s.x - cx, s.y - cy) - radius) < 2e-6 and speed == v
+    assert s.psi == pytest.approx(500 * 0.01 * v * math.cos(beta) * math.tan(delta) / (p.lf_m + p.lr_m))
