@@ -48,6 +48,9 @@ def _ego_size(path: Path) -> tuple[float, float, str]:
     scenario = tomllib.loads(path.read_text(encoding="utf-8"))
     known = {f.name for f in VehicleParams.__dataclass_fields__.values()}
     p = VehicleParams(**{k: v for k, v in scenario.get("vehicle", {}).items() if k in known})
+    missing = [k for k in ("network", "ego") if k not in scenario]  # every scenario file has them
+    if missing:  # an emptied file gave the default car, silently
+        raise ValueError(f"not the run's scenario file: no {missing[0]}")
     return p.length_m, p.width_m, "passenger"
 
 

@@ -219,7 +219,7 @@ DAMAGED_RECORDS = {  # file: (what is written into it, what the one line says)
                    ("t_s,actor,kind,length_m,width_m\n0,o1,bicycle,nan,0.65\n", "a size of nan x 0.65 m"),
                    ("t_s,actor,kind,length_m,width_m\n0,o1,bicycle,1.6,0\n", "a size of 1.6 x 0.0 m")],
     "scenario.toml": [("[vehicle]\nwidth_m = -1.0\n", "width_m: expected a positive value"),
-                      ("vehicle = 3\n", "AttributeError")],
+                      ("vehicle = 3\n", "AttributeError"), ("", "not the run's scenario file: no network")],
     "provenance.json": [("{}", "KeyError: 'net_file'"), ('{"net_file": "/nowhere/x.net.xml"}', "is no file here"),
                         ("[]", "TypeError")],
     "obstacles.json": [('{"o1": [1, 2]}', "TypeError"), ("[1]", "AttributeError"), ("{bad", "JSONDecodeError")],
