@@ -24,6 +24,15 @@ Conventions at this boundary (everything else in cosim uses centre positions and
   in range: 144 against 107 us for step and read; 9.3 against 8.2 us with one). With TraCI, where each
   call is a round trip over the socket, by one context subscription around the ego. Both give the
   same road users in the same order (by id): the range test is SUMO's, front bumper to front bumper.
+- SUMO's lane changer is held until a script asks for a lane change. SUMO weighs a change for every
+  vehicle on a multi-lane edge in every step (LC2013's wishes towards each neighbour lane: about 8,000
+  instructions per vehicle and direction), although no vehicle of a cosim run changes lanes on its own:
+  the road users' wishes are off (``lc*`` 0, strategic -1) and the ego is placed by ``moveToXY``. So
+  every lane's change permissions are set to none at the start (SUMO's changer then passes each vehicle
+  by), and the first scripted lane change restores the network's own for the rest of the run. Not with
+  SUMO's sublane model, whose changer also moves vehicles sideways within their lanes. Measured
+  on dynamic_obstacle (two vehicles): SUMO's step 53.7 against 24.3 million instructions over a run, and
+  every table of every shipped scenario unchanged.
 - Where ``cosim.libsumo_cpp`` is compiled (``setup.py``), the libsumo getters and ``moveToXY`` / ``setSpeed``
   of a tick call SUMO's C++ functions directly, not through libsumo's Python module: the same functions
   and results, without the wrapper's conversions (a road user's four getters 0.1 against 0.7 us).
@@ -58,6 +67,7 @@ except ImportError:
     libsumo_cpp = None
 
 EGO = "ego"
+LEFT, RIGHT = tc.LANECHANGE_LEFT, tc.LANECHANGE_RIGHT  # the directions of a lane's change permissions (1, -1)
 # TraCI only: the context subscription's variables (one round trip a step instead of four per road user)
 _VARS = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_ACCELERATION)
 _POS, _ANG, _SPD, _ACC = _VARS
@@ -230,6 +240,9 @@ class SumoBridge:
         self._dims: dict[str, tuple[float, float, str, float]] = {}
         self._ego_sent: tuple[float, float] | None = None  # (speed [m/s], accel [m/s^2]) of the last place_ego
         self._ego_speed_sumo: float | None = None  # TraCI: the ego's speed after the last step, from the subscription
+        # while SUMO's lane changer is held (_hold_lane_changes): each lane's own change permissions, (lane id,
+        # classes allowed to change left, to the right), to restore; None once restored (or not held)
+        self._held_lanes: list[tuple[str, tuple[str, ...], tuple[str, ...]]] | None = None
 
     # --- lifecycle ---------------------------------------------------------------------------------
 
@@ -279,6 +292,34 @@ class SumoBridge:
         self.static = []
         self._dims: dict[str, tuple[float, float, str, float]] = {}
         self._ego_sent = None
+        self._hold_lane_changes()
+
+    def _hold_lane_changes(self) -> None:
+        """Every lane's change permissions to none, in both directions (the module docstring says why); the
+        network's own are kept for :meth:`_release_lane_changes`. Not with SUMO's sublane model, whose
+        changer also moves vehicles sideways within their lanes (held, a cone run's bicyclist rode
+        differently)."""
+        self._held_lanes = None
+        if float(self._s.simulation.getOption("lateral-resolution")) > 0:
+            return
+        lane = self._s.lane
+        held = []
+        for lid in lane.getIDList():
+            own = tuple(lane.getChangePermissions(lid, LEFT)), tuple(lane.getChangePermissions(lid, RIGHT))
+            held.append((lid, *own))
+            lane.setChangePermissions(lid, [], LEFT)
+            lane.setChangePermissions(lid, [], RIGHT)
+        self._held_lanes = held
+
+    def _release_lane_changes(self) -> None:
+        """The network's own change permissions back on every lane (before a scripted lane change)."""
+        if self._held_lanes is None:
+            return
+        lane = self._s.lane
+        for lid, left, right in self._held_lanes:
+            lane.setChangePermissions(lid, list(left), LEFT)
+            lane.setChangePermissions(lid, list(right), RIGHT)
+        self._held_lanes = None
 
     def _launch(self, args: list[str]) -> None:
         """libsumo: start once per process, then load; TraCI: a SUMO program per run."""
@@ -563,6 +604,7 @@ class SumoBridge:
         if route:
             _call(f"the route {list(route)} for {vid}", v.setRoute, vid, self._from_here(vid, route))
         if lane is not None:
+            self._release_lane_changes()
             _call(f"lane-change mode 0 for {vid}", v.setLaneChangeMode, vid, 0)
             _call(f"a change to lane {lane} for {vid}", v.changeLane, vid, lane, lane_change_duration_s)
         if speed_mps is not None:
