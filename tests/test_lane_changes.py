@@ -76,40 +76,61 @@ def test_a_run_with_the_lane_changer_held_is_the_run_without_it(tmp_path, name, 
         assert any(step.lane is not None for a in sn.scenario.actors for step in a.script)
 
 
+def _asymmetric_net(tmp_path) -> str:
+    """urban_straight with lane E0_2 letting bicycles change to the left and cars to the right only."""
+    text = (NETWORKS / "urban_straight" / "urban_straight.net.xml").read_text()
+    lane = '<lane id="E0_2" index="2" allow="passenger bicycle"'
+    assert text.count(lane) == 1
+    path = tmp_path / "asymmetric.net.xml"
+    path.write_text(text.replace(lane, f'{lane} changeLeft="bicycle" changeRight="passenger"'))
+    return str(path)
+
+
+def _own_permissions(net: str, tmp_path) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
+    """Every lane's change permissions in ``net`` as SUMO loads it (a bridge that never holds)."""
+    free = _NotHeld()
+    free.start(net, 0.1, 1, RunFiles(None, str(tmp_path / "log_free"), None))
+    try:
+        return _permissions()
+    finally:
+        free.close()
+
+
 def test_held_lanes_allow_no_change_and_a_scripted_lane_change_gives_the_networks_own_back(tmp_path):
     """Held, no class may change from any lane, either way; after a script's lane step every lane has the
-    network's own permissions again (as a bridge that never held reads them), and the road user changes."""
-    free = _NotHeld()
-    free.start(NET, 0.1, 1, RunFiles(None, str(tmp_path / "log_free"), None))
-    own = _permissions()
-    free.close()
-    assert any(left or right for left, right in own.values())  # the network lets vehicles change somewhere
-
+    network's own permissions again, each way (a lane whose two differ), and the road user changes."""
+    net = _asymmetric_net(tmp_path)
+    own = _own_permissions(net, tmp_path)
+    assert own["E0_2"] == (("bicycle",), ("passenger",))
     bridge = SumoBridge()
-    bridge.start(NET, 0.1, 1, RunFiles(None, str(tmp_path / "log"), None))
+    bridge.start(net, 0.1, 1, RunFiles(None, str(tmp_path / "log"), None))
     try:
         assert _permissions() == {lid: ((), ()) for lid in own}
         libsumo.route.add("along", ["E0"])
-        libsumo.vehicle.add("car", "along", typeID="DEFAULT_VEHTYPE", departLane="2", departPos="10")
+        libsumo.vehicle.add("car", "along", typeID="DEFAULT_VEHTYPE", departLane="3", departPos="10")
         bridge.step()
-        bridge.command("car", lane=3, lane_change_duration_s=5.0)
+        bridge.command("car", lane=2, lane_change_duration_s=5.0)
         assert _permissions() == own
         for _ in range(5):
             bridge.step()
-        assert libsumo.vehicle.getLaneIndex("car") == 3
+        assert libsumo.vehicle.getLaneIndex("car") == 2
     finally:
         bridge.close()
 
 
 def test_the_sublane_model_holds_nothing(tmp_path):
-    """With SUMO's sublane model the changer also moves vehicles sideways within a lane: no lane is held."""
-    free = _NotHeld()
-    free.start(NET, 0.1, 1, RunFiles(None, str(tmp_path / "log_free"), None))
-    own = _permissions()
-    free.close()
+    """With SUMO's sublane model the changer also moves vehicles sideways within a lane: no lane is held,
+    and nothing of a run before (held on another network) is given back at a scripted lane change."""
+    own = _own_permissions(NET, tmp_path)
     bridge = SumoBridge()
+    bridge.start(_asymmetric_net(tmp_path), 0.1, 1, RunFiles(None, str(tmp_path / "log0"), None))
     bridge.start(NET, 0.1, 1, RunFiles(None, str(tmp_path / "log"), None), ("--lateral-resolution", "0.8"))
     try:
-        assert _permissions() == own and bridge._held_lanes is None
+        assert _permissions() == own
+        libsumo.route.add("along", ["E0"])
+        libsumo.vehicle.add("car", "along", typeID="DEFAULT_VEHTYPE", departLane="3", departPos="10")
+        bridge.step()
+        bridge.command("car", lane=2)
+        assert _permissions() == own
     finally:
         bridge.close()
