@@ -98,7 +98,7 @@ class RoadUserDiscs:
     """One HOCBF per (ego disc, road-user disc) pair that could bind within ``PAIR_HORIZON_S``.
 
     ``yaw(s, v)`` gives the design model's yaw acceleration terms (the plant's ``yaw_rates``). The
-    covers of road users are cached by footprint size.
+    covers of road users are cached by id.
 
     State across ticks (``disc_barrier = "cone"``): ``cone_for``, per road user sensed at the last tick,
     whether its pairs take the collision cone (:func:`takes_cone`, decided when it is first sensed and kept
@@ -118,19 +118,26 @@ class RoadUserDiscs:
         self.cone = gains.disc_barrier == "cone"  # rows of the collision cone (the record keeps |d|^2 - R^2)
         self._cone_gains = (barriers.slower_root(gains.cbf_a3, gains.cbf_a4), gains.cbf_a4)  # rate, a4
         self.cone_for: dict[str, bool] = {}
-        self._covers: dict[tuple[str, float, float, float], discs.DiscCover] = {}
+        # per road user id, static obstacles apart (a polygon may share a vehicle's id): (its disc cover, how
+        # far its farthest disc centre lies from its centre [m]); an id's footprint is SUMO's vehicle type's
+        # (or the polygon's), the same all run, as the bridge's size cache takes it
+        self._covers: dict[str, tuple[discs.DiscCover, float]] = {}
+        self._static_covers: dict[str, tuple[discs.DiscCover, float]] = {}
 
     def cover(self, a: Actor) -> discs.DiscCover:
         """The road user's disc cover: a static obstacle is one disc of its radius."""
-        key = (a.kind, a.length, a.width, a.radius)
-        if key not in self._covers:
-            static = a.kind == "static"
-            self._covers[key] = discs.DiscCover((0.0,), a.radius) if static else discs.cover(a.length, a.width)
-        return self._covers[key]
+        return self._cover_reach(a)[0]
 
-    def _reach(self, a: Actor) -> float:
-        """How far the road user's farthest disc centre lies from its footprint centre [m]."""
-        return max(abs(o) for o in self.cover(a).offsets_m)
+    def _cover_reach(self, a: Actor) -> tuple[discs.DiscCover, float]:
+        """The road user's disc cover and how far its farthest disc centre lies from its footprint centre
+        [m], both cached by id (taken anew each tick, the two cost about 6,000 instructions a road user)."""
+        static = a.kind == "static"
+        cache = self._static_covers if static else self._covers
+        got = cache.get(a.id)
+        if got is None:
+            cov = discs.DiscCover((0.0,), a.radius) if static else discs.cover(a.length, a.width)
+            got = cache[a.id] = (cov, max(abs(o) for o in cov.offsets_m))
+        return got
 
     def radii(self, actors: list[Actor]) -> list[float]:
         """Each road user's pair radius: ego disc + its disc + margin [m]."""
@@ -179,7 +186,7 @@ class RoadUserDiscs:
         for a, radius in pairs:
             # one bound for all of a road user's pairs: most road users are too far for any to matter
             wx, wy = (a.vx, a.vy) if self.moving else (0.0, 0.0)
-            lead = hypot(s.x - a.x, s.y - a.y) - ego_reach - self._reach(a) - radius
+            lead = hypot(s.x - a.x, s.y - a.y) - ego_reach - self._cover_reach(a)[1] - radius
             if lead > (hypot(vx - wx, vy - wy) + abs(s.r) * ego_reach) * PAIR_HORIZON_S + reach:
                 continue
             cone = self.cone and self.cone_for[a.id]

@@ -10,7 +10,7 @@ import pytest
 from shapely.geometry import Polygon
 from test_barriers import P, check, check6, fd, fd6, random_state
 
-from cosim import discs
+from cosim import constraints, discs
 from cosim.config import Gains
 from cosim.constraints import RoadUserBarriers, RoadUserDiscs
 from cosim.constraints import overtaking as overtaking_rule
@@ -216,6 +216,45 @@ def test_a_car_catching_up_in_the_next_lane_gets_no_row_only_while_it_overtakes(
     assert (0 < level < 9) if exempt else (level == 9)
     assert count(_car(0.0, 3.2, 8.0)) == 9  # level at the ego's speed: nobody overtakes
     assert overtaking_rule(1.0, -0.1) and not overtaking_rule(-1.0, -0.1) and not overtaking_rule(1.0, 0.1)
+
+
+def test_the_road_user_bound_skips_only_road_users_none_of_whose_pairs_would_get_a_row():
+    """The one distance a road user is skipped by (its nearest possible pair cannot close within the
+    horizon) keeps every pair the pair-by-pair test keeps: random poses, speeds, yaw rates and footprints
+    up to a 12 m truck (whose farthest disc lies 4.8 m from its centre), within 40 m of the ego."""
+    rng = random.Random(11)
+    gains = Gains(barrier_shape="discs", overtakers_exempt=False)
+    reach = 0.5 * constraints.PAIR_ACCEL_MPS2 * constraints.PAIR_HORIZON_S**2
+    near = far = 0
+    for _ in range(400):
+        s = State(beta=rng.uniform(-0.1, 0.1), r=rng.uniform(-0.8, 0.8), x=0.0, y=0.0, psi=rng.uniform(-3.2, 3.2))
+        v = rng.uniform(0.0, 15.0)
+        c = coefficients(P, max(v, 1.0))
+        cover = RoadUserDiscs(P, gains, False, False, lambda s, v, c=c: yaw_rates(s, c, False))
+        length, width = rng.choice([(1.8, 0.65), (4.8, 1.8), (12.0, 2.5)])
+        heading, speed, dist, bearing = (
+            rng.uniform(-3.2, 3.2),
+            rng.uniform(0.0, 15.0),
+            rng.uniform(0, 40),
+            rng.uniform(-3.2, 3.2),
+        )
+        a = Actor("u", "bicycle", dist * math.cos(bearing), dist * math.sin(bearing), heading, length, width,
+                  speed, speed * math.cos(heading), speed * math.sin(heading), 0.0, 0.0,
+                  0.5 * math.hypot(length, width))  # fmt: skip
+        (radius,) = cover.radii([a])
+        th, cp, sp = s.beta + s.psi, math.cos(s.psi), math.sin(s.psi)
+        pair_by_pair = sum(
+            math.hypot(s.x + ahead * cp - q.x, s.y + ahead * sp - q.y) - radius
+            <= math.hypot(v * math.cos(th) - ahead * s.r * sp - q.vx, v * math.sin(th) + ahead * s.r * cp - q.vy)
+            * constraints.PAIR_HORIZON_S
+            + reach
+            for q in cover.points(a)
+            for ahead in cover.ego.offsets_m
+        )
+        rows = cover(s, v, rates(s, c, v, P, False), [a], [radius])
+        assert len(rows) == pair_by_pair
+        near, far = near + (pair_by_pair > 0), far + (pair_by_pair == 0)
+    assert near > 50 and far > 50  # both sides of the bound were tried
 
 
 @pytest.mark.parametrize("seed", range(6))
