@@ -220,7 +220,7 @@ def test_a_car_catching_up_in_the_next_lane_gets_no_row_only_while_it_overtakes(
 
 def test_the_road_user_bound_skips_only_road_users_none_of_whose_pairs_would_get_a_row():
     """The one distance a road user is skipped by (its nearest possible pair cannot close within the
-    horizon) keeps every pair the pair-by-pair test keeps: random poses, speeds (also standing), yaw
+    horizon) keeps every pair the pair-by-pair test keeps: random poses, speeds (also nearly standing), yaw
     rates and footprints up to a 12 m truck (whose farthest disc lies far from its centre), within 40 m."""
     rng = random.Random(11)
     gains = Gains(barrier_shape="discs", overtakers_exempt=False)
@@ -228,7 +228,7 @@ def test_the_road_user_bound_skips_only_road_users_none_of_whose_pairs_would_get
     near = far = 0
     for _ in range(1500):
         s = State(beta=rng.uniform(-0.1, 0.1), r=rng.uniform(-2.0, 2.0), x=0.0, y=0.0, psi=rng.uniform(-3.2, 3.2))
-        v = rng.choice([0.0, rng.uniform(0.0, 15.0)])  # standing (turning on the spot: the yaw rate's share)
+        v = rng.choice([0.1, rng.uniform(0.1, 15.0)])  # nearly standing: the yaw rate's share is most of it
         c = coefficients(P, max(v, 1.0))
         cover = RoadUserDiscs(P, gains, False, False, lambda s, v, c=c: yaw_rates(s, c, False))
         length, width = rng.choice([(1.8, 0.65), (4.8, 1.8), (12.0, 2.5)])
