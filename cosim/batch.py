@@ -29,7 +29,7 @@ from cosim.sumo_bridge import RunFiles, SumoBridge, SumoError
 class RunOptions:
     """What a run writes beyond its summary row."""
 
-    fcd: bool = True  # SUMO's fcd.xml (about half of SUMO's step)
+    fcd: bool = True  # SUMO's fcd.xml (about two thirds of SUMO's step)
     figures: bool = True  # trajectory.png, distance.png, controls.png (about 0.4 s a run)
     lean: bool = False  # nothing per run: no folder, no tables, no SUMO files (a failed run keeps its sumo.log)
 

@@ -392,7 +392,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _add_outputs(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output is half of its step)")
+    p.add_argument("--no-fcd", action="store_true", help="no fcd.xml (SUMO's FCD output: two thirds of its step)")
     p.add_argument("--no-figures", action="store_true", help="no PNG figures (about 0.4 s a run)")
 
 

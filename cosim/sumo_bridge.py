@@ -270,7 +270,7 @@ class SumoBridge:
             "--default.speeddev": "0",
             "--time-to-teleport": "-1",  # a vehicle standing still (the ego, stopped) is never removed
         }
-        if files.fcd:  # about half of SUMO's step with one road user: optional
+        if files.fcd:  # about two thirds of SUMO's step with one road user: optional
             options["--fcd-output"] = files.fcd
             # the attributes cosim reads back; SUMO's default set costs 2.3 us more a step
             options["--fcd-output.attributes"] = "x,y,angle,speed,acceleration"
