@@ -22,6 +22,7 @@ from cosim.errors import InputError
 
 BY_ID = {"actors": "actor", "obstacles": "obstacle"}  # arrays of tables addressed by their `id`
 BY_INDEX = {"script": "script step"}  # arrays of tables addressed by index
+EXAMPLE_KEY = {"actors": "speed_mps", "obstacles": "radius_m", "script": "at_s"}  # one key of each, for messages
 
 Override = tuple[str, object]  # (dotted path, value)
 
@@ -85,6 +86,11 @@ def set_value(raw: dict, path: str, value: object) -> None:
         node = _child(node, part, where)
         where.append(part)
     last = parts[-1]
+    kind = where[-1] if where else ""
+    if isinstance(node, list) and (kind in BY_ID or kind in BY_INDEX):  # the path names an element itself
+        _child(node, last, where)  # one the file has (else its own message)
+        what = BY_ID.get(kind) or BY_INDEX[kind]
+        raise PathError(f"{path} is a whole {what}: set one of its keys, e.g. {path}.{EXAMPLE_KEY[kind]}")
     if not isinstance(node, dict):
         raise PathError(f"{'.'.join(where)} is not a table")
     if last in BY_ID or last in BY_INDEX:

@@ -72,6 +72,10 @@ def test_set_overrides_a_run_and_the_run_folder_says_so(workspace):
         ("ego.speed_mps=100", "ego.speed_mps: expected at least 0.5 and at most 50, got 100.0"),
         ("ego.sped_mps=1", "ego.sped_mps: unknown key"),
         ("ego.speed_mps.x=1", "ego.speed_mps is not a table"),
+        # a road user or a step is a table of its own: the value goes to one of its keys
+        ("actors.bike=4.0", "actors.bike is a whole actor: set one of its keys, e.g. actors.bike.speed_mps"),
+        ("actors.bike.script.1=4.0", "actors.bike.script.1 is a whole script step: set one of its keys, e.g. "),
+        ("actors.bik=4.0", "no actor 'bik'; the file has 'bike'"),
         ("speed", "--set speed: expected PATH=VALUE"),
         # TOML read the first line and dropped the rest: duration_s stayed as the file has it
         ("ego.speed_mps=9\nduration_s=99", "one PATH=VALUE a --set, without a line break"),
