@@ -89,6 +89,8 @@ class Settings:
         from dask.utils import parse_bytes
 
         try:
+            if not str(self.memory_limit).strip():  # Dask reads "" as 0 bytes
+                raise ValueError("no size")
             limit = parse_bytes(self.memory_limit)
         except (ValueError, TypeError, OverflowError):
             raise InputError(

@@ -248,6 +248,7 @@ def test_a_bad_out_is_bad_input_before_anything_runs(workspace, capsys, command,
         (["check", "/tmp/" + "y" * 300 + ".toml"], "File name too long"),
         (["bench", "--actors", "0,99999999999"], "--actors: counts must be 0..1000"),
         (["sweep", "{sweep}", "--memory-limit", "1e400"], "--memory-limit: expected a size"),
+        (["sweep", "{sweep}", "--memory-limit", ""], "--memory-limit: expected a size"),  # Dask: 0 bytes
         (["sweep", "{sweep}", "--scheduler", "{f}", "--quiet"], "not a scheduler file"),
         (["networks", "list", "../elsewhere"], "NAME is a folder of networks, not a path"),
         (["run", "{f}", "--out", "/proc/cosim-nowhere"], "--out /proc/cosim-nowhere: cannot make the folder"),
