@@ -62,6 +62,11 @@ def _scenario_road_user_sizes(path: Path) -> dict[str, tuple[float, float, str]]
     return {str(a["id"]): (*VCLASS_SIZE_M[a["vclass"]], a["vclass"]) for a in scenario.get("actors", [])}
 
 
+def _scenario_obstacle_ids(path: Path) -> list[str]:
+    """The ids of the static obstacles of the run's ``scenario.toml`` (``obstacles.json`` has their polygons)."""
+    return [str(o["id"]) for o in tomllib.loads(path.read_text(encoding="utf-8")).get("obstacles", [])]
+
+
 def _road_user_sizes(path: Path) -> dict[str, tuple[float, float, str]]:
     """(length, width [m], vClass) of every road user of the run's ``actors.csv``."""
     ac = pd.read_csv(path)
@@ -174,6 +179,12 @@ def read_records(folder: Path) -> Records:
     unknown = sorted({vid for _, veh in steps for vid in veh} - sizes.keys())
     if unknown:
         raise InputError(f"{folder / 'fcd.xml'}: a damaged record (vehicle {unknown[0]!r} is not in scenario.toml)")
+    obstacle_ids = _record(folder, "scenario.toml", _scenario_obstacle_ids)
+    if obstacle_ids and not (folder / OBSTACLES_FILE).exists():  # the replay would leave them out, silently
+        raise InputError(
+            f"{folder}: not a run folder with its records (missing {OBSTACLES_FILE}, the polygons of the "
+            f"{len(obstacle_ids)} obstacle(s) scenario.toml has)"
+        )
     return Records(steps, sizes, _record(folder, "provenance.json", _net_file),
                    _record(folder, OBSTACLES_FILE, _obstacles))  # fmt: skip
 

@@ -265,3 +265,10 @@ def test_replay_of_damaged_records_names_the_file(tmp_path, capsys):
             err = capsys.readouterr().err.strip().splitlines()
             assert len(err) == 1 and err[0].startswith(f"cosim: error: {folder / name}: ") and message in err[0], err
             assert not list(folder.glob(".*"))
+    # without obstacles.json a replay would leave the scenario's obstacle out, silently
+    (folder / "obstacles.json").unlink()
+    capsys.readouterr()
+    assert cli.main(["replay", str(folder)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"cosim: error: {folder}: not a run folder with its records (missing obstacles.json, the "
+                   "polygons of the 1 obstacle(s) scenario.toml has)"]  # fmt: skip
