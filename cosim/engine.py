@@ -103,6 +103,16 @@ class Settings:
                 f"--memory-limit: expected at least 512MiB (a worker with SUMO loaded uses about 250 MB), "
                 f"got {self.memory_limit!r}"
             )
+        if not self.scheduler and self.workers > 1:  # a local cluster: its workers' limits within this machine
+            import psutil
+
+            total = psutil.virtual_memory().total
+            fits = max(1, total // limit)
+            if self.workers > fits:
+                raise InputError(
+                    f"--workers {self.workers}: at most {fits} local workers of --memory-limit {self.memory_limit} "
+                    f"fit this machine's {total / 2**30:.1f} GiB (lower --memory-limit, or use --scheduler)"
+                )
 
     @property
     def n_workers(self) -> int:

@@ -249,6 +249,8 @@ def test_a_bad_out_is_bad_input_before_anything_runs(workspace, capsys, command,
         (["bench", "--actors", "0,99999999999"], "--actors: counts must be 0..1000"),
         (["sweep", "{sweep}", "--memory-limit", "1e400"], "--memory-limit: expected a size"),
         (["sweep", "{sweep}", "--memory-limit", ""], "--memory-limit: expected a size"),  # Dask: 0 bytes
+        # a local worker per run, each allowed 2 GiB: 1000 of them do not fit a machine's memory
+        (["batch", "--workers", "1000"], "--workers 1000: at most "),
         (["sweep", "{sweep}", "--scheduler", "{f}", "--quiet"], "not a scheduler file"),
         (["networks", "list", "../elsewhere"], "NAME is a folder of networks, not a path"),
         (["run", "{f}", "--out", "/proc/cosim-nowhere"], "--out /proc/cosim-nowhere: cannot make the folder"),
