@@ -407,7 +407,13 @@ def _add_set(p: argparse.ArgumentParser) -> None:
 def _add_engine(p: argparse.ArgumentParser) -> None:
     from cosim.engine import DEFAULT_MEMORY_LIMIT, DEFAULT_TIME_BUDGET_S
 
-    p.add_argument("--workers", "--jobs", type=int, default=None, help="local worker processes (default: cores)")
+    p.add_argument(
+        "--workers",
+        "--jobs",
+        type=int,
+        default=None,
+        help="local worker processes (default: cores, fewer if the memory holds fewer at --memory-limit)",
+    )
     p.add_argument("--scheduler", default=None, help="an existing Dask cluster: its address or scheduler file")
     p.add_argument(
         "--time-budget-s", type=float, default=None,

@@ -104,10 +104,7 @@ class Settings:
                 f"got {self.memory_limit!r}"
             )
         if not self.scheduler and self.workers > 1:  # a local cluster: its workers' limits within this machine
-            import psutil
-
-            total = psutil.virtual_memory().total
-            fits = max(1, total // limit)
+            fits, total = _workers_that_fit(limit)
             if self.workers > fits:
                 raise InputError(
                     f"--workers {self.workers}: at most {fits} local workers of --memory-limit {self.memory_limit} "
@@ -116,7 +113,22 @@ class Settings:
 
     @property
     def n_workers(self) -> int:
-        return self.workers or os.cpu_count() or 1
+        """Local worker processes: ``workers``, else one a core, but no more than the machine's memory holds
+        at ``memory_limit`` each (a 64-core machine of 32 GiB gets 16 workers of 2 GiB, not 64)."""
+        if self.workers:
+            return self.workers
+        from dask.utils import parse_bytes
+
+        return max(1, min(os.cpu_count() or 1, _workers_that_fit(parse_bytes(self.memory_limit))[0]))
+
+
+def _workers_that_fit(limit_bytes: int) -> tuple[int, int]:
+    """How many local workers of ``limit_bytes`` each this machine's memory holds (at least 1), and that
+    memory [bytes]."""
+    import psutil
+
+    total = psutil.virtual_memory().total
+    return max(1, total // limit_bytes), total
 
 
 @dataclass

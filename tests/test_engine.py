@@ -4,6 +4,7 @@ worker the memory limit ends; --set validated."""
 
 from __future__ import annotations
 
+import os
 import time
 import tomllib
 from pathlib import Path
@@ -149,3 +150,14 @@ def test_a_dotted_path_has_at_most_sixteen_parts():
         overrides.check_path(".".join(["a"] * (overrides.MAX_PATH_PARTS + 1)))
     with pytest.raises(overrides.PathError, match="an empty part"):
         overrides.check_path("ego..speed_mps")
+
+
+def test_the_default_worker_count_is_one_a_core_but_no_more_than_the_memory_holds():
+    import psutil
+
+    total = psutil.virtual_memory().total
+    cores = os.cpu_count() or 1
+    assert engine.Settings(memory_limit="512MiB").n_workers == min(cores, total // 2**29)
+    assert engine.Settings(memory_limit=f"{total // 2 + 1}B").n_workers == 1  # two would not fit
+    assert engine.Settings(memory_limit=f"{total + 1}B").n_workers == 1  # not even one: one all the same
+    assert engine.Settings(workers=3, memory_limit=f"{total // 3}B").n_workers == 3  # said: as said
