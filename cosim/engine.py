@@ -106,28 +106,30 @@ class Settings:
         if not self.scheduler and self.workers > 1:  # a local cluster: its workers' limits within this machine
             fits, total = _workers_that_fit(limit)
             if self.workers > fits:
+                workers = "worker" if fits == 1 else "workers"
                 raise InputError(
-                    f"--workers {self.workers}: at most {fits} local workers of --memory-limit {self.memory_limit} "
-                    f"fit this machine's {total / 2**30:.1f} GiB (lower --memory-limit, or use --scheduler)"
+                    f"--workers {self.workers}: at most {fits} local {workers} of --memory-limit {self.memory_limit} "
+                    f"fit the {total / 2**30:.1f} GiB this process may use (lower --memory-limit, or use --scheduler)"
                 )
 
     @property
     def n_workers(self) -> int:
-        """Local worker processes: ``workers``, else one a core, but no more than the machine's memory holds
-        at ``memory_limit`` each (a 64-core machine of 32 GiB gets 16 workers of 2 GiB, not 64)."""
+        """Local worker processes: ``workers``, else one a core this process may run on, but no more than
+        its memory holds at ``memory_limit`` each (a 64-core machine of 32 GiB gets 16 workers of 2 GiB)."""
         if self.workers:
             return self.workers
+        from dask.system import CPU_COUNT  # the CPU affinity and a cgroup's CPU quota, not the host's cores
         from dask.utils import parse_bytes
 
-        return max(1, min(os.cpu_count() or 1, _workers_that_fit(parse_bytes(self.memory_limit))[0]))
+        return max(1, min(CPU_COUNT, _workers_that_fit(parse_bytes(self.memory_limit))[0]))
 
 
 def _workers_that_fit(limit_bytes: int) -> tuple[int, int]:
-    """How many local workers of ``limit_bytes`` each this machine's memory holds (at least 1), and that
-    memory [bytes]."""
-    import psutil
+    """How many local workers of ``limit_bytes`` each the memory this process may use holds (at least 1),
+    and that memory [bytes]: the host's, a cgroup's (a container, a Slurm job) or RLIMIT_RSS, the least."""
+    from distributed.system import memory_limit
 
-    total = psutil.virtual_memory().total
+    total = memory_limit()
     return max(1, total // limit_bytes), total
 
 

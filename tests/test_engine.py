@@ -4,7 +4,6 @@ worker the memory limit ends; --set validated."""
 
 from __future__ import annotations
 
-import os
 import time
 import tomllib
 from pathlib import Path
@@ -153,11 +152,30 @@ def test_a_dotted_path_has_at_most_sixteen_parts():
 
 
 def test_the_default_worker_count_is_one_a_core_but_no_more_than_the_memory_holds():
-    import psutil
+    from dask.system import CPU_COUNT
+    from distributed.system import memory_limit
 
-    total = psutil.virtual_memory().total
-    cores = os.cpu_count() or 1
-    assert engine.Settings(memory_limit="512MiB").n_workers == min(cores, total // 2**29)
+    total = memory_limit()
+    assert engine.Settings(memory_limit="512MiB").n_workers == min(CPU_COUNT, total // 2**29)
     assert engine.Settings(memory_limit=f"{total // 2 + 1}B").n_workers == 1  # two would not fit
     assert engine.Settings(memory_limit=f"{total + 1}B").n_workers == 1  # not even one: one all the same
     assert engine.Settings(workers=3, memory_limit=f"{total // 3}B").n_workers == 3  # said: as said
+
+
+def test_workers_are_counted_against_what_this_process_may_use_not_the_host(monkeypatch):
+    """In a container or a Slurm job the cgroup's memory and CPUs count, as Dask reads them."""
+    import dask.system
+    import distributed.system
+
+    monkeypatch.setattr(distributed.system, "memory_limit", lambda: 5 * 2**30)  # a 5 GiB cgroup on a big host
+    monkeypatch.setattr(dask.system, "CPU_COUNT", 8)
+    fits = r"--workers 3: at most 2 local workers of --memory-limit 2GiB fit the 5.0 GiB"
+    with pytest.raises(InputError, match=fits):
+        engine.Settings(workers=3, memory_limit="2GiB")
+    assert engine.Settings(memory_limit="2GiB").n_workers == 2
+    assert engine.Settings(memory_limit="1GiB").n_workers == 5
+    monkeypatch.setattr(dask.system, "CPU_COUNT", 1)  # taskset -c 0
+    assert engine.Settings(memory_limit="1GiB").n_workers == 1
+    monkeypatch.setattr(distributed.system, "memory_limit", lambda: 3 * 2**30)
+    with pytest.raises(InputError, match=r"at most 1 local worker of "):
+        engine.Settings(workers=2, memory_limit="2GiB")
