@@ -185,8 +185,13 @@ def read_records(folder: Path) -> Records:
             f"{folder}: not a run folder with its records (missing {OBSTACLES_FILE}, the polygons of the "
             f"{len(obstacle_ids)} obstacle(s) scenario.toml has)"
         )
-    return Records(steps, sizes, _record(folder, "provenance.json", _net_file),
-                   _record(folder, OBSTACLES_FILE, _obstacles))  # fmt: skip
+    obstacles = _record(folder, OBSTACLES_FILE, _obstacles)
+    if sorted(obstacles) != sorted(obstacle_ids):  # another run's, or emptied: the replay would differ, silently
+        raise InputError(
+            f"{folder / OBSTACLES_FILE}: a damaged record (obstacles {sorted(obstacles)}, but scenario.toml has "
+            f"{sorted(obstacle_ids)})"
+        )
+    return Records(steps, sizes, _record(folder, "provenance.json", _net_file), obstacles)
 
 
 def replay(folder: Path, bridge: SumoBridge) -> float:

@@ -222,7 +222,12 @@ DAMAGED_RECORDS = {  # file: (what is written into it, what the one line says)
                       ("vehicle = 3\n", "AttributeError"), ("", "not the run's scenario file: no network")],
     "provenance.json": [("{}", "KeyError: 'net_file'"), ('{"net_file": "/nowhere/x.net.xml"}', "is no file here"),
                         ("[]", "TypeError")],
-    "obstacles.json": [('{"o1": [1, 2]}', "TypeError"), ("[1]", "AttributeError"), ("{bad", "JSONDecodeError")],
+    "obstacles.json": [
+        ('{"o1": [1, 2]}', "TypeError"), ("[1]", "AttributeError"), ("{bad", "JSONDecodeError"),
+        # emptied, or another run's: the replay would leave the scenario's obstacle out, silently
+        ("{}", "(obstacles [], but scenario.toml has ['"),
+        ('{"other": [[0, 0], [1, 0], [1, 1]]}', "(obstacles ['other'], but scenario.toml has ['"),
+    ],
 }  # fmt: skip
 
 
