@@ -19,6 +19,7 @@ import os
 import re
 import subprocess
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -323,24 +324,57 @@ def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int) -> np.ndar
     return np.asarray(pts, dtype=float)
 
 
-def _connection(cur: sumolib.net.lane.Lane, nxt: sumolib.net.edge.Edge) -> sumolib.net.connection.Connection:
+def _connection(
+    cur: sumolib.net.lane.Lane, nxt: sumolib.net.edge.Edge, open_to: Callable[[sumolib.net.connection.Connection], bool]
+    | None = None,
+) -> sumolib.net.connection.Connection:  # fmt: skip
     """The connection a vehicle keeping its lane takes from lane ``cur`` onto edge ``nxt``: of those that lead
-    there, the one to the nearest lane index; ValueError where none does."""
+    there (and are ``open_to`` it), the one to the nearest lane index; ValueError where none does."""
     conns = [c for c in cur.getOutgoing() if c.getToLane().getEdge() is nxt]
     if not conns:
         raise ValueError(f"lane {cur.getID()} has no connection to edge {nxt.getID()}")
+    if open_to is not None:
+        closed = [c.getToLane().getID() for c in conns if not open_to(c)]
+        conns = [c for c in conns if open_to(c)]
+        if not conns:
+            raise ValueError(f"lane {cur.getID()} leads to edge {nxt.getID()} only through lanes or connections "
+                             f"closed to it (to {', '.join(closed)})")  # fmt: skip
     return min(conns, key=lambda c: abs(c.getToLane().getIndex() - cur.getIndex()))
 
 
-def route_lanes(net: sumolib.net.Net, edges: list[str], lane: int) -> list[sumolib.net.lane.Lane]:
+def _open_to(net: sumolib.net.Net, vclass: str) -> Callable[[sumolib.net.connection.Connection], bool]:
+    """Whether a connection lets ``vclass`` through: the connection itself, its internal lanes and the lane
+    it leads to (SUMO's permissions; a vehicle keeping its lane stops where they end)."""
+
+    def open_to(c: sumolib.net.connection.Connection) -> bool:
+        if not (c.allows(vclass) and c.getToLane().allows(vclass)):
+            return False
+        via, nxt = c.getViaLaneID(), c.getToLane().getEdge()
+        while via:  # a turn may pass several internal lanes
+            vl = net.getLane(via)
+            if not vl.allows(vclass):
+                return False
+            onward = [o for o in vl.getOutgoing() if o.getToLane().getEdge() is nxt]
+            via = onward[0].getViaLaneID() if onward else ""
+        return True
+
+    return open_to
+
+
+def route_lanes(
+    net: sumolib.net.Net, edges: list[str], lane: int, vclass: str | None = None
+) -> list[sumolib.net.lane.Lane]:
     """The lane on each edge of a route that a vehicle starting on lane index ``lane`` of the first edge and
-    keeping its lane takes (:func:`route_polyline`'s); ValueError where a lane leads nowhere on the route."""
+    keeping its lane takes (:func:`route_polyline`'s); ValueError where a lane leads nowhere on the route.
+    With ``vclass``: only through connections, internal lanes and lanes that allow it (where SUMO lets a
+    vehicle of that class that keeps its lane go on), ValueError where none does."""
     first = net.getEdge(edges[0])
     if not 0 <= lane < len(first.getLanes()):
         raise ValueError(f"edge {first.getID()} has no lane {lane}")
+    open_to = _open_to(net, vclass) if vclass is not None else None
     out = [first.getLane(lane)]
     for e in edges[1:]:
-        out.append(_connection(out[-1], net.getEdge(e)).getToLane())
+        out.append(_connection(out[-1], net.getEdge(e), open_to).getToLane())
     return out
 
 

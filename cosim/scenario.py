@@ -711,6 +711,7 @@ class _NetworkChecks:
             if st.route is not None:
                 self.script_route(f"{where}.script[{j}].route", a, st.route)
         if not any(st.lane is not None for st in a.script):  # it keeps its lane: the lanes it takes are known
+            self.kept_lanes(where, a)
             self.script_route_lanes(where, a)
         edges = dict.fromkeys([*a.route, *(e for st in a.script if st.route for e in st.route)])
         lanes = [self.net.getEdge(e).getLanes() for e in edges]
@@ -753,6 +754,17 @@ class _NetworkChecks:
             if math.hypot(x - ex, y - ey) <= reach + o.radius_m and ego().distance(shapely.Point(x, y)) <= o.radius_m:
                 self.fail(f"obstacles[{i}].pos_m", f"{o.id!r} touches the ego's footprint at its start")
 
+    def kept_lanes(self, where: str, a: ActorSpec) -> None:
+        """A road user without a script ``lane`` step keeps its lane along its route: each connection, internal
+        lane and lane it takes must allow its class, else SUMO stops it where they end (a bicyclist in a car
+        lane whose turn is open to cars only), for the rest of the run, without a word."""
+        try:
+            route_lanes(self.net, list(a.route), a.lane, a.vclass)
+        except ValueError as e:
+            self.fail(f"{where}.route", f"{e}: vclass {a.vclass!r} keeps its lane (a road user changes lanes "
+                      "only by a script lane step) and would stop at its end; start it on a lane open to it "
+                      "there, or add a lane step")  # fmt: skip
+
     def script_route_lanes(self, where: str, a: ActorSpec) -> None:
         """A road user without a script ``lane`` step keeps its lane (its type has ``lcStrategic = -1``): a
         new route must be one its lane leads along, else SUMO stops it at the lane's end (a bicyclist in
@@ -764,7 +776,7 @@ class _NetworkChecks:
                 continue
             here = own[a.route.index(st.route[0])]
             try:
-                route_lanes(self.net, list(st.route), here.getIndex())
+                route_lanes(self.net, list(st.route), here.getIndex(), a.vclass)
             except ValueError as e:
                 self.fail(f"{where}.script[{j}].route", f"{e}: {a.id!r} keeps its lane {here.getID()} (a road "
                           "user changes lanes only by a script lane step) and would stop at its end; add a lane "

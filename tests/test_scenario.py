@@ -408,3 +408,30 @@ def test_a_script_route_is_checked_on_the_lane_the_road_user_keeps(workspace):
     sumo = "[sumo]\nlanechange_duration_s = 1.0\n"
     sc = scenario.load(write(workspace, BASE + lane_step + uturn + sumo))
     assert [st.lane for st in sc.actors[0].script] == [3, None]
+
+
+def test_a_road_user_routed_through_a_turn_closed_to_its_class_is_bad_input():
+    """fars210_same's bicyclist rides in the car lane; turned right there, its lane leads into C2S only
+    through the passenger-only lane C2S_2, where SUMO stopped it for the rest of the run, silently (the
+    ego then passed it at 0.04 m). From the bike lane it turns."""
+    from conftest import SCENARIOS
+
+    from cosim import overrides
+
+    def load(*sets: str) -> scenario.Scenario:
+        return scenario.load(SCENARIOS / "fars210_same.toml", tuple(map(overrides.parse_assignment, sets)))
+
+    turn = 'actors.bike.route=["W2C", "C2S"]'
+    with pytest.raises(InputError) as e:
+        load(turn)
+    assert str(e.value) == (
+        f"{SCENARIOS / 'fars210_same.toml'}: actors[0].route: lane W2C_2 leads to edge C2S only through lanes or "
+        "connections closed to it (to C2S_2): vclass 'bicycle' keeps its lane (a road user changes lanes only "
+        "by a script lane step) and would stop at its end; start it on a lane open to it there, or add a lane step"
+    )
+    from cosim.network import route_lanes
+
+    net = load_network(load().network.net_file).net
+    assert [ln.getID() for ln in route_lanes(net, ["W2C", "C2S"], 1, "bicycle")] == ["W2C_1", "C2S_1"]  # bike lane
+    # a car keeping lane 2 takes the turn: the permissions are the class's
+    assert [ln.getID() for ln in route_lanes(net, ["W2C", "C2S"], 2, "passenger")] == ["W2C_2", "C2S_2"]
