@@ -295,20 +295,25 @@ class SumoBridge:
         self._hold_lane_changes()
 
     def _hold_lane_changes(self) -> None:
-        """Every lane's change permissions to none, in both directions (the module docstring says why); the
-        network's own are kept for :meth:`_release_lane_changes`. Not with SUMO's sublane model, whose
-        changer also moves vehicles sideways within their lanes (held, a cone run's bicyclist rode
-        differently)."""
+        """The change permissions of every lane that has a neighbour to none, in both directions (the module
+        docstring says why); the network's own are kept for :meth:`_release_lane_changes`. A lane of a
+        one-lane edge is left alone: nothing changes lanes there, and a city network has many (its hold
+        would cost four calls each). Not with SUMO's sublane model, whose changer also moves vehicles
+        sideways within their lanes (held, a cone run's bicyclist rode differently)."""
         self._held_lanes = None
         if float(self._s.simulation.getOption("lateral-resolution")) > 0:
             return
-        lane = self._s.lane
+        edge, lane = self._s.edge, self._s.lane
         held = []
-        for lid in lane.getIDList():
-            own = tuple(lane.getChangePermissions(lid, LEFT)), tuple(lane.getChangePermissions(lid, RIGHT))
-            held.append((lid, *own))
-            lane.setChangePermissions(lid, [], LEFT)
-            lane.setChangePermissions(lid, [], RIGHT)
+        for eid in edge.getIDList():  # internal edges too
+            n = edge.getLaneNumber(eid)
+            if n < 2:
+                continue
+            for lid in [f"{eid}_{i}" for i in range(n)]:  # SUMO's lane ids: <edge id>_<lane index>
+                own = tuple(lane.getChangePermissions(lid, LEFT)), tuple(lane.getChangePermissions(lid, RIGHT))
+                held.append((lid, *own))
+                lane.setChangePermissions(lid, [], LEFT)
+                lane.setChangePermissions(lid, [], RIGHT)
         self._held_lanes = held
 
     def _release_lane_changes(self) -> None:

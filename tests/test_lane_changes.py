@@ -97,15 +97,18 @@ def _own_permissions(net: str, tmp_path) -> dict[str, tuple[tuple[str, ...], tup
 
 
 def test_held_lanes_allow_no_change_and_a_scripted_lane_change_gives_the_networks_own_back(tmp_path):
-    """Held, no class may change from any lane, either way; after a script's lane step every lane has the
-    network's own permissions again, each way (a lane whose two differ), and the road user changes."""
+    """Held, no class may change from any lane that has a neighbour, either way (a lane of a one-lane edge
+    keeps its own: there is nothing to change to); after a script's lane step every lane has the network's
+    own permissions again, each way (a lane whose two differ), and the road user changes."""
     net = _asymmetric_net(tmp_path)
     own = _own_permissions(net, tmp_path)
     assert own["E0_2"] == (("bicycle",), ("passenger",))
     bridge = SumoBridge()
     bridge.start(net, 0.1, 1, RunFiles(None, str(tmp_path / "log"), None))
     try:
-        assert _permissions() == {lid: ((), ()) for lid in own}
+        multi = {lid for lid in own if libsumo.edge.getLaneNumber(libsumo.lane.getEdgeID(lid)) >= 2}
+        assert "E0_2" in multi and set(own) - multi  # both kinds in this network
+        assert _permissions() == {lid: ((), ()) if lid in multi else own[lid] for lid in own}
         libsumo.route.add("along", ["E0"])
         libsumo.vehicle.add("car", "along", typeID="DEFAULT_VEHTYPE", departLane="3", departPos="10")
         bridge.step()
