@@ -265,7 +265,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         except InputError as e:
             bad += 1
             print(f"cosim: error: {e}", file=sys.stderr)
-    print(f"{len(files) - bad} of {len(files)} scenario files are valid")
+    kind = "scenario and sweep files" if any(map(sweep.is_sweep_file, files)) else "scenario files"
+    print(f"{len(files) - bad} of {len(files)} {kind} are valid")
     return 2 if bad else 0
 
 

@@ -88,15 +88,27 @@ def set_value(raw: dict, path: str, value: object) -> None:
     last = parts[-1]
     kind = where[-1] if where else ""
     if isinstance(node, list) and (kind in BY_ID or kind in BY_INDEX):  # the path names an element itself
-        _child(node, last, where)  # one the file has (else its own message)
+        element = _child(node, last, where)  # one the file has (else its own message)
         what = BY_ID.get(kind) or BY_INDEX[kind]
-        raise PathError(f"{path} is a whole {what}: set one of its keys, e.g. {path}.{EXAMPLE_KEY[kind]}")
+        key = _example_key(element, kind)
+        raise PathError(f"{path} is a whole {what}: set one of its keys, e.g. {path}.{key}")
     if not isinstance(node, dict):
         raise PathError(f"{'.'.join(where)} is not a table")
     if last in BY_ID or last in BY_INDEX:
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             raise PathError(f"{path}: expected a list of tables")
     node[last] = copy.deepcopy(value)
+
+
+def _example_key(element: object, kind: str) -> str:
+    """A key to suggest for a whole actor, obstacle or script step: :data:`EXAMPLE_KEY`'s where the element
+    has it or is not a table; else the first it has that holds a value (a step's trigger may be another
+    than ``at_s``, and setting a second one is an error)."""
+    key = EXAMPLE_KEY[kind]
+    if not isinstance(element, dict) or key in element:
+        return key
+    own = [k for k, v in element.items() if k != "id" and not isinstance(v, (dict, list))]
+    return own[0] if own else key
 
 
 def _child(node: object, part: str, where: list[str]) -> object:
@@ -115,6 +127,8 @@ def _child(node: object, part: str, where: list[str]) -> object:
             if not part.isdigit() or part != str(int(part)):  # one spelling a step: "00" is not "0"
                 raise PathError(f"{here}: expected a step index 0..{len(node) - 1}, got {part!r}")
             k = int(part)
+            if not node:
+                raise PathError(f"{here} has no script steps, got step {k}")
             if not 0 <= k < len(node):
                 raise PathError(f"{here} has steps 0..{len(node) - 1}, got {k}")
             return node[k]

@@ -74,7 +74,16 @@ def test_set_overrides_a_run_and_the_run_folder_says_so(workspace):
         ("ego.speed_mps.x=1", "ego.speed_mps is not a table"),
         # a road user or a step is a table of its own: the value goes to one of its keys
         ("actors.bike=4.0", "actors.bike is a whole actor: set one of its keys, e.g. actors.bike.speed_mps"),
-        ("actors.bike.script.1=4.0", "actors.bike.script.1 is a whole script step: set one of its keys, e.g. "),
+        # e.g. a key the step has: step 1's trigger is ego_time_to_conflict_s, and a second is an error
+        (
+            "actors.bike.script.1=4.0",
+            "actors.bike.script.1 is a whole script step: set one of its keys, e.g. "
+            "actors.bike.script.1.ego_time_to_conflict_s",
+        ),
+        (
+            "actors.bike.script.0=4.0",
+            "actors.bike.script.0 is a whole script step: set one of its keys, e.g. actors.bike.script.0.at_s",
+        ),
         ("actors.bik=4.0", "no actor 'bik'; the file has 'bike'"),
         ("speed", "--set speed: expected PATH=VALUE"),
         # TOML read the first line and dropped the rest: duration_s stayed as the file has it
@@ -87,6 +96,12 @@ def test_a_bad_set_is_one_line_and_exit_2(workspace, capsys, assignment, message
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0], err
     assert not (workspace / "out").exists()
+
+
+def test_a_step_of_an_empty_script_says_there_is_none():
+    raw = {"actors": [{"id": "bike", "script": []}]}
+    with pytest.raises(overrides.PathError, match=r"^actors.bike.script has no script steps, got step 0$"):
+        overrides.set_value(raw, "actors.bike.script.0.at_s", 1.0)
 
 
 def test_paths_address_tables_actors_and_script_steps(workspace):

@@ -27,3 +27,4 @@ def test_readme_scenario_and_sweep_examples_pass_check(workspace, capsys):
     assert cli.main(["check", str(scenario), str(sweep)]) == 0, capsys.readouterr().err
     out = capsys.readouterr().out
     assert f"ok     {scenario}\n" in out and f"ok     {sweep} (a sweep: 160 variants)" in out, out
+    assert out.endswith("2 of 2 scenario and sweep files are valid\n"), out
