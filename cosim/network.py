@@ -300,20 +300,26 @@ def lane_heading(shape: list[tuple[float, float]], pos_m: float) -> float:
     raise ValueError("empty shape")
 
 
-def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int) -> np.ndarray:
+def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int, vclass: str | None = None) -> np.ndarray:
     """Centre line (N, 2) [m] of a route: the lanes of ``edges`` and the junction lanes between them.
 
     The first edge uses lane index ``lane``; each next edge the lane that the current one connects to
-    (preferring the same index), with the connection's internal lane(s) in between.
+    (preferring the same index), with the connection's internal lane(s) in between. With ``vclass``, of
+    the connections open to that class where there is one (the lane SUMO takes: a car leaving the
+    driveway of ``driveway`` turns into M2E_2, not into the bike lane M2E_1 next to it).
     """
     pts: list[tuple[float, float]] = []
     cur = net.getEdge(edges[0]).getLane(lane)
+    open_to = _open_to(net, vclass) if vclass is not None else None
     for i in range(len(edges)):
         pts.extend(cur.getShape())
         if i + 1 == len(edges):
             break
         nxt = net.getEdge(edges[i + 1])
-        conn = _connection(cur, nxt)
+        try:
+            conn = _connection(cur, nxt, open_to)
+        except ValueError:  # none open to it (a road user that changes lanes on the way): the nearest
+            conn = _connection(cur, nxt)
         via = conn.getViaLaneID()
         while via:  # a turn may pass several internal lanes (e.g. an internal junction for left turns)
             vl = net.getLane(via)

@@ -570,7 +570,7 @@ def resolve_meetings(sc: Scenario, net) -> Scenario:
         length, width = VCLASS_SIZE_M[a.vclass]
         lat = default_lat_m(a.vclass, lane.getWidth()) if a.depart_lat_m is None else a.depart_lat_m
         ego = EgoMotion(ego_path, sc.ego.speed_mps, p.cg_to_front_m, p.width_m, sc.ego.depart_pos_m)
-        actor = ActorMotion(route_polyline(net, list(a.route), a.lane), a.speed_mps, length, width, lat,
+        actor = ActorMotion(route_polyline(net, list(a.route), a.lane, a.vclass), a.speed_mps, length, width, lat,
                             a.depart_lat_m is None)  # fmt: skip
         try:
             m = solve(ego, actor, a.meet.impact_point, a.meet.lead_s, sc.dt_s)

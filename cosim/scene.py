@@ -129,7 +129,7 @@ def build(sc: Scenario) -> Scene:
     if sc.reference.goal is not None:
         gp = sc.reference.goal
         goal = lane_position(net, gp.edge, gp.lane, gp.pos_m, gp.lat_m)[:2]
-    actor_paths = {a.id: route_polyline(net, list(a.route), a.lane) for a in sc.actors}
+    actor_paths = {a.id: route_polyline(net, list(a.route), a.lane, a.vclass) for a in sc.actors}
     return Scene(
         scenario=sc,
         network=nd,

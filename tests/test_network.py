@@ -203,9 +203,10 @@ def test_an_edit_right_after_a_check_is_seen(workspace):
         assert net.is_stale() == (speed != "13.89"), speed
 
 
-def test_a_vehicle_keeping_its_lane_takes_the_connection_to_the_nearest_lane_index():
+def test_a_vehicle_keeping_its_lane_takes_the_nearest_connection_open_to_its_class():
     """driveway: the driveway's lane D2M_0 connects to both lanes 1 and 2 of M2E; keeping its lane, a
-    vehicle takes the one nearest its own index (lane 1), as route_polyline draws it."""
+    vehicle takes the one nearest its own index that its class may use (a bicycle lane 1, a car lane 2),
+    as route_polyline draws it."""
     from cosim.network import route_lanes
 
     net = load_network(NETWORKS / "driveway" / "driveway.net.xml").net
@@ -215,3 +216,13 @@ def test_a_vehicle_keeping_its_lane_takes_the_connection_to_the_nearest_lane_ind
     assert [ln.getID() for ln in route_lanes(net, ["D2M", "M2E"], 0)] == ["D2M_0", "M2E_1"]
     with pytest.raises(ValueError, match="edge D2M has no lane 3"):
         route_lanes(net, ["D2M", "M2E"], 3)
+    # of a class, of the connections open to it: M2E_1 is a bike lane, a car takes M2E_2
+    assert [ln.getID() for ln in route_lanes(net, ["D2M", "M2E"], 0, "bicycle")] == ["D2M_0", "M2E_1"]
+    assert [ln.getID() for ln in route_lanes(net, ["D2M", "M2E"], 0, "passenger")] == ["D2M_0", "M2E_2"]
+    for vclass, lane in ((None, "M2E_1"), ("bicycle", "M2E_1"), ("passenger", "M2E_2")):
+        end = route_polyline(net, ["D2M", "M2E"], 0, vclass)[-1]
+        assert tuple(end) == net.getLane(lane).getShape()[-1], vclass
+    # a class no connection there is open to (a road user that changes lanes on the way): the nearest
+    assert tuple(route_polyline(net, ["D2M", "M2E"], 0, "pedestrian")[-1]) == net.getLane("M2E_1").getShape()[-1]
+    with pytest.raises(ValueError, match="lane D2M_0 leads to edge M2E only through lanes or connections closed"):
+        route_lanes(net, ["D2M", "M2E"], 0, "pedestrian")
