@@ -3,7 +3,8 @@
 libsumo holds one simulation per process, so every Dask worker is a process with one thread; it starts
 libsumo once and reloads it for every later run, and keeps the parsed networks (``cosim.batch``'s
 per-process state). By default :func:`connect` starts a ``LocalCluster`` of N such workers (N = the
-number of cores); ``scheduler`` uses an existing cluster (``dask scheduler`` + ``dask worker ADDRESS
+cores this process may use, no more than its memory holds at the memory limit: :attr:`Settings.n_workers`);
+``scheduler`` uses an existing cluster (``dask scheduler`` + ``dask worker ADDRESS
 --nthreads 1``) by its address or scheduler file.
 
 A task is any object with ``run(deadline) -> dict`` (the run's summary row; ``deadline`` is a
