@@ -303,49 +303,74 @@ def lane_heading(shape: list[tuple[float, float]], pos_m: float) -> float:
 def route_polyline(net: sumolib.net.Net, edges: list[str], lane: int, vclass: str | None = None) -> np.ndarray:
     """Centre line (N, 2) [m] of a route: the lanes of ``edges`` and the junction lanes between them.
 
-    The first edge uses lane index ``lane``; each next edge the lane that the current one connects to
-    (preferring the same index), with the connection's internal lane(s) in between. With ``vclass``, of
-    the connections open to that class where there is one (the lane SUMO takes: a car leaving the
-    driveway of ``driveway`` turns into M2E_2, not into the bike lane M2E_1 next to it).
+    The first edge uses lane index ``lane``; each next edge the lane a vehicle keeping its lane takes
+    (:func:`continuations`: SUMO's choice), with the connection's internal lane(s) in between. With
+    ``vclass``, through what is open to that class where that leads along the route (a car leaving the
+    driveway of ``driveway`` turns into M2E_2, not into the bike lane M2E_1 next to it), else through any
+    connection (a road user that changes lanes on the way).
     """
-    pts: list[tuple[float, float]] = []
-    cur = net.getEdge(edges[0]).getLane(lane)
-    open_to = _open_to(net, vclass) if vclass is not None else None
-    for i in range(len(edges)):
-        pts.extend(cur.getShape())
-        if i + 1 == len(edges):
-            break
-        nxt = net.getEdge(edges[i + 1])
-        try:
-            conn = _connection(cur, nxt, open_to)
-        except ValueError:  # none open to it (a road user that changes lanes on the way): the nearest
-            conn = _connection(cur, nxt)
+    try:
+        conns = continuations(net, edges, lane, vclass)
+    except ValueError:
+        if vclass is None:
+            raise
+        conns = continuations(net, edges, lane)
+    pts: list[tuple[float, float]] = list(net.getEdge(edges[0]).getLane(lane).getShape())
+    for conn in conns:
+        nxt = conn.getToLane().getEdge()
         via = conn.getViaLaneID()
         while via:  # a turn may pass several internal lanes (e.g. an internal junction for left turns)
             vl = net.getLane(via)
             pts.extend(vl.getShape())
             onward = [c for c in vl.getOutgoing() if c.getToLane().getEdge() is nxt]
             via = onward[0].getViaLaneID() if onward else ""
-        cur = conn.getToLane()
+        pts.extend(conn.getToLane().getShape())
     return np.asarray(pts, dtype=float)
 
 
-def _connection(
-    cur: sumolib.net.lane.Lane, nxt: sumolib.net.edge.Edge, open_to: Callable[[sumolib.net.connection.Connection], bool]
-    | None = None,
-) -> sumolib.net.connection.Connection:  # fmt: skip
-    """The connection a vehicle keeping its lane takes from lane ``cur`` onto edge ``nxt``: of those that lead
-    there (and are ``open_to`` it), the one to the nearest lane index; ValueError where none does."""
-    conns = [c for c in cur.getOutgoing() if c.getToLane().getEdge() is nxt]
-    if not conns:
-        raise ValueError(f"lane {cur.getID()} has no connection to edge {nxt.getID()}")
-    if open_to is not None:
-        closed = [c.getToLane().getID() for c in conns if not open_to(c)]
-        conns = [c for c in conns if open_to(c)]
+def continuations(
+    net: sumolib.net.Net, edges: list[str], lane: int, vclass: str | None = None
+) -> list[sumolib.net.connection.Connection]:
+    """The connections a vehicle starting on lane index ``lane`` of ``edges[0]`` and keeping its lane takes
+    along the route, one per edge after the first; ValueError where its lane leads nowhere on the route.
+
+    SUMO's rule (``MSVehicle::updateBestLanes``): of the connections from its lane onto the next edge, the
+    one to the lane from which it drives farthest along the rest of the route without changing lanes; of
+    equals, the lowest lane index. With ``vclass``, only through connections, internal lanes and lanes
+    open to it (SUMO's permissions)."""
+    route = [net.getEdge(e) for e in edges]
+    if not 0 <= lane < len(route[0].getLanes()):
+        raise ValueError(f"edge {route[0].getID()} has no lane {lane}")
+    open_to = _open_to(net, vclass) if vclass is not None else (lambda c: True)
+
+    def onto(ln: sumolib.net.lane.Lane, nxt: sumolib.net.edge.Edge) -> list[sumolib.net.connection.Connection]:
+        return [c for c in ln.getOutgoing() if c.getToLane().getEdge() is nxt]
+
+    # reach[i][lane id]: how far [m] a vehicle drives from the start of that lane of route[i] to the route's end
+    # without changing lanes (backwards over the route)
+    reach: list[dict[str, float]] = [{} for _ in route]
+    for i in range(len(route) - 1, -1, -1):
+        for ln in route[i].getLanes():
+            onward = [reach[i + 1][c.getToLane().getID()] for c in onto(ln, route[i + 1]) if open_to(c)] if (
+                i + 1 < len(route)) else []  # fmt: skip
+            reach[i][ln.getID()] = ln.getLength() + max(onward, default=0.0)
+    cur, out = route[0].getLane(lane), []
+    for i in range(1, len(route)):
+        conns = onto(cur, route[i])
         if not conns:
-            raise ValueError(f"lane {cur.getID()} leads to edge {nxt.getID()} only through lanes or connections "
-                             f"closed to it (to {', '.join(closed)})")  # fmt: skip
-    return min(conns, key=lambda c: abs(c.getToLane().getIndex() - cur.getIndex()))
+            raise ValueError(f"lane {cur.getID()} has no connection to edge {route[i].getID()}")
+        closed = [c.getToLane().getID() for c in conns if not open_to(c)]
+        conns = sorted((c for c in conns if open_to(c)), key=lambda c: c.getToLane().getIndex())
+        if not conns:
+            raise ValueError(f"lane {cur.getID()} leads to edge {route[i].getID()} only through lanes or "
+                             f"connections closed to it (to {', '.join(closed)})")  # fmt: skip
+        best = conns[0]
+        for c in conns[1:]:  # strictly farther only: of equals, the lowest index
+            if reach[i][c.getToLane().getID()] > reach[i][best.getToLane().getID()]:
+                best = c
+        out.append(best)
+        cur = best.getToLane()
+    return out
 
 
 def _open_to(net: sumolib.net.Net, vclass: str) -> Callable[[sumolib.net.connection.Connection], bool]:
@@ -371,17 +396,10 @@ def route_lanes(
     net: sumolib.net.Net, edges: list[str], lane: int, vclass: str | None = None
 ) -> list[sumolib.net.lane.Lane]:
     """The lane on each edge of a route that a vehicle starting on lane index ``lane`` of the first edge and
-    keeping its lane takes (:func:`route_polyline`'s); ValueError where a lane leads nowhere on the route.
-    With ``vclass``: only through connections, internal lanes and lanes that allow it (where SUMO lets a
-    vehicle of that class that keeps its lane go on), ValueError where none does."""
-    first = net.getEdge(edges[0])
-    if not 0 <= lane < len(first.getLanes()):
-        raise ValueError(f"edge {first.getID()} has no lane {lane}")
-    open_to = _open_to(net, vclass) if vclass is not None else None
-    out = [first.getLane(lane)]
-    for e in edges[1:]:
-        out.append(_connection(out[-1], net.getEdge(e), open_to).getToLane())
-    return out
+    keeping its lane takes (:func:`continuations`); ValueError where its lane leads nowhere on the route
+    (with ``vclass``: nowhere open to it)."""
+    conns = continuations(net, edges, lane, vclass)  # checks the first lane too
+    return [net.getEdge(edges[0]).getLane(lane), *(c.getToLane() for c in conns)]
 
 
 def drivable_area(net: sumolib.net.Net, vclass: str = "passenger") -> shapely.Geometry:

@@ -124,11 +124,11 @@ def _child(node: object, part: str, where: list[str]) -> object:
             known = f"; the file has {', '.join(map(repr, ids))}" if ids else ""
             raise PathError(f"no {BY_ID[kind]} {part!r}{known}")
         if kind in BY_INDEX:
+            if not node:
+                raise PathError(f"{here} has no script steps, got step {part!r}")
             if not part.isdigit() or part != str(int(part)):  # one spelling a step: "00" is not "0"
                 raise PathError(f"{here}: expected a step index 0..{len(node) - 1}, got {part!r}")
             k = int(part)
-            if not node:
-                raise PathError(f"{here} has no script steps, got step {k}")
             if not 0 <= k < len(node):
                 raise PathError(f"{here} has steps 0..{len(node) - 1}, got {k}")
             return node[k]

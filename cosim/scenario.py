@@ -206,6 +206,7 @@ class ScriptStep:
 
 
 VCLASSES = ("bicycle", "passenger")  # SUMO vehicle classes an actor may have
+EGO_VCLASS = "passenger"  # the ego's class: its lanes and the connections its reference path takes
 
 
 @dataclass(frozen=True)
@@ -545,10 +546,10 @@ def _check_network(sc: Scenario) -> Scenario:
 
 def ego_polyline(net, sc: Scenario):
     """The ego's reference path before resampling, (N, 2) [m]: its route's lane, with its lane change."""
-    ref = route_polyline(net, list(sc.ego.route), sc.ego.lane)
+    ref = route_polyline(net, list(sc.ego.route), sc.ego.lane, EGO_VCLASS)
     lc = sc.reference.lane_change
     if lc is not None:
-        ref = blend(ref, route_polyline(net, list(sc.ego.route), lc.to_lane), lc.start_m, lc.length_m)
+        ref = blend(ref, route_polyline(net, list(sc.ego.route), lc.to_lane, EGO_VCLASS), lc.start_m, lc.length_m)
     return ref
 
 
@@ -618,7 +619,7 @@ def tightest_radius_m(net, route: tuple[str, ...], lane: int) -> float:
     radii = _RADII.setdefault(net, {})
     key = (tuple(route), lane)
     if key not in radii:
-        pts = route_polyline(net, list(route), lane)
+        pts = route_polyline(net, list(route), lane, EGO_VCLASS)
         radii[key] = 1.0 / max(ReferencePath(pts).max_curvature(CURVE_WINDOW_M), 1e-9)
     return radii[key]
 
@@ -673,7 +674,7 @@ class _NetworkChecks:
         if sc.reference.lane_change is not None:
             lc = sc.reference.lane_change
             to = self.route("ego", sc.ego.route, lc.to_lane, lane_field="reference.lane_change.to_lane")
-            if not to.allows("passenger"):
+            if not to.allows(EGO_VCLASS):
                 self.fail("reference.lane_change.to_lane", f"lane {to.getID()} does not allow passenger cars")
         if sc.reference.goal is not None:
             gp = sc.reference.goal
@@ -683,7 +684,7 @@ class _NetworkChecks:
 
     def ego_lane(self, first) -> None:
         """The ego's first lane (a sumolib lane) takes passenger cars."""
-        if not first.allows("passenger"):
+        if not first.allows(EGO_VCLASS):
             self.fail("ego.lane", f"lane {first.getID()} does not allow passenger cars (a sidewalk or bike lane)")
 
     def curves(self) -> None:
@@ -770,7 +771,7 @@ class _NetworkChecks:
         new route must be one its lane leads along, else SUMO stops it at the lane's end (a bicyclist in
         the bike lane told to turn where only the left lane turns). Its lane on the route's first edge is
         the one its own route reaches there."""
-        own = route_lanes(self.net, list(a.route), a.lane)
+        own = route_lanes(self.net, list(a.route), a.lane, a.vclass)
         for j, st in enumerate(a.script):
             if st.route is None:
                 continue

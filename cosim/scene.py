@@ -22,8 +22,8 @@ from cosim.config import VehicleParams
 from cosim.errors import InputError
 from cosim.lanes import LaneUse, close_slivers
 from cosim.network import NetworkData, lane_position, load_network, route_polyline
-from cosim.reference import ReferencePath, blend, lateral_bounds
-from cosim.scenario import Scenario
+from cosim.reference import ReferencePath, lateral_bounds
+from cosim.scenario import Scenario, ego_polyline
 from cosim.sumo_bridge import ActorRoute
 from cosim.vehicle import State
 
@@ -120,10 +120,7 @@ def build(sc: Scenario) -> Scene:
     p = sc.vehicle
     nd = load_network(sc.network.net_file)
     net = nd.net
-    ref = route_polyline(net, list(sc.ego.route), sc.ego.lane)
-    lc = sc.reference.lane_change
-    if lc is not None:
-        ref = blend(ref, route_polyline(net, list(sc.ego.route), lc.to_lane), lc.start_m, lc.length_m)
+    ref = ego_polyline(net, sc)
     path = ReferencePath(ref)
     goal = None
     if sc.reference.goal is not None:

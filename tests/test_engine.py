@@ -100,8 +100,9 @@ def test_a_bad_set_is_one_line_and_exit_2(workspace, capsys, assignment, message
 
 def test_a_step_of_an_empty_script_says_there_is_none():
     raw = {"actors": [{"id": "bike", "script": []}]}
-    with pytest.raises(overrides.PathError, match=r"^actors.bike.script has no script steps, got step 0$"):
-        overrides.set_value(raw, "actors.bike.script.0.at_s", 1.0)
+    for step in ("0", "x"):
+        with pytest.raises(overrides.PathError, match=rf"^actors.bike.script has no script steps, got step '{step}'$"):
+            overrides.set_value(raw, f"actors.bike.script.{step}.at_s", 1.0)
 
 
 def test_paths_address_tables_actors_and_script_steps(workspace):

@@ -203,10 +203,10 @@ def test_an_edit_right_after_a_check_is_seen(workspace):
         assert net.is_stale() == (speed != "13.89"), speed
 
 
-def test_a_vehicle_keeping_its_lane_takes_the_nearest_connection_open_to_its_class():
+def test_a_vehicle_keeping_its_lane_takes_the_lowest_of_equal_connections_open_to_its_class():
     """driveway: the driveway's lane D2M_0 connects to both lanes 1 and 2 of M2E; keeping its lane, a
-    vehicle takes the one nearest its own index that its class may use (a bicycle lane 1, a car lane 2),
-    as route_polyline draws it."""
+    vehicle takes the lower of those its class may use (a bicycle lane 1, a car lane 2: lane 1 is a bike
+    lane), as route_polyline draws it."""
     from cosim.network import route_lanes
 
     net = load_network(NETWORKS / "driveway" / "driveway.net.xml").net
@@ -226,3 +226,99 @@ def test_a_vehicle_keeping_its_lane_takes_the_nearest_connection_open_to_its_cla
     assert tuple(route_polyline(net, ["D2M", "M2E"], 0, "pedestrian")[-1]) == net.getLane("M2E_1").getShape()[-1]
     with pytest.raises(ValueError, match="lane D2M_0 leads to edge M2E only through lanes or connections closed"):
         route_lanes(net, ["D2M", "M2E"], 0, "pedestrian")
+
+
+FORKS_NODES = """<nodes>
+ <node id="A0" x="-100" y="0"/><node id="W" x="0" y="0"/><node id="C" x="100" y="0" type="priority"/>
+ <node id="E" x="200" y="0"/><node id="N" x="100" y="100"/><node id="S" x="100" y="-100"/>
+ <node id="X" x="300" y="0" type="priority"/><node id="X2" x="400" y="0"/><node id="XN" x="300" y="100"/>
+</nodes>"""
+FORKS_EDGES = """<edges>
+ <edge id="A" from="A0" to="W" numLanes="1"/><edge id="W2C" from="W" to="C" numLanes="3"/>
+ <edge id="C2E" from="C" to="E" numLanes="2"/><edge id="E2X" from="E" to="X" numLanes="2"/>
+ <edge id="X2X2" from="X" to="X2" numLanes="1"/><edge id="X2XN" from="X" to="XN" numLanes="1"/>
+ <edge id="C2N" from="C" to="N" numLanes="2"/><edge id="C2S" from="C" to="S" numLanes="1"/>
+ <edge id="E2C" from="E" to="C" numLanes="2"/>
+</edges>"""
+# forks: a lane onto two lanes of the next edge (one of them open to one class only), a fork two edges on
+FORKS_CONNECTIONS = """<connections>
+ <connection from="A" to="W2C" fromLane="0" toLane="0"/><connection from="A" to="W2C" fromLane="0" toLane="1"/>
+ <connection from="W2C" to="C2S" fromLane="0" toLane="0" disallow="bicycle"/>
+ <connection from="W2C" to="C2E" fromLane="1" toLane="0"/>
+ <connection from="W2C" to="C2E" fromLane="1" toLane="1" allow="bicycle"/>
+ <connection from="W2C" to="C2N" fromLane="2" toLane="1" allow="passenger"/>
+ <connection from="W2C" to="C2N" fromLane="2" toLane="0"/>
+ <connection from="C2E" to="E2X" fromLane="0" toLane="0"/><connection from="C2E" to="E2X" fromLane="1" toLane="1"/>
+ <connection from="E2X" to="X2X2" fromLane="1" toLane="0"/><connection from="E2X" to="X2XN" fromLane="0" toLane="0"/>
+ <connection from="E2C" to="C2S" fromLane="1" toLane="0" allow="passenger"/>
+</connections>"""
+
+
+def _sumo_keeps_lane(route: list[str], lane: int, vclass: str, k: int) -> list[str] | str:
+    """The lanes (internal ones left out) a vehicle of ``vclass`` that never changes lanes takes along
+    ``route`` in the loaded SUMO, or SUMO's refusal of its route."""
+    import libsumo
+
+    vid, vtype = f"v{k}", f"t{k}"
+    libsumo.vehicletype.copy("DEFAULT_VEHTYPE", vtype)
+    libsumo.vehicletype.setVehicleClass(vtype, vclass)
+    libsumo.vehicletype.setParameter(vtype, "laneChangeModel.lcStrategic", "-1")
+    libsumo.route.add(f"r{k}", route)
+    try:
+        libsumo.vehicle.add(vid, f"r{k}", typeID=vtype, departLane=str(lane), departSpeed="0")
+    except libsumo.TraCIException as e:
+        return f"refused: {e}"
+    libsumo.simulationStep()
+    libsumo.vehicle.setLaneChangeMode(vid, 0)
+    lanes: list[str] = []
+    for _ in range(3000):
+        if vid not in libsumo.vehicle.getIDList():
+            return lanes  # arrived
+        ln = libsumo.vehicle.getLaneID(vid)
+        if not ln.startswith(":") and (not lanes or lanes[-1] != ln):
+            lanes.append(ln)
+        libsumo.simulationStep()
+    return f"stuck on {lanes[-1]}"
+
+
+def test_a_vehicle_keeping_its_lane_takes_the_lanes_sumo_takes(tmp_path):
+    """route_lanes against SUMO itself on a network of forks: of the next edge's lanes its lane leads to
+    (and its class may use), SUMO takes the one it drives farthest from along the route, of equals the
+    lowest index; where its class may go nowhere, SUMO refuses the route and cosim says why."""
+    import subprocess
+
+    import libsumo
+
+    from cosim.network import route_lanes, sumo_binary
+    from cosim.sumo_bridge import RunFiles, SumoBridge
+
+    for name, text in (("nod", FORKS_NODES), ("edg", FORKS_EDGES), ("con", FORKS_CONNECTIONS)):
+        (tmp_path / f"forks.{name}.xml").write_text(text)
+    net_file = tmp_path / "forks.net.xml"
+    subprocess.run([sumo_binary("netconvert"), "-n", tmp_path / "forks.nod.xml", "-e", tmp_path / "forks.edg.xml",
+                    "-x", tmp_path / "forks.con.xml", "-o", net_file], check=True, capture_output=True)  # fmt: skip
+    import sumolib
+
+    net = sumolib.net.readNet(str(net_file), withInternal=True)  # (its dead ends' shapes are cosim's to refuse)
+    cases = [
+        (["W2C", "C2E"], 1, "bicycle"),  # C2E_0 or C2E_1 (bicycles only): equals, the lower
+        (["W2C", "C2E"], 1, "passenger"),
+        (["W2C", "C2N"], 2, "passenger"),  # C2N_0 or C2N_1 (cars only): equals, the lower
+        (["W2C", "C2E", "E2X", "X2XN"], 1, "bicycle"),  # only C2E_0 leads on to X2XN: the nearest would not
+        (["A", "W2C", "C2E"], 0, "passenger"),  # W2C_1 leads to C2E, W2C_0 does not
+        (["E2C", "C2S"], 1, "passenger"),
+    ]
+    bridge = SumoBridge()
+    bridge.start(str(net_file), 0.1, 1, RunFiles(None, str(tmp_path / "log"), None))
+    try:
+        for k, (route, lane, vclass) in enumerate(cases):
+            ours = [ln.getID() for ln in route_lanes(net, route, lane, vclass)]
+            assert _sumo_keeps_lane(route, lane, vclass, k) == ours, (route, lane, vclass)
+        # closed by the lane it leads to (C2S_0 takes no bicycles) and by the connection's own disallow
+        for k, (route, lane, why) in enumerate(((["E2C", "C2S"], 1, "E2C_1"), (["W2C", "C2S"], 0, "W2C_0"))):
+            assert _sumo_keeps_lane(route, lane, "bicycle", len(cases) + k).startswith("refused: ")
+            with pytest.raises(ValueError, match=f"lane {why} leads to edge C2S only through lanes or connections"):
+                route_lanes(net, route, lane, "bicycle")
+        assert libsumo.simulation.getMinExpectedNumber() == 0
+    finally:
+        bridge.close()

@@ -435,3 +435,46 @@ def test_a_road_user_routed_through_a_turn_closed_to_its_class_is_bad_input():
     assert [ln.getID() for ln in route_lanes(net, ["W2C", "C2S"], 1, "bicycle")] == ["W2C_1", "C2S_1"]  # bike lane
     # a car keeping lane 2 takes the turn: the permissions are the class's
     assert [ln.getID() for ln in route_lanes(net, ["W2C", "C2S"], 2, "passenger")] == ["W2C_2", "C2S_2"]
+
+
+DRIVEWAY_CAR = """
+name = "car_out"
+network = "driveway"
+duration_s = 10.0
+dt_s = 0.01
+controllers = ["hoclf"]
+
+[ego]
+route = ["W2M", "M2E"]
+lane = 2
+depart_pos_m = 10.0
+speed_mps = 10.0
+
+[[actors]]
+id = "car"
+vclass = "passenger"
+route = ["D2M", "M2E"]
+lane = 0
+depart_pos_m = 5.0
+speed_mps = 5.0
+
+[[actors.script]]
+at_s = 1.0
+route = ["M2E", "E2M"]
+"""
+
+
+def test_a_car_leaving_the_driveway_is_where_sumo_puts_it_and_may_turn_from_there(workspace):
+    """The driveway's lane leads onto M2E_1 (a bike lane) and M2E_2; SUMO puts a car on M2E_2, from where
+    it may U-turn at E. The script's new route is checked from there (it said "keeps its lane M2E_1"), and
+    the car's predicted path and an ego leaving the driveway follow M2E_2 too."""
+    from cosim import scene
+
+    sc = scenario.load(write(workspace, DRIVEWAY_CAR, "car_out.toml"))
+    net = load_network(sc.network.net_file).net
+    m2e_2_end = net.getLane("M2E_2").getShape()[-1]
+    assert tuple(scene.build(sc).actor_paths["car"][-1]) == m2e_2_end
+    out = DRIVEWAY_CAR.replace('route = ["W2M", "M2E"]\nlane = 2', 'route = ["D2M", "M2E"]\nlane = 0')
+    out = out.replace("speed_mps = 10.0", "speed_mps = 4.0")  # the driveway's turn: a 3.9 m radius
+    ego_out = scenario.load(write(workspace, out.split("[[actors]]")[0], "ego_out.toml"))
+    assert tuple(scenario.ego_polyline(net, ego_out)[-1]) == m2e_2_end
